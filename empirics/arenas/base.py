@@ -1,0 +1,135 @@
+"""The multi-agent arena API every MJX arena implements.
+
+Arenas are pure functions on frozen dataclasses, in the style of Brax / MuJoCo Playground,
+with per-agent data keyed by agent name (JaxMARL):
+
+* ``reset(key) -> State`` and ``step(state, actions) -> State`` are pure and jittable;
+  ``actions`` maps agent name to a ``float32[action_size[agent]]`` array, clipped to [-1, 1]
+  by the arena.
+* Agent ``agents[0]`` is the sender (it sees the hidden variable), ``agents[1]`` the receiver.
+  Nothing here assumes only the sender speaks: every agent's observation ends in
+  ``MESSAGE_SLOTS`` message-input slots, which the arena leaves at zero and the channel fills
+  (``write_message``) with what the *other* agent sent at the same step (A8: delivery within
+  the step).
+* ``step`` auto-resets: once an episode is ``done`` the next ``step`` starts a fresh episode
+  from the key carried in ``state.info["key"]``. Subclasses implement ``_reset`` and
+  ``_step`` only; auto-reset lives here, once.
+* Reward terms are logged as ``metrics["reward/<term>"]``; ``metrics["success"]`` is the
+  latched success flag of the current episode.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+#: Width of the message input at the end of every agent's observation.
+MESSAGE_SLOTS = 8
+
+
+@struct.dataclass
+class State:
+    """One arena state.
+
+    Attributes
+    ----------
+    pipeline_state : the physics state (``mjx.Data``).
+    obs : agent name -> ``float32[obs_size]``, message slots zeroed.
+    reward : agent name -> scalar team reward of the last step.
+    done : scalar bool, the last step ended the episode (success, drop or horizon).
+    metrics : name -> scalar; reward terms under ``reward/<term>`` and ``success``.
+    info : arena bookkeeping; always holds ``key`` (for auto-reset), ``step`` (control steps
+        taken in this episode), ``hidden`` (int32 hidden variable in 0..3) and ``success``.
+    """
+
+    pipeline_state: Any
+    obs: dict[str, jax.Array]
+    reward: dict[str, jax.Array]
+    done: jax.Array
+    metrics: dict[str, jax.Array]
+    info: dict[str, Any]
+
+
+class MultiAgentArena(abc.ABC):
+    """Base class: shared conventions, auto-reset and message-slot handling."""
+
+    #: agent names, sender first
+    agents: tuple[str, str]
+
+    def __init__(self, config: Any):
+        self.config = config
+
+    # ----------------------------------------------------------------------------- sizes
+    @property
+    @abc.abstractmethod
+    def observation_size(self) -> dict[str, int]:
+        """Agent name -> observation width, message slots included."""
+
+    @property
+    @abc.abstractmethod
+    def action_size(self) -> dict[str, int]:
+        """Agent name -> action width."""
+
+    @property
+    def horizon(self) -> int:
+        return int(self.config.horizon)
+
+    @property
+    def sender(self) -> str:
+        return self.agents[0]
+
+    @property
+    def receiver(self) -> str:
+        return self.agents[1]
+
+    # ----------------------------------------------------------------------------- dynamics
+    @abc.abstractmethod
+    def _reset(self, key: jax.Array) -> State:
+        """A fresh episode. ``info["key"]`` must hold a key not used for anything else."""
+
+    @abc.abstractmethod
+    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
+        """One control step of a live episode (no auto-reset)."""
+
+    def reset(self, key: jax.Array) -> State:
+        return self._reset(key)
+
+    def step(self, state: State, actions: dict[str, jax.Array]) -> State:
+        """One control step; a state that was already ``done`` is replaced by a fresh episode.
+
+        The fresh episode's key comes from ``state.info["key"]``, which ``_reset`` refreshed,
+        so no key is ever consumed twice.
+        """
+        fresh = self._reset(state.info["key"])
+        live = self._step(state, actions)
+        return jax.tree.map(lambda f, s: jnp.where(state.done, f, s), fresh, live)
+
+    # ----------------------------------------------------------------------------- channel hooks
+    @abc.abstractmethod
+    def scripted_symbol(self, state: State) -> jax.Array:
+        """The engineered sender's 2-bit symbol (int32 in 0..3) naming the hidden variable."""
+
+    @abc.abstractmethod
+    def oracle_features(self, state: State) -> jax.Array:
+        """The hidden variable unquantized (``float32[MESSAGE_SLOTS]``), for the oracle channel."""
+
+    @staticmethod
+    def write_message(obs: jax.Array, message: jax.Array) -> jax.Array:
+        """Place ``message`` (``float32[..., MESSAGE_SLOTS]``) into the observation's last slots."""
+        return obs.at[..., -MESSAGE_SLOTS:].set(message)
+
+
+def replace_config(config: Any, overrides: dict[str, Any]) -> Any:
+    """``dataclasses.replace`` that names an unknown field instead of a bare TypeError."""
+    known = {f.name for f in dataclasses.fields(config)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ValueError(
+            f"unknown config field(s) {unknown} for {type(config).__name__}; known: {sorted(known)}"
+        )
+    return dataclasses.replace(config, **overrides)
