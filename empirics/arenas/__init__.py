@@ -1,0 +1,49 @@
+"""The arena registry: ``load(name, **overrides)`` and ``names()``.
+
+>>> names()
+('uav_ugv', 'bimanual', 'bihumanoid')
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State, replace_config
+
+#: registry name -> (module, class name); modules are imported on first use
+_REGISTRY: dict[str, tuple[str, str]] = {
+    "uav_ugv": ("empirics.arenas.uav_ugv", "UavUgv"),
+    "bimanual": ("empirics.arenas.bimanual", "Bimanual"),
+    "bihumanoid": ("empirics.arenas.bihumanoid", "BiHumanoid"),
+}
+
+__all__ = ["MESSAGE_SLOTS", "MultiAgentArena", "State", "default_config", "load", "names"]
+
+
+def names() -> tuple[str, ...]:
+    """The registered arena names, in the paper's order of increasing coupling."""
+    return tuple(_REGISTRY)
+
+
+def _module(name: str):
+    if not isinstance(name, str):
+        raise TypeError(f"arena name must be a string, got {type(name).__name__}")
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown arena {name!r}; known arenas: {', '.join(_REGISTRY)}")
+    return importlib.import_module(_REGISTRY[name][0])
+
+
+def default_config(name: str) -> Any:
+    """The named arena's default (paper) configuration."""
+    return _module(name).default_config()
+
+
+def load(name: str, **overrides: Any) -> MultiAgentArena:
+    """Build the named arena; ``overrides`` replace fields of its default configuration.
+
+    Raises ``ValueError`` naming the problem for an unknown arena or an unknown field.
+    """
+    module = _module(name)
+    config = replace_config(module.default_config(), overrides)
+    return getattr(module, _REGISTRY[name][1])(config)

@@ -87,6 +87,61 @@ class MultiAgentArena(abc.ABC):
     def receiver(self) -> str:
         return self.agents[1]
 
+    # ----------------------------------------------------------------------------- description
+    #: indices of the receiver observation zeroed under ``partner_blind`` (None: no mask)
+    blind_zeroed: tuple[int, ...] | None = None
+
+    def spec(self) -> dict[str, Any]:
+        """The values this arena's code uses, as plain JSON-able data.
+
+        Sizes come from the observation/action properties, everything else from the
+        configuration; ``blind_zeroed`` is ``None`` for an arena without a blind mask, else
+        ``{"count", "of", "indices", "active"}`` (``of`` = non-message receiver width).
+        """
+        cfg = self.config
+        dt = float(cfg.timestep) * int(cfg.substeps)
+        out: dict[str, Any] = {
+            "agents": list(self.agents),
+            "horizon": self.horizon,
+            "obs_sender": self.observation_size[self.sender],
+            "obs_receiver": self.observation_size[self.receiver],
+            "act_sender": self.action_size[self.sender],
+            "act_receiver": self.action_size[self.receiver],
+            "message_slots": MESSAGE_SLOTS,
+            "blind_zeroed": None,
+            "timestep": float(cfg.timestep),
+            "substeps": int(cfg.substeps),
+            "control_hz": 1.0 / dt,
+            "episode_seconds": self.horizon * dt,
+            "hidden_values": int(cfg.n_targets),
+        }
+        if self.blind_zeroed is not None:
+            out["blind_zeroed"] = {
+                "count": len(self.blind_zeroed),
+                "of": self.observation_size[self.receiver] - MESSAGE_SLOTS,
+                "indices": list(self.blind_zeroed),
+                "active": bool(getattr(cfg, "partner_blind", False)),
+            }
+        for name in (
+            "ring_radius",
+            "tolerance",
+            "lift",
+            "success_reward",
+            "progress_reward",
+            "lift_reward",
+            "step_cost",
+            "drop_penalty",
+            "goal_jitter",
+            "sense_radius",
+            "ugv_speed",
+            "drop_tilt",
+            "preload",
+            "settle_steps",
+        ):
+            if hasattr(cfg, name):
+                out[name] = getattr(cfg, name)
+        return out
+
     # ----------------------------------------------------------------------------- dynamics
     @abc.abstractmethod
     def _reset(self, key: jax.Array) -> State:
@@ -102,12 +157,15 @@ class MultiAgentArena(abc.ABC):
     def step(self, state: State, actions: dict[str, jax.Array]) -> State:
         """One control step; a state that was already ``done`` is replaced by a fresh episode.
 
-        The fresh episode's key comes from ``state.info["key"]``, which ``_reset`` refreshed,
-        so no key is ever consumed twice.
+        The carried key ``state.info["key"]`` is split once per step: one half seeds the
+        (possibly discarded) fresh episode, the other is carried on by the live episode, so no
+        key is ever consumed twice (``jax.debug_key_reuse(True)`` holds over reset and step).
         """
-        fresh = self._reset(state.info["key"])
+        k_reset, k_carry = jax.random.split(state.info["key"])
+        fresh = self._reset(k_reset)
         live = self._step(state, actions)
-        return jax.tree.map(lambda f, s: jnp.where(state.done, f, s), fresh, live)
+        live = live.replace(info={**live.info, "key": k_carry})
+        return jax.tree.map(lambda f, s: _select(state.done, f, s), fresh, live)
 
     # ----------------------------------------------------------------------------- channel hooks
     @abc.abstractmethod
@@ -122,6 +180,18 @@ class MultiAgentArena(abc.ABC):
     def write_message(obs: jax.Array, message: jax.Array) -> jax.Array:
         """Place ``message`` (``float32[..., MESSAGE_SLOTS]``) into the observation's last slots."""
         return obs.at[..., -MESSAGE_SLOTS:].set(message)
+
+
+def _select(pred: jax.Array, on_true: jax.Array, on_false: jax.Array) -> jax.Array:
+    """``jnp.where`` that also selects typed PRNG keys, through their raw key data.
+
+    A ``where`` over key arrays counts as a use of both keys for ``jax.debug_key_reuse``;
+    selecting the raw data and re-wrapping it does not.
+    """
+    if jnp.issubdtype(on_true.dtype, jax.dtypes.prng_key):
+        data = jnp.where(pred, jax.random.key_data(on_true), jax.random.key_data(on_false))
+        return jax.random.wrap_key_data(data, impl=jax.random.key_impl(on_true))
+    return jnp.where(pred, on_true, on_false)
 
 
 def replace_config(config: Any, overrides: dict[str, Any]) -> Any:

@@ -1,0 +1,55 @@
+"""``ratebound report``: regenerate ``results/REPORT.md`` and its figures from the ledger.
+
+Runs on the CPU from committed files only: the ledger (``results/ledger.jsonl``), the
+cross-play outcomes (``results/crossplay/``) and the self-play rollouts
+(``results/rollouts/``). Nothing is trained or invented; a condition without records says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from empirics.experiments.ledger import LedgerError, default_ledger_path
+
+
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    """Add the ``report`` options."""
+    parser.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+    parser.add_argument(
+        "--results",
+        default=str(default_ledger_path().parent),
+        help="results directory (rollouts, cross-play, figures)",
+    )
+    parser.add_argument("--out", default=None, help="report path (default RESULTS/REPORT.md)")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    parser.add_argument("--n-boot", type=int, default=10_000, help="bootstrap draws")
+    parser.add_argument(
+        "--no-channel-rates",
+        action="store_true",
+        help="do not import the channel registry (JAX) for the rate column",
+    )
+    parser.add_argument("--print", action="store_true", help="also print the report")
+
+
+def run_cli(args) -> int:
+    """Write the report; returns the exit status."""
+    from empirics.analysis.report import write_report
+
+    try:
+        out, figs = write_report(
+            Path(args.ledger),
+            Path(args.results),
+            out=None if args.out is None else Path(args.out),
+            figures=not args.no_figures,
+            n_boot=args.n_boot,
+            rates=not args.no_channel_rates,
+        )
+    except (LedgerError, FileExistsError, ValueError) as err:
+        print(f"ratebound report: error: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}" + (f" and {len(figs)} figures" if figs else ""))
+    if args.print:
+        print(out.read_text(encoding="utf-8"))
+    return 0

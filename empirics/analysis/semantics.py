@@ -1,0 +1,260 @@
+r"""What the learned code carries: lift and NMI against candidate meanings, and decoders.
+
+Candidates (per sender decision step, from :class:`~empirics.analysis.rollouts.SelfPlayRollouts`):
+
+=============== ====================================================================
+``sector``      the sender's private information (the goal sector), as recorded
+``bearing``     signed bearing to the goal in 4 equal quarter-turn buckets of [-pi, pi)
+``turn_sign``   whether the bearing is positive (a left turn is required)
+``range``       distance to the goal in 4 buckets at the pooled quartiles over all seeds
+``elapsed``     control step in 4 equal buckets of the horizon
+``aligned``     the ``aligned`` feature (vehicle already pointed correctly), 0/1
+=============== ====================================================================
+
+For a code :math:`M` and a candidate :math:`Y` with counts :math:`N(m, y)` over :math:`N`
+steps of one seed,
+
+.. math::
+
+    \text{lift} = \frac{1}{N}\sum_m \max_y N(m, y) - \frac{1}{N}\max_y N(y), \qquad
+    \text{NMI} = \frac{I(M; Y)}{\min(H(M), H(Y))}
+
+(NMI is 0 when either entropy is 0). Lift is the accuracy of the best code-to-candidate
+lookup minus the majority-class rate; it is never negative. The table reports the mean over
+seeds, a percentile bootstrap interval over seeds, and a permutation p-value (the code
+shuffled within each seed, breaking its link to the candidate while keeping both marginals),
+Holm-corrected across the candidates. Because the best lookup is fitted in sample, lift is
+biased upwards on finite data; the mean lift of the shuffled codes (``null_lift``) is reported
+beside it as the size of that bias.
+
+Decoders: a lookup ``code -> most frequent sector`` fitted within a seed (on half of its
+episodes, read on the other half), and the same decoder transferred to every other seed,
+unaligned and after relabeling the other seed's code by the global alignment
+(:func:`theory.protocol.best_alignment`, group G) onto the decoder's seed.
+
+>>> round(lift(np.array([0, 0, 1, 1]), np.array([0, 0, 1, 2])), 6)  # 3/4 - 2/4
+0.25
+>>> nmi(np.array([0, 1, 0, 1]), np.array([1, 0, 1, 0]))
+1.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from empirics.analysis.rollouts import SelfPlayRollouts
+from empirics.analysis.stats import holm
+from theory.protocol import best_alignment, estimate_protocol
+
+__all__ = [
+    "CANDIDATES",
+    "CandidateResult",
+    "DecoderSummary",
+    "candidate_labels",
+    "range_edges",
+    "lift",
+    "nmi",
+    "semantics_table",
+    "fit_decoder",
+    "decoders",
+]
+
+#: candidate meanings, in table order
+CANDIDATES: tuple[str, ...] = ("sector", "bearing", "turn_sign", "range", "elapsed", "aligned")
+
+_NEEDS = {"bearing": "bearing", "turn_sign": "bearing", "range": "range", "aligned": "aligned"}
+
+
+def _joint(m: np.ndarray, y: np.ndarray) -> np.ndarray:
+    m = np.asarray(m, dtype=np.int64)
+    y = np.asarray(y, dtype=np.int64)
+    if m.shape != y.shape or m.ndim != 1 or m.size == 0:
+        raise ValueError(
+            f"code and candidate must be equal-length non-empty 1-d, {m.shape} {y.shape}"
+        )
+    if m.min() < 0 or y.min() < 0:
+        raise ValueError("code and candidate labels must be non-negative integers")
+    km, ky = int(m.max()) + 1, int(y.max()) + 1
+    return np.bincount(m * ky + y, minlength=km * ky).reshape(km, ky).astype(np.float64)
+
+
+def lift(m: np.ndarray, y: np.ndarray) -> float:
+    """Best code-to-candidate lookup accuracy minus the majority-class rate."""
+    n = _joint(m, y)
+    total = n.sum()
+    return float(n.max(axis=1).sum() / total - n.sum(axis=0).max() / total)
+
+
+def _entropy(p: np.ndarray) -> float:
+    p = p[p > 0]
+    return float(-(p * np.log(p)).sum())
+
+
+def nmi(m: np.ndarray, y: np.ndarray) -> float:
+    """Mutual information normalised by the smaller of the two entropies (0 if that is 0)."""
+    n = _joint(m, y)
+    p = n / n.sum()
+    hm, hy = _entropy(p.sum(axis=1)), _entropy(p.sum(axis=0))
+    denom = min(hm, hy)
+    if denom <= 1e-15:
+        return 0.0
+    mi = hm + hy - _entropy(p.ravel())
+    return float(min(1.0, max(0.0, mi / denom)))
+
+
+def range_edges(rollouts: Sequence[SelfPlayRollouts]) -> np.ndarray:
+    """The three inner quartile edges of the range feature pooled over all seeds."""
+    pooled = np.concatenate([r.features["range"] for r in rollouts])
+    return np.quantile(pooled, [0.25, 0.5, 0.75])
+
+
+def candidate_labels(r: SelfPlayRollouts, edges: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Integer labels of every candidate available for ``r`` (those whose features exist)."""
+    out = {
+        "sector": r.private,
+        "elapsed": np.minimum(r.step * 4 // r.horizon, 3),
+    }
+    f = r.features
+    if "bearing" in f:
+        b = np.asarray(f["bearing"])
+        wrapped = (b + np.pi) % (2 * np.pi)
+        out["bearing"] = np.minimum((wrapped // (np.pi / 2)).astype(np.int64), 3)
+        out["turn_sign"] = (b > 0).astype(np.int64)
+    if "range" in f:
+        e = np.quantile(f["range"], [0.25, 0.5, 0.75]) if edges is None else np.asarray(edges)
+        out["range"] = np.searchsorted(e, f["range"], side="right").astype(np.int64)
+    if "aligned" in f:
+        out["aligned"] = (np.asarray(f["aligned"]) > 0.5).astype(np.int64)
+    return {k: out[k] for k in CANDIDATES if k in out}
+
+
+@dataclasses.dataclass(frozen=True)
+class CandidateResult:
+    """One row of the semantics table."""
+
+    candidate: str
+    nmi: float
+    lift: float
+    low: float
+    high: float
+    p: float
+    p_holm: float
+    n_seeds: int
+    null_lift: float = math.nan
+
+
+def _null_lifts(m: np.ndarray, y: np.ndarray, n_perm: int, rng: np.random.Generator) -> np.ndarray:
+    """Lift of ``n_perm`` within-seed shuffles of the code (vectorised)."""
+    ky = int(y.max()) + 1
+    km = int(m.max()) + 1
+    perm = rng.permuted(np.broadcast_to(m, (n_perm, m.size)), axis=1)
+    idx = perm * ky + y[None, :] + (np.arange(n_perm) * km * ky)[:, None]
+    counts = np.bincount(idx.ravel(), minlength=n_perm * km * ky).reshape(n_perm, km, ky)
+    total = m.size
+    majority = np.bincount(y).max() / total
+    return counts.max(axis=2).sum(axis=1) / total - majority
+
+
+def semantics_table(
+    rollouts: Sequence[SelfPlayRollouts],
+    *,
+    n_boot: int = 5_000,
+    n_perm: int = 1_000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> list[CandidateResult]:
+    """Lift, NMI, seed-bootstrap interval and Holm-corrected permutation p per candidate."""
+    if not rollouts:
+        raise ValueError("semantics_table needs at least one seed's rollouts")
+    rng = np.random.default_rng(seed)
+    edges = range_edges(rollouts) if all("range" in r.features for r in rollouts) else None
+    labels = [candidate_labels(r, edges) for r in rollouts]
+    names = [c for c in CANDIDATES if all(c in lab for lab in labels)]
+    n = len(rollouts)
+    rows = []
+    for name in names:
+        lifts = np.array([lift(r.message, lab[name]) for r, lab in zip(rollouts, labels)])
+        nmis = np.array([nmi(r.message, lab[name]) for r, lab in zip(rollouts, labels)])
+        draws = lifts[rng.integers(0, n, size=(n_boot, n))].mean(axis=1)
+        lo, hi = np.percentile(draws, [100 * (1 - level) / 2, 100 * (1 + level) / 2])
+        null = np.mean(
+            [_null_lifts(r.message, lab[name], n_perm, rng) for r, lab in zip(rollouts, labels)],
+            axis=0,
+        )
+        obs = float(lifts.mean())
+        p = (1.0 + float(np.sum(null >= obs - 1e-12))) / (1.0 + n_perm)
+        rows.append((name, float(nmis.mean()), obs, float(lo), float(hi), p, float(null.mean())))
+    adj = holm([r[5] for r in rows])
+    return [CandidateResult(*r[:6], float(a), n, r[6]) for r, a in zip(rows, adj)]
+
+
+def fit_decoder(m: np.ndarray, y: np.ndarray, n_messages: int) -> np.ndarray:
+    """``table[k]``: the most frequent label under code ``k`` (unseen codes: the majority)."""
+    m = np.asarray(m, dtype=np.int64)
+    y = np.asarray(y, dtype=np.int64)
+    ky = int(y.max()) + 1
+    counts = np.zeros((n_messages, ky))
+    np.add.at(counts, (m, y), 1.0)
+    majority = int(np.argmax(counts.sum(axis=0)))
+    table = np.argmax(counts, axis=1)
+    table[counts.sum(axis=1) == 0] = majority
+    return table
+
+
+@dataclasses.dataclass(frozen=True)
+class DecoderSummary:
+    """Code-to-sector decoders: within seeds (held-out episodes) and across seeds."""
+
+    within: float
+    majority: float
+    cross_unaligned: float
+    cross_aligned: float
+    n_seeds: int
+
+
+def decoders(rollouts: Sequence[SelfPlayRollouts]) -> DecoderSummary:
+    """Within-seed and cross-seed decoder accuracy of the sector (module docstring)."""
+    if len(rollouts) < 2:
+        raise ValueError("decoders need at least two seeds")
+    within, majority = [], []
+    for r in rollouts:
+        eps = np.unique(r.episode)
+        train, test = r.episodes(eps[::2]), r.episodes(eps[1::2])
+        if test.n_steps == 0 or train.n_steps == 0:
+            continue
+        table = fit_decoder(train.message, train.private, r.n_messages)
+        within.append(float(np.mean(table[test.message] == test.private)))
+        majority.append(float(np.bincount(test.private).max() / test.n_steps))
+    protocols = {
+        r.seed: estimate_protocol(
+            r.context, r.private, r.message, r.n_contexts, r.n_private, r.n_messages
+        )
+        for r in rollouts
+    }
+    tables = {r.seed: fit_decoder(r.message, r.private, r.n_messages) for r in rollouts}
+    unaligned, aligned = [], []
+    for ri in rollouts:
+        for rj in rollouts:
+            if ri.seed == rj.seed:
+                continue
+            t = tables[ri.seed]
+            unaligned.append(float(np.mean(t[rj.message] == rj.private)))
+            g = best_alignment(protocols[rj.seed], protocols[ri.seed], "G")
+            moved = g.perms[rj.context, rj.message]
+            aligned.append(float(np.mean(t[moved] == rj.private)))
+    return DecoderSummary(
+        within=float(np.mean(within)) if within else math.nan,
+        majority=float(np.mean(majority)) if majority else math.nan,
+        cross_unaligned=float(np.mean(unaligned)),
+        cross_aligned=float(np.mean(aligned)),
+        n_seeds=len(rollouts),
+    )
+
+
+def table_dict(rows: Sequence[CandidateResult]) -> Mapping[str, CandidateResult]:
+    """``{candidate: row}``."""
+    return {r.candidate: r for r in rows}

@@ -1,0 +1,311 @@
+"""The partially coupled arena: two arms carry one bar that they hold by friction alone.
+
+Each arm ends in a spherical hand on three slide joints (a Cartesian arm) driven by
+position servos. The bar is a free cylinder along ``y`` squeezed between the hands: the
+servo targets sit ``preload`` inward of the bar's end faces, and the scene is settled for
+``settle_steps`` physics steps before control starts, so an episode begins with the bar
+already gripped. Nothing but friction at the two hand-bar contacts carries the bar, so the
+grip can be lost (a drop).
+
+The left arm (agent 0, the sender) sees the target, one of four points on a ring of radius
+``ring_radius`` around the bar's start (angles ``pi/4 + k pi/2``); the right arm (agent 1,
+the receiver) must move with it. Success: the bar centre is at height ``>= lift`` and within
+``tolerance`` of the target in ``xy``. Drop: the bar centre is more than ``drop_slip`` from
+the midpoint of the hands.
+
+Actions are hand velocity commands: each control step moves the hand's servo targets by
+``hand_speed * substeps * timestep * a`` (clipped to the workspace).
+
+Reward (team), with ``d`` the bar-target ``xy`` distance and ``h = min(z_bar, lift)``::
+
+    r = progress_reward (d_prev - d) + lift_reward (h - h_prev) - step_cost
+        + success_reward [success first attained] - drop_penalty [drop]
+
+Observations (message slots last)::
+
+    sender   (29): own hand pos 3, own hand vel 3, bar pos 3, bar vel 3, tilt 1,
+                   partner hand pos 3, target one-hot 4, clock 1, msg 8
+    receiver (25): own hand pos 3, own hand vel 3, bar pos 3, bar vel 3, tilt 1,
+                   partner hand pos 3, clock 1, msg 8
+
+With ``partner_blind`` (default on) the receiver's bar pose, bar velocity, tilt and
+partner-hand coordinates (10 of its 17 non-message coordinates) are zeroed; widths do not
+change. ``partner_blind=False`` is the open-channel condition.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from empirics.arenas import _mjx
+from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State
+
+XML_PATH = _mjx.XML_DIR / "bimanual.xml"
+
+_SHARED = (
+    ("hand_pos", 3),
+    ("hand_vel", 3),
+    ("bar_pos", 3),
+    ("bar_vel", 3),
+    ("tilt", 1),
+    ("partner_hand", 3),
+)
+SENDER_LAYOUT = _SHARED + (("target", 4), ("clock", 1), ("message", MESSAGE_SLOTS))
+RECEIVER_LAYOUT = _SHARED + (("clock", 1), ("message", MESSAGE_SLOTS))
+#: receiver segments zeroed by ``partner_blind``
+BLIND_SEGMENTS = ("bar_pos", "bar_vel", "tilt", "partner_hand")
+
+
+def blind_indices(layout, segments) -> tuple[int, ...]:
+    """Observation indices covered by the named segments of a layout."""
+    slices = _mjx.layout_slices(layout)
+    return tuple(i for name in segments for i in range(slices[name].start, slices[name].stop))
+
+
+@dataclasses.dataclass(frozen=True)
+class BimanualConfig:
+    """Every quantity the partially coupled arena uses (lengths in m, times in s)."""
+
+    timestep: float = 0.005
+    substeps: int = 5
+    horizon: int = 120
+    n_targets: int = 4
+    ring_radius: float = 0.22
+    tolerance: float = 0.07
+    lift: float = 0.16
+    bar_height: float = 0.06
+    preload: float = 0.02
+    settle_steps: int = 40
+    hand_speed: float = 0.4
+    workspace: float = 0.5
+    drop_slip: float = 0.05
+    success_reward: float = 1.0
+    progress_reward: float = 1.2
+    lift_reward: float = 0.6
+    step_cost: float = 0.004
+    drop_penalty: float = 0.25
+    partner_blind: bool = True
+    iterations: int = 2
+    ls_iterations: int = 4
+
+    def __post_init__(self):
+        if self.n_targets != 4:
+            raise ValueError(f"the hidden variable has four values; got n_targets={self.n_targets}")
+        for name in ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.preload < 0 or self.settle_steps < 0:
+            raise ValueError("preload and settle_steps must be >= 0")
+        if self.substeps < 1 or self.horizon < 1:
+            raise ValueError("substeps and horizon must be >= 1")
+
+
+def default_config() -> BimanualConfig:
+    return BimanualConfig()
+
+
+class Bimanual(MultiAgentArena):
+    """The partially coupled bimanual arena (see the module docstring)."""
+
+    agents = ("left", "right")
+    registry_name = "bimanual"
+    target_segment = "target"
+    sender_layout = SENDER_LAYOUT
+    receiver_layout = RECEIVER_LAYOUT
+    blind_zeroed = blind_indices(RECEIVER_LAYOUT, BLIND_SEGMENTS)
+
+    def __init__(self, config: BimanualConfig | None = None):
+        super().__init__(config or default_config())
+        cfg = self.config
+        m = _mjx.load_model(
+            XML_PATH,
+            timestep=cfg.timestep,
+            iterations=cfg.iterations,
+            ls_iterations=cfg.ls_iterations,
+        )
+        self.targets = _mjx.ring_points(cfg.ring_radius, cfg.n_targets)
+        for k, point in enumerate(np.asarray(self.targets)):
+            gid = m.geom(f"target{k}").id
+            m.geom_pos[gid, :2] = point
+            m.geom_size[gid, 0] = cfg.tolerance
+        for body in ("bar", "hand_l", "hand_r"):
+            m.body_pos[m.body(body).id, 2] = cfg.bar_height
+        self.mj_model = m
+        self._hand_home = np.stack(
+            [m.body_pos[m.body("hand_l").id], m.body_pos[m.body("hand_r").id]]
+        ).astype(np.float32)
+        # the grip: servo targets `preload` inward of the contact positions, then settle
+        d = mujoco.MjData(m)
+        d.ctrl[:] = [0.0, cfg.preload, 0.0, 0.0, -cfg.preload, 0.0]
+        mujoco.mj_forward(m, d)
+        for _ in range(cfg.settle_steps):
+            mujoco.mj_step(m, d)
+        self.settled = {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy()}
+        mujoco.mj_forward(m, d)
+        self.mx = _mjx.to_mjx(m)
+        self._data0 = _mjx.mjx.put_data(m, d, impl="jax")
+        self.bar_start = jnp.asarray(d.qpos[0:3], jnp.float32)
+        #: hand positions when control starts (after settling), float32[2, 3]
+        self.hand_start = self.hands(self._data0)
+        lo = np.array([-cfg.workspace, -cfg.workspace, -cfg.bar_height + 0.03] * 2)
+        hi = np.array([cfg.workspace, cfg.workspace, cfg.workspace] * 2)
+        self._ctrl_lo, self._ctrl_hi = jnp.asarray(lo, jnp.float32), jnp.asarray(hi, jnp.float32)
+        mask = np.ones(_mjx.layout_width(RECEIVER_LAYOUT), np.float32)
+        if cfg.partner_blind:
+            mask[list(self.blind_zeroed)] = 0.0
+        self._receiver_mask = jnp.asarray(mask)
+
+    # ----------------------------------------------------------------------------- sizes
+    @property
+    def observation_size(self) -> dict[str, int]:
+        return {
+            "left": _mjx.layout_width(SENDER_LAYOUT),
+            "right": _mjx.layout_width(RECEIVER_LAYOUT),
+        }
+
+    @property
+    def action_size(self) -> dict[str, int]:
+        return {"left": 3, "right": 3}
+
+    # ----------------------------------------------------------------------------- geometry
+    def hands(self, data) -> jax.Array:
+        """``float32[2, 3]``: world positions of the left and right hands."""
+        return jnp.reshape(data.qpos[7:13], (2, 3)) + self._hand_home
+
+    @staticmethod
+    def bar_pos(data) -> jax.Array:
+        return data.qpos[0:3]
+
+    @staticmethod
+    def tilt(data) -> jax.Array:
+        """Angle of the bar's axis above the horizontal (rad)."""
+        w, x, y, z = data.qpos[3], data.qpos[4], data.qpos[5], data.qpos[6]
+        return jnp.arcsin(jnp.clip(2.0 * (y * z + w * x), -1.0, 1.0))
+
+    def _observe(self, data, info) -> dict[str, jax.Array]:
+        cfg = self.config
+        hands = self.hands(data)
+        hand_vel = jnp.reshape(data.qvel[6:12], (2, 3))
+        bar = jnp.concatenate([self.bar_pos(data), data.qvel[0:3], self.tilt(data)[None]])
+        clock = jnp.reshape(info["step"] / cfg.horizon, (1,)).astype(jnp.float32)
+        msg = jnp.zeros(MESSAGE_SLOTS, jnp.float32)
+        target = _mjx.one_hot(info["hidden"], cfg.n_targets)
+        sender = jnp.concatenate([hands[0], hand_vel[0], bar, hands[1], target, clock, msg])
+        receiver = jnp.concatenate([hands[1], hand_vel[1], bar, hands[0], clock, msg])
+        return {
+            "left": sender.astype(jnp.float32),
+            "right": (receiver * self._receiver_mask).astype(jnp.float32),
+        }
+
+    def _progress(self, data, info):
+        cfg = self.config
+        bar = self.bar_pos(data)
+        distance = jnp.linalg.norm(bar[:2] - info["target"])
+        height = jnp.minimum(bar[2], cfg.lift)
+        return distance, height
+
+    def outcome(self, data, info) -> tuple[jax.Array, jax.Array]:
+        """``(reached, dropped)`` of a physics state: the success and drop conditions."""
+        cfg = self.config
+        bar = self.bar_pos(data)
+        distance = jnp.linalg.norm(bar[:2] - info["target"])
+        reached = (bar[2] >= cfg.lift) & (distance <= cfg.tolerance)
+        slip = jnp.linalg.norm(bar - jnp.mean(self.hands(data), axis=0))
+        dropped = slip > cfg.drop_slip
+        return reached, dropped
+
+    @staticmethod
+    def _metrics(success, dropped, terms, distance) -> dict[str, jax.Array]:
+        f = jnp.float32
+        out = {"success": success.astype(f), "drop": dropped.astype(f), "distance": distance}
+        out.update({f"reward/{k}": v.astype(f) for k, v in terms.items()})
+        return out
+
+    # ----------------------------------------------------------------------------- dynamics
+    def _reset(self, key: jax.Array) -> State:
+        cfg = self.config
+        k_next, k_hidden = jax.random.split(key)
+        hidden = jax.random.randint(k_hidden, (), 0, cfg.n_targets, dtype=jnp.int32)
+        target = self.bar_start[:2] + self.targets[hidden]
+        data = self._data0.replace(
+            mocap_pos=self._data0.mocap_pos.at[0].set(
+                jnp.concatenate([target, jnp.array([cfg.lift], jnp.float32)])
+            )
+        )
+        info = {
+            "key": k_next,
+            "step": jnp.zeros((), jnp.int32),
+            "hidden": hidden,
+            "success": jnp.zeros((), bool),
+            "target": target,
+        }
+        distance, height = self._progress(data, info)
+        info["distance"], info["height"] = distance, height
+        zero = jnp.zeros((), jnp.float32)
+        terms = dict.fromkeys(("progress", "lift", "step_cost", "success", "drop"), zero)
+        return State(
+            pipeline_state=data,
+            obs=self._observe(data, info),
+            reward={a: zero for a in self.agents},
+            done=jnp.zeros((), bool),
+            metrics=self._metrics(info["success"], jnp.zeros((), bool), terms, distance),
+            info=info,
+        )
+
+    def control(self, ctrl: jax.Array, actions: dict[str, jax.Array]) -> jax.Array:
+        """New servo targets: the old ones moved by the clipped velocity commands."""
+        cfg = self.config
+        a = jnp.concatenate(
+            [jnp.clip(actions["left"], -1.0, 1.0), jnp.clip(actions["right"], -1.0, 1.0)]
+        )
+        delta = cfg.hand_speed * cfg.substeps * cfg.timestep * a
+        return jnp.clip(ctrl + delta, self._ctrl_lo, self._ctrl_hi)
+
+    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
+        cfg = self.config
+        prev = state.pipeline_state
+        data = _mjx.control_step(self.mx, prev, self.control(prev.ctrl, actions), cfg.substeps)
+        return self._finish(state, data)
+
+    def _finish(self, state: State, data) -> State:
+        """Reward, termination and observation of a new physics state (after a step)."""
+        cfg = self.config
+        info = dict(state.info)
+        info["step"] = state.info["step"] + 1
+        distance, height = self._progress(data, info)
+        reached, dropped = self.outcome(data, info)
+        dropped = dropped & ~reached
+        first = reached & ~state.info["success"]
+        success = state.info["success"] | reached
+        terms = {
+            "progress": cfg.progress_reward * (state.info["distance"] - distance),
+            "lift": cfg.lift_reward * (height - state.info["height"]),
+            "step_cost": jnp.asarray(-cfg.step_cost, jnp.float32),
+            "success": cfg.success_reward * first.astype(jnp.float32),
+            "drop": -cfg.drop_penalty * dropped.astype(jnp.float32),
+        }
+        reward = sum(terms.values()).astype(jnp.float32)
+        info.update(success=success, distance=distance, height=height)
+        done = success | dropped | (info["step"] >= cfg.horizon)
+        return State(
+            pipeline_state=data,
+            obs=self._observe(data, info),
+            reward={a: reward for a in self.agents},
+            done=done,
+            metrics=self._metrics(success, dropped, terms, distance),
+            info=info,
+        )
+
+    # ----------------------------------------------------------------------------- channel hooks
+    def scripted_symbol(self, state: State) -> jax.Array:
+        return state.info["hidden"].astype(jnp.int32)
+
+    def oracle_features(self, state: State) -> jax.Array:
+        """The target's xy coordinates, padded with zeros to ``MESSAGE_SLOTS``."""
+        t = state.info["target"].astype(jnp.float32)
+        return jnp.zeros(MESSAGE_SLOTS, jnp.float32).at[: t.shape[-1]].set(t)

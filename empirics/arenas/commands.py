@@ -1,0 +1,158 @@
+"""``ratebound arena``: the arenas' specification, the scripted floor, a benchmark, pictures.
+
+Subcommands::
+
+    ratebound arena spec [--json]                  the values the code uses, per arena
+    ratebound arena floor [--episodes 512] [--json]   the uncoupled arena's scripted floor
+    ratebound arena informed [--episodes 512] [--json]  informed scripted team per arena
+    ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
+    ratebound arena render [--out DIR]             PNG frames of every arena
+
+Rendering needs an OpenGL backend. On a GPU machine: ``MUJOCO_GL=egl``. On a CPU machine:
+``apt-get install -y libosmesa6`` and then ``MUJOCO_GL=osmesa PYOPENGL_PLATFORM=osmesa``
+(``render`` sets ``MUJOCO_GL=osmesa`` itself when ``MUJOCO_GL`` is unset).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _spec(args) -> int:
+    from empirics import arenas
+
+    names = [args.arena] if args.arena else list(arenas.names())
+    out = {name: arenas.load(name).spec() for name in names}
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        for name, spec in out.items():
+            print(f"[{name}]")
+            for key, value in spec.items():
+                print(f"  {key:<22} {value}")
+    return 0
+
+
+def _floor(args) -> int:
+    import jax
+
+    from empirics import arenas, scripted
+
+    env = arenas.load("uav_ugv")
+    floor = scripted.FloorConfig(max_sectors=args.max_sectors)
+    out = scripted.evaluate(
+        env, scripted.floor_policy(env, floor), jax.random.key(args.seed), args.episodes
+    )
+    result = scripted.summarize(out)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        lo, hi = result["ci95"]
+        print(
+            f"scripted floor over {args.episodes} episodes: success {result['success']:.3f} "
+            f"[{lo:.3f}, {hi:.3f}], second sector in {100 * result['second_sector']:.1f}% "
+            "(paper: 0.242 +- 0.037, 0%)"
+        )
+    return 0
+
+
+def _informed(args) -> int:
+    import jax
+
+    from empirics import arenas, scripted
+
+    names = [args.arena] if args.arena else list(arenas.names())
+    result = {}
+    for name in names:
+        env = arenas.load(name)
+        out = scripted.evaluate(
+            env, scripted.informed_policy(env), jax.random.key(args.seed), args.episodes
+        )
+        result[name] = scripted.summarize(out)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        for name, r in result.items():
+            lo, hi = r["ci95"]
+            print(f"{name:<12} informed success {r['success']:.3f} [{lo:.3f}, {hi:.3f}]")
+    return 0
+
+
+def _bench(args) -> int:
+    from empirics.arenas import bench as bench_arenas
+    from empirics import arenas
+
+    names = [args.arena] if args.arena else list(arenas.names())
+    records = []
+    for name in names:
+        for n in args.envs:
+            rec = bench_arenas.measure(name, n, steps=args.steps, seed=args.seed)
+            records.append(rec)
+            if not args.json:
+                print(
+                    f"{name:<12} envs {n:>7}: physics {rec['physics_ctrl_steps_per_s']:.3e}, "
+                    f"full {rec['full_ctrl_steps_per_s']:.3e} control steps/s "
+                    f"({rec['device']})",
+                    flush=True,
+                )
+    if args.json:
+        print(json.dumps(records, indent=2))
+    return 0
+
+
+def _render(args) -> int:
+    from empirics import render
+
+    paths = render.render_all(args.out, names=[args.arena] if args.arena else None)
+    for path in paths:
+        print(path)
+    return 0
+
+
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = __doc__.split("\n\n", 1)[1]
+    sub = parser.add_subparsers(dest="action", required=True)
+    p = sub.add_parser("spec", help="the values the code uses, per arena")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--arena", default=None, help="one registry name (default: all)")
+    p.set_defaults(func=_spec)
+    p = sub.add_parser("floor", help="the uncoupled arena's scripted no-channel floor")
+    p.add_argument("--episodes", type=int, default=512)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--max-sectors", type=int, default=None, help="sectors to try (default: while time lasts)"
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_floor)
+    p = sub.add_parser("informed", help="informed scripted team's success per arena")
+    p.add_argument("--episodes", type=int, default=512)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--arena", default=None)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_informed)
+    p = sub.add_parser("bench", help="physics-only and full-step control steps per second")
+    p.add_argument("--envs", type=int, nargs="+", required=True)
+    p.add_argument("--arena", default=None)
+    p.add_argument("--steps", type=int, default=100, help="control steps per timed scan")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_bench)
+    p = sub.add_parser(
+        "render",
+        help="PNG frames of every arena (MUJOCO_GL=egl on GPU; osmesa on CPU, "
+        "apt-get install -y libosmesa6)",
+    )
+    p.add_argument("--out", default="results/pictures")
+    p.add_argument("--arena", default=None)
+    p.set_defaults(func=_render)
+
+
+def run_cli(args) -> int:
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as err:
+        print(f"ratebound arena: {err}", file=sys.stderr)
+        return 2

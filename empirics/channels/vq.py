@@ -1,0 +1,78 @@
+"""DIAL with a vector-quantised codebook (``vq_k2``, ``vq_k4``, ``vq_k8``, ``vq_k16``).
+
+The sender's head ``h`` (``float32[8]``) is snapped to its nearest codeword
+``e_k = argmin_j ||h - e_j||^2`` of a learned codebook ``E`` (``K x 8``), and the receiver
+sees ``e_k``. Gradients reach the sender straight through the quantiser (van den Oord et
+al., 2017): the forward value is ``e_k`` and the backward map is the identity,
+``m = h + sg(e_k - h)``, so the receiver's loss trains the sender's head (DIAL; Foerster et
+al., 2016). The codebook is trained by the VQ-VAE auxiliary loss
+``||sg(h) - e_k||^2 + beta ||h - sg(e_k)||^2``. The alphabet is the ``K`` codewords, so the
+fixed-length charge is ``log2 K`` bits whatever the realised usage; codebook perplexity
+``exp H(k)`` is logged separately.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from empirics.arenas.base import MESSAGE_SLOTS
+from empirics.channels.base import Channel, fixed_length_bits
+
+
+def nearest_code(head: jax.Array, codebook: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Index of and squared distances to every codeword: ``(k, d[K])`` for ``head[D]``."""
+    d = jnp.sum((codebook - head[None, :]) ** 2, axis=-1)
+    return jnp.argmin(d).astype(jnp.int32), d
+
+
+@dataclasses.dataclass(frozen=True)
+class VQ(Channel):
+    """Vector quantisation with a ``codes``-word codebook and straight-through gradients.
+
+    Parameters
+    ----------
+    codes : codebook size K (the alphabet); rate ``log2 K``.
+    beta : commitment weight of the VQ-VAE loss.
+    aux_coef : weight of the whole VQ loss in the training objective.
+    init_scale : codewords start as ``init_scale * N(0, I)``.
+    """
+
+    name: str = "vq_k4"
+    codes: int = 4
+    beta: float = 0.25
+    aux_coef: float = 1.0
+    init_scale: float = 1.0
+
+    differentiable = True
+
+    @property
+    def rate_bits(self) -> float:
+        return fixed_length_bits(self.codes)
+
+    @property
+    def alphabet(self) -> int:
+        return self.codes
+
+    def init(self, key, sender_obs_size):
+        del sender_obs_size
+        book = self.init_scale * jax.random.normal(key, (self.codes, MESSAGE_SLOTS))
+        return {"codebook": book.astype(jnp.float32)}
+
+    def quantise(self, params, head):
+        """``(message, k, soft-assignment logits -d, vq loss)`` for one head."""
+        book = params["codebook"]
+        k, d = nearest_code(head, book)
+        code = book[k]
+        msg = head + jax.lax.stop_gradient(code - head)
+        loss = jnp.sum((jax.lax.stop_gradient(head) - code) ** 2) + self.beta * jnp.sum(
+            (head - jax.lax.stop_gradient(code)) ** 2
+        )
+        return msg, k, -d, self.aux_coef * loss
+
+    def encode(self, params, head, context, key, training, symbol=None):
+        del context, key, training, symbol
+        msg, k, _, aux = self.quantise(params, head)
+        return self.output(msg, symbol=k, probs=jax.nn.one_hot(k, self.codes), aux=aux)

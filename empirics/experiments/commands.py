@@ -1,0 +1,189 @@
+"""``ratebound sweep``: list the specs, show what the ledger holds, plan and run what is missing.
+
+Subcommands
+-----------
+``list``
+    every spec with its arenas, conditions, seeds and steps.
+``status``
+    per spec, arena and condition: seeds recorded against seeds planned.
+``plan``
+    the pending jobs cut into chunks that fit one accelerator command, from a throughput
+    estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``).
+``run``
+    train the pending chunks of one spec through the trainer (``empirics.ppo``), recording
+    every seed in the ledger. The trainer is imported only here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from empirics.experiments.ledger import Ledger, default_ledger_path
+from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
+from empirics.experiments.sweep import COMMAND_BUDGET_S, Chunk, Throughput, pending, plan_chunks
+
+#: the trainer entry point the run path calls: ``run_jobs(jobs, ledger=...) -> records``
+TRAINER_ENTRY = ("empirics.ppo", "run_jobs")
+
+
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    """Add the ``sweep`` subcommands."""
+    sub = parser.add_subparsers(dest="action", required=True)
+    sub.add_parser("list", help="every experiment spec")
+    for name, help_ in (
+        ("status", "seeds recorded per spec, arena and condition"),
+        ("plan", "pending jobs cut into chunks that fit one accelerator command"),
+        ("run", "train pending jobs through empirics.ppo and record them"),
+    ):
+        p = sub.add_parser(name, help=help_)
+        p.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+        p.add_argument(
+            "--spec", action="append", default=None, help="restrict to a spec (repeatable)"
+        )
+        if name in ("plan", "run"):
+            p.add_argument(
+                "--steps-per-s",
+                action="append",
+                default=None,
+                metavar="[ARENA=]RATE",
+                help="aggregate env steps/s of one vmapped program (default 1e5)",
+            )
+            p.add_argument("--overhead-s", type=float, default=90.0)
+            p.add_argument("--max-seeds", type=int, default=25)
+            p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
+            p.add_argument("--json", action="store_true", help="machine-readable output")
+        if name == "run":
+            p.add_argument("--chunk", type=int, default=None, help="run only this chunk index")
+
+
+def _specs(names: Sequence[str] | None) -> list[str]:
+    if not names:
+        return list(SPECS)
+    for n in names:
+        get_spec(n)
+    return list(names)
+
+
+def parse_throughput(values: Sequence[str] | None, overhead_s: float, max_seeds: int):
+    """``["2e5"]`` -> one :class:`Throughput`; ``["bimanual=5e4", ...]`` -> one per arena."""
+    if not values:
+        return Throughput(1e5, overhead_s, max_seeds)
+    per: dict[str, Throughput] = {}
+    default: Throughput | None = None
+    for v in values:
+        if "=" in v:
+            arena, rate = v.split("=", 1)
+            if arena not in ARENAS:
+                raise ValueError(f"--steps-per-s: unknown arena {arena!r}; known: {ARENAS}")
+            per[arena] = Throughput(float(rate), overhead_s, max_seeds)
+        else:
+            default = Throughput(float(v), overhead_s, max_seeds)
+    if not per:
+        assert default is not None
+        return default
+    if default is not None:
+        for a in ARENAS:
+            per.setdefault(a, default)
+    return per
+
+
+def _chunk_json(c: Chunk) -> dict:
+    j = c.head
+    return {
+        "spec": j.spec,
+        "arena": j.arena,
+        "condition": j.condition,
+        "steps": j.steps,
+        "seeds": list(c.seeds),
+        "arena_overrides": dict(j.arena_overrides),
+        "trainer": dict(j.trainer),
+        "segments": c.segments,
+        "seconds_per_segment": round(c.seconds_per_segment, 1),
+    }
+
+
+def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:
+    """``(spec, arena, condition, recorded, planned)`` for every trained condition."""
+    done = ledger.keys()
+    rows = []
+    for name in spec_names:
+        spec = SPECS[name]
+        for arena in spec.arenas:
+            for condition in spec.conditions:
+                keys = [j.key for j in spec.jobs() if j.arena == arena and j.condition == condition]
+                rows.append((name, arena, condition, sum(k in done for k in keys), len(keys)))
+    return rows
+
+
+def _plan(args) -> list[Chunk]:
+    ledger = Ledger(args.ledger)
+    tp = parse_throughput(args.steps_per_s, args.overhead_s, args.max_seeds)
+    jobs: list[Job] = []
+    for name in _specs(args.spec):
+        jobs.extend(pending(SPECS[name].jobs(), ledger))
+    return plan_chunks(jobs, tp, budget_s=args.budget_s)
+
+
+def _trainer():
+    import importlib
+
+    module_name, attr = TRAINER_ENTRY
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:  # pragma: no cover - depends on the trainer being installed
+        raise RuntimeError(f"the trainer package {module_name} cannot be imported: {err}") from err
+    fn = getattr(module, attr, None)
+    if fn is None:
+        raise RuntimeError(
+            f"`ratebound sweep run` needs the trainer entry point {module_name}.{attr}"
+            "(jobs, ledger=Ledger) that trains a chunk of same-group jobs as one vmapped "
+            "program and appends one ledger record per seed; it does not exist yet. Use "
+            "`ratebound sweep plan` to see the chunks and `ratebound train` to run them."
+        )
+    return fn
+
+
+def run_cli(args) -> int:
+    """Run one ``sweep`` subcommand; returns the exit status."""
+    try:
+        if args.action == "list":
+            for spec in SPECS.values():
+                borrowed = ", ".join(f"{c}<-{s}" for c, s in spec.borrows) or "-"
+                print(
+                    f"{spec.name:<13} {spec.paper}\n    arenas {', '.join(spec.arenas)}; "
+                    f"trains {', '.join(spec.conditions)}; borrows {borrowed}; "
+                    f"{len(spec.seeds)} seeds x {spec.steps:,} steps ({spec.n_jobs} jobs)"
+                )
+            return 0
+        if args.action == "status":
+            ledger = Ledger(args.ledger)
+            print(f"ledger {ledger.path}: {len(ledger)} records")
+            for name, arena, cond, got, want in status_rows(ledger, _specs(args.spec)):
+                flag = "done" if got == want else ("-" if got == 0 else "partial")
+                print(f"  {name:<13} {arena:<11} {cond:<13} {got:>3}/{want:<3} {flag}")
+            return 0
+        chunks = _plan(args)
+        if args.action == "plan":
+            if args.json:
+                print(json.dumps([_chunk_json(c) for c in chunks], indent=1))
+            else:
+                total = sum(c.segments for c in chunks)
+                print(f"{len(chunks)} chunks, {total} accelerator commands")
+                for i, c in enumerate(chunks):
+                    print(f"  [{i}] {c.describe()}")
+            return 0
+        if args.action == "run":
+            fn = _trainer()
+            ledger = Ledger(args.ledger)
+            todo = chunks if args.chunk is None else [chunks[args.chunk]]
+            for c in todo:
+                print(f"running {c.describe()}", flush=True)
+                fn(list(c.jobs), ledger=ledger)
+            return 0
+    except (ValueError, RuntimeError, IndexError) as err:
+        print(f"ratebound sweep: error: {err}", file=sys.stderr)
+        return 2
+    raise AssertionError(f"unhandled action {args.action!r}")

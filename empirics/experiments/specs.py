@@ -1,0 +1,352 @@
+"""One experiment spec per table or figure of the paper.
+
+A :class:`Spec` names the arenas, the channel conditions it trains, the seeds, the step
+budget, any arena overrides (``partner_blind``) and trainer options (critic, warm start). A
+spec may also *borrow* conditions that another spec trains: the baselines table compares
+against the main table's ``vq_k4`` seeds instead of training them again, and the warm start
+compares against the main table's cold ``vq_k4``, engineered and silent seeds. Borrowed
+conditions are read from the ledger under the lending spec's name and are never scheduled
+twice.
+
+Every trained (arena, condition, seed) of a spec is one :class:`Job`, whose
+:attr:`Job.key` is exactly the ledger key the trainer records, so ``sweep`` can skip what is
+already in the ledger.
+
+Seeds are paired across conditions (seed ``s`` of every condition of one spec is the same
+training seed), which is what licenses the paired tests of :mod:`empirics.analysis.stats`.
+
+>>> SPECS["main"].n_jobs
+300
+>>> [j.condition for j in SPECS["warmstart"].jobs()][:1]
+['vq_k4']
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from empirics.experiments.ledger import RecordKey, config_hash
+
+__all__ = [
+    "ARENAS",
+    "ARENA_LABELS",
+    "CONDITIONS",
+    "PAPER_STEPS",
+    "PAPER_SEEDS",
+    "Spec",
+    "Job",
+    "EvalSpec",
+    "SPECS",
+    "EVAL_SPECS",
+    "FIGURES",
+    "get_spec",
+]
+
+#: registry names of the arenas, uncoupled -> rigidly coupled
+ARENAS: tuple[str, ...] = ("uav_ugv", "bimanual", "bihumanoid")
+
+#: the coupling regime of each arena as the paper names it
+ARENA_LABELS: Mapping[str, str] = {
+    "uav_ugv": "uncoupled",
+    "bimanual": "partial",
+    "bihumanoid": "rigid",
+}
+
+#: every channel condition a spec may name (the channels package owns their definitions)
+CONDITIONS: tuple[str, ...] = (
+    "oracle",
+    "engineered",
+    "silence",
+    "vq_k2",
+    "vq_k4",
+    "vq_k8",
+    "vq_k16",
+    "cat_k4",
+    "dru_b2",
+    "stdru_b2",
+    "rial",
+    "eccles",
+    "ae_grounding",
+    "ib_vq",
+)
+
+#: environment steps per seed throughout the paper
+PAPER_STEPS = 15_000_000
+#: the 25 paired seeds of every condition
+PAPER_SEEDS: tuple[int, ...] = tuple(range(25))
+
+_BLIND = (("partner_blind", True),)
+_OPEN = (("partner_blind", False),)
+
+
+def _freeze(overrides: Mapping[str, Any] | tuple) -> tuple[tuple[str, Any], ...]:
+    items = overrides.items() if isinstance(overrides, Mapping) else overrides
+    return tuple(sorted((str(k), v) for k, v in items))
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One trained seed: what the trainer runs and the ledger key it records."""
+
+    spec: str
+    arena: str
+    condition: str
+    seed: int
+    steps: int
+    arena_overrides: tuple[tuple[str, Any], ...] = ()
+    trainer: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def key(self) -> RecordKey:
+        """The ledger key of this job."""
+        return RecordKey(self.spec, self.arena, self.condition, self.seed, self.steps)
+
+    @property
+    def group(self) -> tuple:
+        """Jobs with one group differ only by seed and can share one vmapped program."""
+        return (
+            self.spec,
+            self.arena,
+            self.condition,
+            self.steps,
+            self.arena_overrides,
+            self.trainer,
+        )
+
+    def config(self) -> dict[str, Any]:
+        """The seed-free configuration of the job (its :func:`config_hash` input)."""
+        return {
+            "spec": self.spec,
+            "arena": self.arena,
+            "condition": self.condition,
+            "steps": self.steps,
+            "arena_overrides": dict(self.arena_overrides),
+            "trainer": dict(self.trainer),
+        }
+
+    def config_hash(self) -> str:
+        """:func:`empirics.experiments.ledger.config_hash` of :meth:`config`."""
+        return config_hash(self.config())
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """An experiment behind one table or figure of the paper.
+
+    Parameters
+    ----------
+    name
+        Ledger name of the spec (the ``spec`` field of its records).
+    paper
+        The table/figure/section of the paper it reproduces.
+    arenas, conditions
+        What it trains: every arena x condition x seed.
+    seeds, steps
+        Training seeds (paired across conditions) and environment steps per seed.
+    arena_overrides
+        ``{arena: ((key, value), ...)}`` passed to ``empirics.arenas.load``.
+    trainer
+        Trainer options, e.g. ``(("critic", "mappo"),)`` or a warm start source.
+    borrows
+        ``((condition, spec), ...)``: conditions read from another spec's records.
+    note
+        What the spec is for, in one line.
+    """
+
+    name: str
+    paper: str
+    arenas: tuple[str, ...]
+    conditions: tuple[str, ...]
+    seeds: tuple[int, ...] = PAPER_SEEDS
+    steps: int = PAPER_STEPS
+    arena_overrides: Mapping[str, tuple[tuple[str, Any], ...]] = dataclasses.field(
+        default_factory=dict
+    )
+    trainer: tuple[tuple[str, Any], ...] = ()
+    borrows: tuple[tuple[str, str], ...] = ()
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.name or not self.name.replace("_", "").isalnum():
+            raise ValueError(f"spec name must be a non-empty identifier, got {self.name!r}")
+        for a in self.arenas:
+            if a not in ARENAS:
+                raise ValueError(f"spec {self.name!r}: unknown arena {a!r}; known: {ARENAS}")
+        for c in self.conditions + tuple(c for c, _ in self.borrows):
+            if c not in CONDITIONS:
+                raise ValueError(
+                    f"spec {self.name!r}: unknown condition {c!r}; known: {CONDITIONS}"
+                )
+        clash = set(self.conditions) & {c for c, _ in self.borrows}
+        if clash:
+            raise ValueError(f"spec {self.name!r}: conditions both trained and borrowed: {clash}")
+        if len(set(self.seeds)) != len(self.seeds) or any(s < 0 for s in self.seeds):
+            raise ValueError(f"spec {self.name!r}: seeds must be distinct and >= 0")
+        if self.steps <= 0:
+            raise ValueError(f"spec {self.name!r}: steps must be positive, got {self.steps}")
+        for a in self.arena_overrides:
+            if a not in self.arenas:
+                raise ValueError(f"spec {self.name!r}: overrides for arena {a!r} not in spec")
+
+    @property
+    def n_jobs(self) -> int:
+        """How many seeds this spec trains in all."""
+        return len(self.arenas) * len(self.conditions) * len(self.seeds)
+
+    @property
+    def all_conditions(self) -> tuple[str, ...]:
+        """Trained and borrowed conditions, trained first."""
+        return self.conditions + tuple(c for c, _ in self.borrows)
+
+    def source(self, condition: str) -> str:
+        """The spec whose records hold ``condition`` for this spec's tables."""
+        if condition in self.conditions:
+            return self.name
+        for c, s in self.borrows:
+            if c == condition:
+                return s
+        raise KeyError(f"spec {self.name!r} has no condition {condition!r}")
+
+    def jobs(self, seeds: tuple[int, ...] | None = None) -> list[Job]:
+        """Every trained (arena, condition, seed) as a :class:`Job`, in a fixed order."""
+        use = self.seeds if seeds is None else seeds
+        out = []
+        for arena in self.arenas:
+            over = _freeze(self.arena_overrides.get(arena, ()))
+            for condition in self.conditions:
+                for seed in use:
+                    out.append(
+                        Job(
+                            self.name,
+                            arena,
+                            condition,
+                            int(seed),
+                            self.steps,
+                            over,
+                            _freeze(self.trainer),
+                        )
+                    )
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalSpec:
+    """An analysis of trained checkpoints (no training): cross-play or code semantics."""
+
+    name: str
+    paper: str
+    arena: str
+    condition: str
+    source_spec: str
+    seeds: tuple[int, ...] = PAPER_SEEDS
+    episodes: int = 48
+    maps: tuple[str, ...] = ()
+    note: str = ""
+
+
+_MAIN = Spec(
+    name="main",
+    paper="Table 2 (tab:main), Figures 1 and 3",
+    arenas=ARENAS,
+    conditions=("oracle", "engineered", "vq_k4", "silence"),
+    arena_overrides={"bimanual": _BLIND, "bihumanoid": _BLIND},
+    note="success against silence on all three arenas; the matched-rate contrast",
+)
+
+SPECS: Mapping[str, Spec] = {
+    s.name: s
+    for s in (
+        _MAIN,
+        Spec(
+            name="baselines",
+            paper="Table 3 (tab:baselines)",
+            arenas=("uav_ugv",),
+            conditions=("rial", "stdru_b2", "dru_b2", "eccles", "ae_grounding", "ib_vq"),
+            borrows=(("vq_k4", "main"), ("silence", "main")),
+            note="published 2-bit learners on the uncoupled arena, paired on the main seeds",
+        ),
+        Spec(
+            name="estimator",
+            paper="Section 4.2, 'not specific to our channel'",
+            arenas=("bimanual",),
+            conditions=("rial", "stdru_b2"),
+            arena_overrides={"bimanual": _BLIND},
+            borrows=(("engineered", "main"), ("vq_k4", "main"), ("silence", "main")),
+            note="the two stronger estimators carried to the partially coupled arena",
+        ),
+        Spec(
+            name="warmstart",
+            paper="Section 4.3 and Figure 4 (fig:warmstart)",
+            arenas=("bimanual",),
+            conditions=("vq_k4",),
+            arena_overrides={"bimanual": _BLIND},
+            trainer=(("warm_start", "main/engineered"), ("reinit_codebook", True)),
+            borrows=(("engineered", "main"), ("silence", "main")),
+            note="vq_k4 started from the engineered run's final parameters, same seed",
+        ),
+        Spec(
+            name="mappo",
+            paper="Appendix 'a different learner' (app:learner)",
+            arenas=("bimanual",),
+            conditions=("engineered", "vq_k4", "silence"),
+            arena_overrides={"bimanual": _BLIND},
+            trainer=(("critic", "mappo"),),
+            note="a centralised critic with its own engineered and silent references",
+        ),
+        Spec(
+            name="rate_sweep",
+            paper="Table 1 (tab:rate) rows vq_k2 / vq_k8 / vq_k16",
+            arenas=("bimanual",),
+            conditions=("vq_k2", "vq_k8", "vq_k16"),
+            arena_overrides={"bimanual": _BLIND},
+            borrows=(("vq_k4", "main"), ("engineered", "main"), ("silence", "main")),
+            note="does more rate close the matched-rate gap where it is large?",
+        ),
+        Spec(
+            name="open_channel",
+            paper="Discussion: 'the open-channel condition is unmeasured'",
+            arenas=("bimanual", "bihumanoid"),
+            conditions=("engineered", "vq_k4", "silence"),
+            arena_overrides={"bimanual": _OPEN, "bihumanoid": _OPEN},
+            note="partner_blind off: the physical side channel left open (new measurement)",
+        ),
+    )
+}
+
+EVAL_SPECS: Mapping[str, EvalSpec] = {
+    "crossplay": EvalSpec(
+        name="crossplay",
+        paper="Section 4.5 and Figure 3 (fig:crossplay)",
+        arena="uav_ugv",
+        condition="vq_k4",
+        source_spec="main",
+        maps=("none", "global", "per_context", "shuffled"),
+        note="every ordered pair of distinct seeds under each alignment map",
+    ),
+    "semantics": EvalSpec(
+        name="semantics",
+        paper="Appendix 'what the emergent code carries' (app:semantics)",
+        arena="uav_ugv",
+        condition="vq_k4",
+        source_spec="main",
+        note="lift and NMI of the code against candidate meanings; decoders",
+    ),
+}
+
+#: which specs each figure of the paper draws on
+FIGURES: Mapping[str, tuple[str, ...]] = {
+    "fig1_coupling": ("main",),
+    "fig2_bimodal": ("main",),
+    "fig3_crossplay": ("crossplay",),
+    "fig4_warmstart": ("warmstart", "main"),
+}
+
+
+def get_spec(name: str) -> Spec:
+    """The spec called ``name``; a clear error lists the known ones otherwise."""
+    try:
+        return SPECS[name]
+    except KeyError:
+        raise ValueError(f"unknown spec {name!r}; known specs: {sorted(SPECS)}") from None

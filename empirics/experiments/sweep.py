@@ -1,0 +1,177 @@
+"""Resumable sweeps: what is still to run, cut into chunks that fit one accelerator command.
+
+:func:`pending` drops every job whose ledger key is already recorded, so a re-run of a sweep
+only schedules what is missing. :func:`plan_chunks` groups the remaining jobs that differ
+only by seed (one vmapped program trains them together) and cuts each group into chunks
+whose estimated wall time fits the per-command budget:
+
+.. math::
+
+    t(\\text{chunk}) = t_0 + \\frac{n_\\text{seeds} \\cdot \\text{steps}}{r}
+
+with ``t0`` the start-up and compile overhead and ``r`` the aggregate environment steps per
+second of one program. A chunk is given as many seeds as fit ``safety * budget``. When not
+even one seed fits, the chunk keeps up to ``max_seeds`` seeds and is run as several
+resumable *segments* (the trainer checkpoints and resumes), each within the budget.
+
+>>> from empirics.experiments.specs import SPECS
+>>> tp = Throughput(steps_per_s=2_000_000.0, overhead_s=60.0, max_seeds=25)
+>>> [c.n_seeds for c in plan_chunks(SPECS["warmstart"].jobs(), tp)]
+[25]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping, Sequence
+
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import Job
+
+__all__ = ["Throughput", "Chunk", "pending", "plan_chunks", "COMMAND_BUDGET_S"]
+
+#: the longest one accelerator command may run, seconds
+COMMAND_BUDGET_S = 600.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Throughput:
+    """How fast one vmapped training program runs on the accelerator.
+
+    Parameters
+    ----------
+    steps_per_s
+        Aggregate environment steps per second of one program, all its seeds together.
+    overhead_s
+        Machine start-up, installation and compile time paid once per command.
+    max_seeds
+        The most seeds one program may vmap (memory).
+    """
+
+    steps_per_s: float
+    overhead_s: float = 90.0
+    max_seeds: int = 25
+
+    def __post_init__(self) -> None:
+        if not (self.steps_per_s > 0 and math.isfinite(self.steps_per_s)):
+            raise ValueError(f"steps_per_s must be positive and finite, got {self.steps_per_s}")
+        if self.overhead_s < 0:
+            raise ValueError(f"overhead_s must be >= 0, got {self.overhead_s}")
+        if self.max_seeds < 1:
+            raise ValueError(f"max_seeds must be >= 1, got {self.max_seeds}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Chunk:
+    """Jobs of one group trained together, in ``segments`` resumable commands."""
+
+    jobs: tuple[Job, ...]
+    segments: int
+    seconds_per_segment: float
+
+    @property
+    def n_seeds(self) -> int:
+        """Seeds trained by the chunk."""
+        return len(self.jobs)
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """The seeds, in order."""
+        return tuple(j.seed for j in self.jobs)
+
+    @property
+    def head(self) -> Job:
+        """The first job (every job of a chunk shares its group)."""
+        return self.jobs[0]
+
+    def describe(self) -> str:
+        """A one-line human summary."""
+        j = self.head
+        seeds = _ranges(self.seeds)
+        seg = f", {self.segments} resumable segments" if self.segments > 1 else ""
+        return (
+            f"{j.spec}/{j.arena}/{j.condition} seeds {seeds} x {j.steps:,} steps: "
+            f"~{self.seconds_per_segment:.0f} s per command{seg}"
+        )
+
+
+def _ranges(seeds: Sequence[int]) -> str:
+    """``[0, 1, 2, 5]`` -> ``'0-2,5'``."""
+    out: list[str] = []
+    s = sorted(seeds)
+    i = 0
+    while i < len(s):
+        j = i
+        while j + 1 < len(s) and s[j + 1] == s[j] + 1:
+            j += 1
+        out.append(str(s[i]) if i == j else f"{s[i]}-{s[j]}")
+        i = j + 1
+    return ",".join(out)
+
+
+def pending(jobs: Iterable[Job], ledger: Ledger) -> list[Job]:
+    """The jobs whose key is not yet in ``ledger``, in their given order."""
+    done = ledger.keys()
+    return [j for j in jobs if j.key not in done]
+
+
+def plan_chunks(
+    jobs: Iterable[Job],
+    throughput: Throughput | Mapping[str, Throughput],
+    *,
+    budget_s: float = COMMAND_BUDGET_S,
+    safety: float = 0.8,
+) -> list[Chunk]:
+    """Cut ``jobs`` into chunks that each fit one command of ``budget_s`` seconds.
+
+    Parameters
+    ----------
+    jobs
+        Jobs to schedule (usually :func:`pending`'s answer).
+    throughput
+        One :class:`Throughput`, or one per arena name.
+    budget_s, safety
+        Each segment is planned to take at most ``safety * budget_s`` seconds.
+
+    Raises
+    ------
+    ValueError
+        The overhead alone exceeds the usable budget, or an arena has no throughput.
+    """
+    if not 0 < safety <= 1:
+        raise ValueError(f"safety must be in (0, 1], got {safety}")
+    groups: dict[tuple, list[Job]] = {}
+    for job in jobs:
+        groups.setdefault(job.group, []).append(job)
+    chunks: list[Chunk] = []
+    for members in groups.values():
+        arena = members[0].arena
+        if isinstance(throughput, Throughput):
+            tp = throughput
+        else:
+            if arena not in throughput:
+                raise ValueError(f"no throughput estimate for arena {arena!r}")
+            tp = throughput[arena]
+        usable = safety * budget_s - tp.overhead_s
+        if usable <= 0:
+            raise ValueError(
+                f"overhead {tp.overhead_s} s leaves no time in a {safety} x {budget_s} s command"
+            )
+        steps = members[0].steps
+        per_seed = steps / tp.steps_per_s
+        fit = int(usable // per_seed)
+        members = sorted(members, key=lambda j: j.seed)
+        if fit >= 1:
+            size = min(fit, tp.max_seeds)
+            for i in range(0, len(members), size):
+                part = tuple(members[i : i + size])
+                chunks.append(Chunk(part, 1, tp.overhead_s + len(part) * per_seed))
+        else:
+            size = tp.max_seeds
+            for i in range(0, len(members), size):
+                part = tuple(members[i : i + size])
+                total = len(part) * per_seed
+                segments = math.ceil(total / usable)
+                chunks.append(Chunk(part, segments, tp.overhead_s + total / segments))
+    return chunks

@@ -1,0 +1,132 @@
+"""A tiny pure-JAX signalling arena with the ``MultiAgentArena`` API, for fast tests.
+
+A sender sees which of four goal sectors is live; a point-mass receiver at the origin must
+move to the goal, which it cannot sense, within ``horizon`` control steps. With no message
+the best the receiver can do is guess; with a 2-bit message it can always succeed. There is
+no physics engine: ``pipeline_state`` is the receiver's position, so thousands of steps take
+milliseconds on a CPU, which is what the trainer's end-to-end tests need.
+
+Observations (message slots last, zeroed by the arena):
+
+* sender: one-hot goal sector (4), clock (1), its 8 message slots -> 13;
+* receiver: position (2), clock (1), 8 message slots -> 11.
+
+Reward (team, both agents): ``progress_coef`` times the decrease in distance to the goal,
+``success_reward`` once on arrival within ``tolerance``, minus ``step_cost``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State
+
+
+@dataclasses.dataclass(frozen=True)
+class ToyConfig:
+    """Configuration of the toy signalling arena."""
+
+    horizon: int = 16
+    radius: float = 1.0
+    tolerance: float = 0.3
+    speed: float = 0.15
+    success_reward: float = 1.0
+    progress_coef: float = 0.5
+    step_cost: float = 0.004
+
+
+def default_config() -> ToyConfig:
+    return ToyConfig()
+
+
+SECTOR_ANGLES = jnp.pi / 4 + jnp.arange(4) * (jnp.pi / 2)
+
+
+class ToySignalling(MultiAgentArena):
+    """Four-sector point-mass signalling game (sender sees the sector, receiver moves)."""
+
+    agents = ("sender", "receiver")
+
+    def __init__(self, config: ToyConfig | None = None):
+        super().__init__(config or default_config())
+
+    @property
+    def observation_size(self) -> dict[str, int]:
+        return {"sender": 5 + MESSAGE_SLOTS, "receiver": 3 + MESSAGE_SLOTS}
+
+    @property
+    def action_size(self) -> dict[str, int]:
+        return {"sender": 1, "receiver": 2}
+
+    def goal(self, hidden: jax.Array) -> jax.Array:
+        ang = SECTOR_ANGLES[hidden]
+        return self.config.radius * jnp.stack([jnp.cos(ang), jnp.sin(ang)])
+
+    def _obs(self, pos, hidden, step):
+        clock = jnp.asarray(step, jnp.float32)[None] / self.horizon
+        slots = jnp.zeros(MESSAGE_SLOTS, jnp.float32)
+        sender = jnp.concatenate([jax.nn.one_hot(hidden, 4), clock, slots])
+        receiver = jnp.concatenate([pos, clock, slots])
+        return {"sender": sender, "receiver": receiver}
+
+    def _reset(self, key: jax.Array) -> State:
+        key, sub = jax.random.split(key)
+        hidden = jax.random.randint(sub, (), 0, 4).astype(jnp.int32)
+        pos = jnp.zeros(2, jnp.float32)
+        zero = jnp.zeros((), jnp.float32)
+        info = {
+            "key": key,
+            "step": jnp.zeros((), jnp.int32),
+            "hidden": hidden,
+            "success": jnp.zeros((), jnp.bool_),
+        }
+        metrics = {"success": zero, "reward/progress": zero, "reward/success": zero}
+        return State(
+            pipeline_state=pos,
+            obs=self._obs(pos, hidden, 0),
+            reward={a: zero for a in self.agents},
+            done=jnp.zeros((), jnp.bool_),
+            metrics=metrics,
+            info=info,
+        )
+
+    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
+        cfg = self.config
+        act = jnp.clip(actions["receiver"], -1.0, 1.0)
+        hidden = state.info["hidden"]
+        goal = self.goal(hidden)
+        pos = state.pipeline_state
+        new_pos = pos + cfg.speed * act
+        d_old = jnp.linalg.norm(pos - goal)
+        d_new = jnp.linalg.norm(new_pos - goal)
+        arrived = (d_new < cfg.tolerance) & ~state.info["success"]
+        success = state.info["success"] | arrived
+        step = state.info["step"] + 1
+        done = success | (step >= self.horizon)
+        progress = cfg.progress_coef * (d_old - d_new)
+        r_success = cfg.success_reward * arrived.astype(jnp.float32)
+        reward = progress + r_success - cfg.step_cost
+        info = {**state.info, "step": step, "success": success}
+        metrics = {
+            "success": success.astype(jnp.float32),
+            "reward/progress": progress,
+            "reward/success": r_success,
+        }
+        return State(
+            pipeline_state=new_pos,
+            obs=self._obs(new_pos, hidden, step),
+            reward={a: reward for a in self.agents},
+            done=done,
+            metrics=metrics,
+            info=info,
+        )
+
+    def scripted_symbol(self, state: State) -> jax.Array:
+        return state.info["hidden"].astype(jnp.int32)
+
+    def oracle_features(self, state: State) -> jax.Array:
+        goal = self.goal(state.info["hidden"])
+        return jnp.concatenate([goal, jnp.zeros(MESSAGE_SLOTS - 2, jnp.float32)])

@@ -1,0 +1,332 @@
+"""Scripted controllers: the engineered sender, informed receivers and the no-channel floor.
+
+All controllers are jittable functions of observations (never of the hidden state), so they
+are honest agents: the receiver-side controllers read only the receiver's own observation
+and, where informed, the 2-bit symbol the engineered sender put on the channel.
+
+* :func:`engineered_symbol` -- the engineered sender: the index of the one-hot target
+  segment of the sender's observation (2 bits, four values).
+* :func:`informed_policy` -- per arena, a scripted team that knows the target (the sender
+  from its observation, the receiver from the symbol), showing the task is solvable.
+* :func:`floor_policy` -- the uncoupled arena's strongest scripted controller without a
+  channel: drive to a sector centre, sense on arrival, go on to the next sector if the goal
+  is not there, while the horizon lasts.
+* :func:`evaluate` -- success of a scripted team over a batch of first episodes.
+
+A policy is a pair ``(init(key) -> memory, act(obs, symbol, memory) -> (actions, memory))``
+where ``obs`` maps agent name to its observation and ``symbol`` is an int32 in 0..3 (ignored
+by the floor).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from empirics.arenas import _mjx
+from empirics.arenas.base import MultiAgentArena
+
+Policy = tuple[Callable[[jax.Array], Any], Callable[..., tuple[dict[str, jax.Array], Any]]]
+
+
+def _arena_name(arena: MultiAgentArena) -> str:
+    name = getattr(arena, "registry_name", None)
+    if name is None:
+        raise TypeError(f"{type(arena).__name__} is not a registered arena")
+    return name
+
+
+def engineered_symbol(arena: MultiAgentArena, sender_obs: jax.Array) -> jax.Array:
+    """The engineered sender's symbol: argmax of the target one-hot in its observation.
+
+    Reads the segment named ``arena.target_segment`` of the sender layout, so the symbol is a
+    function of what the sender sees (equal to ``arena.scripted_symbol(state)``).
+    """
+    sl = _mjx.layout_slices(arena.sender_layout)[arena.target_segment]
+    return jnp.argmax(sender_obs[..., sl], axis=-1).astype(jnp.int32)
+
+
+def _toward(offset: jax.Array, max_step: jax.Array) -> jax.Array:
+    """Unit-bounded command along ``offset`` that covers at most ``max_step`` per step."""
+    dist = jnp.linalg.norm(offset)
+    scale = jnp.minimum(1.0, dist / max_step) / jnp.maximum(dist, 1e-6)
+    return offset * scale
+
+
+# ----------------------------------------------------------------------------- uav_ugv
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorConfig:
+    """The floor's parameters.
+
+    ``arrive_radius`` (m): at this distance from a sector centre the whole jitter square lies
+    within sensing range, ``sense_radius - sqrt(2) goal_jitter`` when left ``None``.
+    ``max_sectors``: how many sector centres to try (``None``: as many as time allows).
+    """
+
+    arrive_radius: float | None = None
+    max_sectors: int | None = None
+
+
+def _ugv_driver(arena, first_sector, advance: bool, max_sectors: int | None, arrive: float):
+    """Shared UGV law: head for the current sector, chase the goal once sensed."""
+    cfg = arena.config
+    sl = _mjx.layout_slices(arena.receiver_layout)
+    centres = arena.targets
+    step_len = cfg.ugv_speed * cfg.substeps * cfg.timestep
+    limit = jnp.int32(cfg.n_targets if max_sectors is None else max_sectors)
+
+    def init(key):
+        return {
+            "sector": first_sector(key),
+            "tried": jnp.ones((), jnp.int32),
+            "reached": jnp.zeros((), jnp.int32),
+            "here": jnp.zeros((), bool),
+        }
+
+    def act(obs, symbol, memory):
+        o = obs["ugv"]
+        pos = o[sl["ugv_pos"]]
+        sensed = o[sl["goal_sensed"]][0] > 0.5
+        to_centre = centres[memory["sector"]] - pos
+        arrived = jnp.linalg.norm(to_centre) <= arrive
+        # a sector counts as reached when its centre is reached or the goal is sensed
+        newly = (arrived | sensed) & ~memory["here"]
+        reached = memory["reached"] + newly.astype(jnp.int32)
+        here = memory["here"] | newly
+        move_on = advance & arrived & ~sensed & (memory["tried"] < limit)
+        sector = jnp.where(move_on, (memory["sector"] + 1) % cfg.n_targets, memory["sector"])
+        tried = memory["tried"] + move_on.astype(jnp.int32)
+        here = here & ~move_on
+        target = jnp.where(sensed, o[sl["goal_offset"]], centres[sector] - pos)
+        stop = arrived & ~sensed & ~move_on
+        cmd = jnp.where(stop, 0.0, _toward(target, step_len))
+        actions = {"uav": jnp.zeros(3, jnp.float32), "ugv": cmd.astype(jnp.float32)}
+        return actions, {"sector": sector, "tried": tried, "reached": reached, "here": here}
+
+    return init, act
+
+
+def _arrive_radius(arena, floor: FloorConfig) -> float:
+    cfg = arena.config
+    if floor.arrive_radius is not None:
+        return float(floor.arrive_radius)
+    return max(0.02, cfg.sense_radius - math.sqrt(2.0) * cfg.goal_jitter)
+
+
+def floor_policy(arena: MultiAgentArena, floor: FloorConfig | None = None) -> Policy:
+    """The scripted no-channel floor of the uncoupled arena (ignores the symbol).
+
+    The first sector is drawn uniformly from the policy's key; on arriving at a centre without
+    sensing the goal the UGV heads for the adjacent sector (``k + 1 mod 4``, one ring hop of
+    ``ring_radius * sqrt(2)``), up to ``max_sectors``. Memory ``reached`` counts the sectors
+    reached, so ``reached >= 2`` marks an episode that reached a second sector.
+    """
+    if _arena_name(arena) != "uav_ugv":
+        raise ValueError(f"the scripted floor is defined for uav_ugv, not {_arena_name(arena)}")
+    floor = floor or FloorConfig()
+    if floor.max_sectors is not None and floor.max_sectors < 1:
+        raise ValueError(f"max_sectors must be >= 1, got {floor.max_sectors}")
+    n = arena.config.n_targets
+    return _ugv_driver(
+        arena,
+        lambda key: jax.random.randint(key, (), 0, n, dtype=jnp.int32),
+        True,
+        floor.max_sectors,
+        _arrive_radius(arena, floor),
+    )
+
+
+def _informed_uav_ugv(arena) -> Policy:
+    init, act = _ugv_driver(
+        arena, lambda key: jnp.zeros((), jnp.int32), False, 1, _arrive_radius(arena, FloorConfig())
+    )
+
+    def act_informed(obs, symbol, memory):
+        return act(obs, symbol, {**memory, "sector": symbol.astype(jnp.int32)})
+
+    return init, act_informed
+
+
+# ----------------------------------------------------------------------------- bimanual
+
+
+def _informed_bimanual(arena, lift_margin: float = 0.03) -> Policy:
+    """Both hands track the same rigid displacement of the start grip.
+
+    Each hand heads for its start position shifted by the target's ``xy`` offset and raised
+    by ``lift - bar start height + lift_margin``; the sender reads the target from its
+    one-hot, the receiver from the symbol. Commands are saturated deadbeat steps, so the two
+    hands move in lockstep and the squeeze is kept.
+    """
+    cfg = arena.config
+    sl_s = _mjx.layout_slices(arena.sender_layout)
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    step_len = cfg.hand_speed * cfg.substeps * cfg.timestep
+    rise = cfg.lift - arena.bar_start[2] + lift_margin
+    start = arena.hand_start
+
+    def init(key):
+        return {}
+
+    def goal(i, k):
+        shift = jnp.concatenate([arena.targets[k], jnp.reshape(rise, (1,))])
+        return start[i] + shift
+
+    def act(obs, symbol, memory):
+        k_sender = jnp.argmax(obs["left"][sl_s["target"]]).astype(jnp.int32)
+        a_l = (goal(0, k_sender) - obs["left"][sl_s["hand_pos"]]) / step_len
+        a_r = (goal(1, symbol) - obs["right"][sl_r["hand_pos"]]) / step_len
+        return {"left": jnp.clip(a_l, -1, 1), "right": jnp.clip(a_r, -1, 1)}, memory
+
+    return init, act
+
+
+# ----------------------------------------------------------------------------- bihumanoid
+
+
+def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
+    """Both humanoids walk their bases by the target's offset and extend their legs.
+
+    Each base heads for its start position shifted by the target's ``xy`` offset (saturated
+    deadbeat velocity commands); the legs extend to ``lift + lift_margin``; the shoulders
+    hold still. The sender reads the target from its one-hot, the receiver from the symbol.
+    """
+    cfg = arena.config
+    sl_s = _mjx.layout_slices(arena.sender_layout)
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    step_len = cfg.base_speed * cfg.substeps * cfg.timestep
+    legs_step = cfg.legs_speed * cfg.substeps * cfg.timestep
+    legs_goal = min(cfg.lift + lift_margin, cfg.legs_range[1])
+    start = arena.base_start
+
+    def init(key):
+        return {}
+
+    def one(o, sl, i, k):
+        a_xy = (start[i] + arena.targets[k] - o[sl["base_xy"]]) / step_len
+        a_legs = (legs_goal - o[sl["legs"]]) / legs_step
+        return jnp.clip(jnp.concatenate([a_xy, a_legs, jnp.zeros(1)]), -1.0, 1.0)
+
+    def act(obs, symbol, memory):
+        k_sender = jnp.argmax(obs["a"][sl_s["target"]]).astype(jnp.int32)
+        return {"a": one(obs["a"], sl_s, 0, k_sender), "b": one(obs["b"], sl_r, 1, symbol)}, memory
+
+    return init, act
+
+
+# ----------------------------------------------------------------------------- registry
+
+
+def informed_policy(arena: MultiAgentArena) -> Policy:
+    """The informed scripted team of ``arena`` (the receiver acts on the symbol)."""
+    name = _arena_name(arena)
+    builders = {
+        "uav_ugv": _informed_uav_ugv,
+        "bimanual": _informed_bimanual,
+        "bihumanoid": _informed_bihumanoid,
+    }
+    if name not in builders:
+        raise ValueError(f"no informed scripted policy for arena {name!r}")
+    return builders[name](arena)
+
+
+# ----------------------------------------------------------------------------- evaluation
+
+
+def evaluate(
+    arena: MultiAgentArena, policy: Policy, key: jax.Array, episodes: int
+) -> dict[str, jax.Array]:
+    """Run ``episodes`` first episodes of a scripted team; per-episode outcomes.
+
+    Each episode is rolled for exactly ``arena.horizon`` control steps; outcomes are frozen
+    at the episode's first ``done`` (later steps belong to the auto-reset episode). The
+    symbol handed to the policy is :func:`engineered_symbol` of the sender's observation.
+    A Python loop over one jitted batched tick keeps compilation small (it is the arena's
+    ``step`` once, not a scanned horizon). Returns ``success`` (bool[episodes]), ``return``
+    (float32[episodes]), ``length`` (int32[episodes]), ``drop`` (bool[episodes]) and
+    ``reached`` (int32[episodes], from the policy memory where it keeps that count, else 0).
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    init, act = policy
+
+    def start(k):
+        k_env, k_pol = jax.random.split(k)
+        state = arena.reset(k_env)
+        out = {
+            "ended": jnp.zeros((), bool),
+            "success": jnp.zeros((), bool),
+            "drop": jnp.zeros((), bool),
+            "return": jnp.zeros((), jnp.float32),
+            "length": jnp.zeros((), jnp.int32),
+            "reached": jnp.zeros((), jnp.int32),
+        }
+        return state, init(k_pol), engineered_symbol(arena, state.obs[arena.sender]), out
+
+    def tick(state, memory, symbol, out):
+        actions, memory = act(state.obs, symbol, memory)
+        nxt = arena.step(state, actions)
+        live = ~out["ended"]
+        out = {
+            "ended": out["ended"] | nxt.done,
+            "success": jnp.where(live, nxt.metrics["success"] > 0.5, out["success"]),
+            "drop": jnp.where(live, nxt.metrics.get("drop", 0.0) > 0.5, out["drop"]),
+            "return": out["return"] + jnp.where(live, nxt.reward[arena.receiver], 0.0),
+            "length": out["length"] + live.astype(jnp.int32),
+            "reached": jnp.where(live, memory.get("reached", jnp.int32(0)), out["reached"]),
+        }
+        return nxt, memory, symbol, out
+
+    start_b = jax.jit(jax.vmap(start))
+    tick_b = jax.jit(jax.vmap(tick))
+    carry = start_b(jax.random.split(key, episodes))
+    for _ in range(arena.horizon):
+        carry = tick_b(*carry)
+    out = dict(carry[-1])
+    out.pop("ended")
+    return out
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion.
+
+    >>> lo, hi = wilson_interval(0, 10)
+    >>> (round(lo, 4), round(hi, 4))
+    (0.0, 0.2775)
+    """
+    if n < 1 or not 0 <= successes <= n:
+        raise ValueError(f"need 0 <= successes <= n and n >= 1, got {successes}, {n}")
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def summarize(out: dict[str, jax.Array]) -> dict[str, Any]:
+    """``{"success", "ci95", "second_sector", "episodes", "mean_return"}`` of :func:`evaluate`.
+
+    ``ci95`` is the Wilson 95% interval of the success rate; ``second_sector`` the fraction
+    of episodes whose policy memory counted at least two sectors reached (0 for policies
+    that keep no such count).
+    """
+    import numpy as np
+
+    success = np.asarray(out["success"])
+    n = int(success.size)
+    k = int(success.sum())
+    lo, hi = wilson_interval(k, n)
+    return {
+        "success": k / n,
+        "ci95": [lo, hi],
+        "second_sector": float(np.mean(np.asarray(out["reached"]) >= 2)),
+        "episodes": n,
+        "mean_return": float(np.mean(np.asarray(out["return"]))),
+    }

@@ -1,0 +1,24 @@
+"""The docstring examples of the experiments and analysis modules hold."""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = [
+    "empirics.experiments.ledger",
+    "empirics.experiments.specs",
+    "empirics.experiments.sweep",
+    "empirics.analysis.stats",
+    "empirics.analysis.crossplay",
+    "empirics.analysis.semantics",
+]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_doctests(name):
+    """Every example in the module's docstrings gives the stated output."""
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

@@ -1,0 +1,170 @@
+"""The generated report recovers effects planted in synthetic ledgers and rollouts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from empirics.analysis import crossplay as X
+from empirics.analysis import report as R
+from empirics.analysis.rollouts import (
+    crossplay_path,
+    save_crossplay,
+    save_selfplay,
+    selfplay_dir,
+)
+from empirics.analysis.synthetic import (
+    PlantedCode,
+    planted_crossplay,
+    planted_ledger_records,
+    planted_semantics,
+)
+from empirics.experiments.ledger import Ledger
+
+PLANTED = {
+    ("main", "uav_ugv", "oracle"): 0.95,
+    ("main", "uav_ugv", "engineered"): 0.93,
+    ("main", "uav_ugv", "vq_k4"): 0.90,
+    ("main", "uav_ugv", "silence"): 0.05,
+    ("main", "bimanual", "oracle"): 0.95,
+    ("main", "bimanual", "engineered"): 0.90,
+    ("main", "bimanual", "vq_k4"): 0.50,
+    ("main", "bimanual", "silence"): 0.48,
+    ("warmstart", "bimanual", "vq_k4"): 0.85,
+    ("baselines", "uav_ugv", "rial"): 0.90,
+}
+
+
+def _records():
+    recs = planted_ledger_records(PLANTED, noise=0.05, seed_spread=0.05, seed=11)
+    # rigid arena: every condition exactly at ceiling on every seed (zero variance)
+    rigid = {("main", "bihumanoid", c): 1.0 for c in ("oracle", "engineered", "vq_k4", "silence")}
+    recs += planted_ledger_records(rigid, noise=0.0, seed_spread=0.0)
+    # a reading below the budget must not count
+    recs += planted_ledger_records({("main", "uav_ugv", "vq_k4"): 0.1}, steps=2_000_000)
+    return recs
+
+
+@pytest.fixture(scope="module")
+def report():
+    return R.build_report(_records(), n_boot=500)
+
+
+def test_main_table_recovers_planted_means(report):
+    """Per-condition means equal the planted values within noise; below-budget runs ignored."""
+    s = report.tables["main"]["summary"]
+    assert s[("bimanual", "engineered")]["n"] == 25
+    assert s[("bimanual", "engineered")]["mean"] == pytest.approx(0.90, abs=0.04)
+    assert s[("uav_ugv", "vq_k4")]["mean"] == pytest.approx(0.90, abs=0.04)
+    assert s[("bihumanoid", "silence")]["mean"] == 1.0
+
+
+def test_matched_rate_contrast_and_null(report):
+    """Planted 0.40 gap is found significant; a 0.02 advantage over silence is not, and
+    carries a one-sided bound below the engineered advantage."""
+    m = report.tables["main"]["matched"]
+    assert m["bimanual"]["mean"] == pytest.approx(0.40, abs=0.04)
+    assert m["bimanual"]["p_holm"] < 0.001 and m["bimanual"]["dz"] > 1
+    assert m["bihumanoid"]["mean"] == 0.0 and math.isnan(m["bihumanoid"]["p"])
+    vs = report.tables["main"]["vs_silence"][("bimanual", "vq_k4")]
+    assert vs["p_holm"] > 0.05
+    nb = report.tables["main"]["null_bound"]["bimanual"]
+    assert 0.02 < nb["vq_k4_upper"] < nb["engineered_vs_silence"]
+    assert "no test (zero variance)" in report.markdown
+
+
+def test_warmstart_and_baselines_recovered(report):
+    """Warm start's planted +0.35 over cold is found; RIAL equals vq_k4 within noise."""
+    wc = report.tables["warmstart"]["contrasts"]["warm-cold"]
+    assert wc["mean"] == pytest.approx(0.35, abs=0.05) and wc["p_holm"] < 0.001
+    assert wc["improved"] >= 20
+    b = report.tables["baselines"]["vs_ours"]["rial"]
+    assert b["n"] == 25 and abs(b["mean"]) < 0.05
+
+
+def test_conditions_without_records_say_so(report):
+    """Unrun conditions print 'no records' and have n = 0; no number is filled in."""
+    assert report.tables["baselines"]["summary"]["ib_vq"] == {"n": 0}
+    assert report.tables["mappo"]["learned"] == {"n": 0}
+    md = report.markdown
+    assert md.count("no records") >= 5
+    assert "| ib_vq | 0 | no records |" in md
+    assert "0/25" in md and "25/25" in md
+
+
+def test_paper_values_only_in_paper_columns(report):
+    """The paper's 0.562 appears (as a reference) but our bimanual vq_k4 mean is not it."""
+    assert "0.562 ± 0.127" in report.markdown
+    assert report.tables["main"]["summary"][("bimanual", "vq_k4")]["mean"] != pytest.approx(0.562)
+
+
+def test_crossplay_and_semantics_sections(tmp_path):
+    """With planted rollouts on disk, cross-play and semantics sections are computed."""
+    code = PlantedCode(n_seeds=5, group="G", seed=2)
+    rollouts = [code.selfplay(s, 40) for s in range(5)]
+    plan = X.plan_alignments(X.estimate_protocols(rollouts), seed=0)
+    save_crossplay(
+        planted_crossplay(code, plan), crossplay_path("main", "uav_ugv", "vq_k4", tmp_path)
+    )
+    for r in planted_semantics(seeds=tuple(range(4)), episodes=20, seed=5):
+        save_selfplay(r, selfplay_dir("main", "uav_ugv", "vq_k4", tmp_path))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=300)
+    cp = rep.tables["crossplay"]["analysis"]
+    assert cp.recovered["global"].estimate == pytest.approx(1.0)
+    assert "share recovered: global" in rep.markdown
+    sem = rep.tables["semantics"]["table"]
+    assert sem["sector"].p_holm < 0.05
+    assert "within seed (held-out episodes)" in rep.markdown
+
+
+def test_missing_rollouts_say_so(tmp_path):
+    """No rollout files: both sections say there is nothing to report."""
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=200)
+    assert "No cross-play records" in rep.markdown
+    assert "No self-play rollouts" in rep.markdown
+
+
+def test_write_report_and_cli(tmp_path):
+    """`ratebound report` writes REPORT.md and figures; a hand-written file is not clobbered."""
+    from empirics.cli import main
+
+    led = Ledger(tmp_path / "ledger.jsonl")
+    led.extend(_records())
+    base = ["report", "--ledger", str(led.path), "--results", str(tmp_path), "--no-channel-rates"]
+    rc = main(base + ["--n-boot", "200"])
+    assert rc == 0
+    text = (tmp_path / "REPORT.md").read_text()
+    assert text.startswith(R.GENERATED_MARK)
+    for name in ("fig1_coupling", "fig2_bimodal", "fig4_warmstart"):
+        assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000
+    rc = main(base + ["--n-boot", "200", "--no-figures"])
+    assert rc == 0
+    other = tmp_path / "mine.md"
+    other.write_text("# my notes\n")
+    rc = main(base + ["--out", str(other), "--no-figures"])
+    assert rc == 2 and other.read_text() == "# my notes\n"
+
+
+def test_empty_ledger_report(tmp_path):
+    """An empty ledger yields a report of 'no records' everywhere, no numbers invented."""
+    rep = R.build_report([], n_boot=100)
+    assert "0 records" in rep.markdown
+    assert all(v == {"n": 0} for v in rep.tables["main"]["summary"].values())
+    assert np.isnan(rep.tables["main"]["matched"]["bimanual"].get("mean", np.nan))
+
+
+def test_rate_column_shows_given_rates():
+    """Channel rates passed in appear in the rate-sweep table beside the paper's."""
+    rep = R.build_report([], n_boot=50, rates={"vq_k2": 1.0, "vq_k16": 4.0})
+    assert "| vq_k16 | 4.000 | 4.000 | 0 | no records |" in rep.markdown
+    assert "| vq_k8 | — | 3.000 | 0 | no records |" in rep.markdown
+
+
+def test_channel_rates_come_from_the_registry():
+    """channel_rates() reads every condition's bits from the channel registry."""
+    registry = pytest.importorskip("empirics.channels.registry")
+    rates = R.channel_rates()
+    assert rates == {k: v["bits"] for k, v in registry.rate_table().items()}
+    assert "vq_k16" in rates

@@ -1,0 +1,98 @@
+"""Smoke tests of `ratebound sweep` (list, status, plan, and the run path's clear error)."""
+
+from __future__ import annotations
+
+import json
+
+from empirics.cli import main
+from empirics.experiments.commands import parse_throughput
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import SPECS
+from empirics.experiments.sweep import Throughput
+
+
+def _record(job):
+    return dict(
+        spec=job.spec,
+        arena=job.arena,
+        condition=job.condition,
+        seed=job.seed,
+        steps=job.steps,
+        success=0.5,
+        config_hash=job.config_hash(),
+        code_version="t",
+        device="cpu",
+        wall_s=1.0,
+    )
+
+
+def test_list_and_status(tmp_path, capsys):
+    """`sweep list` names every spec; `status` counts recorded seeds against planned."""
+    assert main(["sweep", "list"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in SPECS)
+    led = Ledger(tmp_path / "l.jsonl")
+    led.extend([_record(j) for j in SPECS["warmstart"].jobs()[:7]])
+    assert main(["sweep", "status", "--ledger", str(led.path), "--spec", "warmstart"]) == 0
+    assert "7/25" in capsys.readouterr().out
+
+
+def test_plan_json_skips_recorded(tmp_path, capsys):
+    """`sweep plan --json` lists chunks covering exactly the unrecorded seeds."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.extend([_record(j) for j in SPECS["warmstart"].jobs()[:7]])
+    rc = main(
+        [
+            "sweep",
+            "plan",
+            "--ledger",
+            str(led.path),
+            "--spec",
+            "warmstart",
+            "--steps-per-s",
+            "1e6",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    chunks = json.loads(capsys.readouterr().out)
+    assert sorted(s for c in chunks for s in c["seeds"]) == list(range(7, 25))
+    assert all(c["seconds_per_segment"] <= 480 for c in chunks)
+
+
+def test_run_without_trainer_entry_is_a_clear_error(tmp_path, capsys, monkeypatch):
+    """Without empirics.ppo.run_jobs the run path exits 2 and names the missing entry."""
+    import empirics.ppo
+
+    monkeypatch.delattr(empirics.ppo, "run_jobs", raising=False)
+    rc = main(["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "warmstart"])
+    assert rc == 2
+    assert "empirics.ppo.run_jobs" in capsys.readouterr().err
+
+
+def test_run_calls_trainer_entry_per_chunk(tmp_path, monkeypatch):
+    """The run path hands each chunk's jobs and the ledger to the trainer entry point."""
+    import empirics.ppo
+
+    calls = []
+
+    def fake(jobs, ledger):
+        calls.append([j.seed for j in jobs])
+        ledger.extend([_record(j) for j in jobs])
+
+    monkeypatch.setattr(empirics.ppo, "run_jobs", fake, raising=False)
+    path = tmp_path / "l.jsonl"
+    args = ["sweep", "run", "--ledger", str(path), "--spec", "warmstart", "--steps-per-s", "1e6"]
+    assert main(args) == 0
+    assert sorted(s for c in calls for s in c) == list(range(25))
+    calls.clear()
+    assert main(args) == 0 and calls == []
+
+
+def test_parse_throughput_per_arena():
+    """A bare rate is the default for arenas not named; an unknown arena is refused."""
+    tp = parse_throughput(["bimanual=5e4", "2e5"], 60.0, 25)
+    assert tp["bimanual"] == Throughput(5e4, 60.0, 25)
+    assert tp["uav_ugv"] == Throughput(2e5, 60.0, 25)
+    rc = main(["sweep", "plan", "--steps-per-s", "mars=1e5"])
+    assert rc == 2

@@ -1,0 +1,201 @@
+"""Tests of the append-only results ledger."""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+
+import numpy as np
+import pytest
+
+from empirics.experiments import ledger as L
+
+
+def _rec(**over):
+    base = dict(
+        spec="main",
+        arena="uav_ugv",
+        condition="vq_k4",
+        seed=0,
+        steps=15_000_000,
+        success=0.9,
+        config_hash="deadbeef",
+        code_version="v0",
+        device="H100",
+        wall_s=12.5,
+    )
+    base.update(over)
+    return base
+
+
+def test_append_and_read_back_round_trip(tmp_path):
+    """Appended records read back equal, in order, with extra fields kept."""
+    led = L.Ledger(tmp_path / "r" / "ledger.jsonl")
+    assert led.records() == []
+    led.append(_rec(seed=0, extra={"return": 1.5}))
+    led.append(_rec(seed=1, success=np.float32(0.5), steps=np.int64(15_000_000)))
+    recs = led.records()
+    assert [r["seed"] for r in recs] == [0, 1]
+    assert recs[0]["extra"] == {"return": 1.5}
+    assert recs[1]["success"] == 0.5 and isinstance(recs[1]["steps"], int)
+    assert led.has(("main", "uav_ugv", "vq_k4", 1, 15_000_000))
+    assert not led.has(("main", "uav_ugv", "vq_k4", 2, 15_000_000))
+    assert L.Ledger(led.path).records() == recs
+
+
+def test_duplicate_refused(tmp_path):
+    """An identical record with an existing key is refused as a duplicate."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    led.append(_rec())
+    with pytest.raises(L.DuplicateRecordError, match="already in the ledger"):
+        led.append(_rec())
+    assert len(led.records()) == 1
+
+
+def test_conflict_refused_and_names_fields(tmp_path):
+    """A different record under an existing key is refused and names the differing field."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    led.append(_rec())
+    before = led.path.read_bytes()
+    with pytest.raises(L.ConflictingRecordError, match="success"):
+        led.append(_rec(success=0.1))
+    assert led.path.read_bytes() == before
+
+
+def test_batch_with_conflict_writes_nothing(tmp_path):
+    """extend() is all-or-nothing: one conflicting record aborts the whole batch."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    led.append(_rec(seed=0))
+    with pytest.raises(L.ConflictingRecordError):
+        led.extend([_rec(seed=1), _rec(seed=0, success=0.0)])
+    assert [r["seed"] for r in led.records()] == [0]
+
+
+def test_merge_skips_identical_refuses_conflicts(tmp_path):
+    """merge() adds only new keys, is idempotent, and refuses a conflicting record."""
+    a = L.Ledger(tmp_path / "a.jsonl")
+    b = L.Ledger(tmp_path / "b.jsonl")
+    a.append(_rec(seed=0))
+    b.extend([_rec(seed=0), _rec(seed=1)])
+    assert a.merge(b) == 1
+    assert a.merge(b) == 0
+    c = L.Ledger(tmp_path / "c.jsonl")
+    c.append(_rec(seed=1, success=0.2))
+    with pytest.raises(L.ConflictingRecordError):
+        a.merge(c)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"seed": -1}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"seed": 1.0}, "seed"),
+        ({"steps": 0}, "steps"),
+        ({"success": 1.5}, "success"),
+        ({"success": float("nan")}, "success"),
+        ({"wall_s": -1.0}, "wall_s"),
+        ({"arena": ""}, "arena"),
+        ({"device": 3}, "device"),
+        ({"extra": object()}, "JSON"),
+    ],
+)
+def test_invalid_records_rejected(tmp_path, bad, match):
+    """Each malformed field is rejected with an error naming it."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    with pytest.raises(L.InvalidRecordError, match=match):
+        led.append(_rec(**bad))
+    assert not led.path.exists()
+
+
+def test_missing_field_rejected(tmp_path):
+    """A record without a required field is rejected, naming the field."""
+    rec = _rec()
+    del rec["config_hash"]
+    with pytest.raises(L.InvalidRecordError, match="config_hash"):
+        L.Ledger(tmp_path / "l.jsonl").append(rec)
+
+
+def test_torn_final_line_reported(tmp_path):
+    """A final line without newline is reported as torn, and appends are refused."""
+    path = tmp_path / "l.jsonl"
+    led = L.Ledger(path)
+    led.append(_rec(seed=0))
+    with open(path, "a") as fh:
+        fh.write(json.dumps(_rec(seed=1))[:40])
+    with pytest.raises(L.TornRecordError, match="line 2"):
+        led.records()
+    with pytest.raises(L.TornRecordError):
+        led.append(_rec(seed=2))
+    assert path.read_text().count("\n") == 1
+
+
+def test_validated_on_read(tmp_path):
+    """Invalid or repeated lines written by hand are caught when reading."""
+    path = tmp_path / "l.jsonl"
+    path.write_text(json.dumps(_rec()) + "\n" + json.dumps(_rec(success=2.0, seed=3)) + "\n")
+    with pytest.raises(L.InvalidRecordError, match="line 2"):
+        L.Ledger(path).records()
+    path.write_text(json.dumps(_rec()) + "\n" + json.dumps(_rec(success=0.3)) + "\n")
+    with pytest.raises(L.ConflictingRecordError, match="line 2"):
+        L.Ledger(path).records()
+    path.write_text("not json\n")
+    with pytest.raises(L.LedgerError, match="line 1 is not valid JSON"):
+        L.Ledger(path).records()
+
+
+def test_interrupted_write_leaves_old_ledger(tmp_path, monkeypatch):
+    """A write that dies before the rename leaves the old file intact and no temp file."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    led.append(_rec(seed=0))
+    before = led.path.read_bytes()
+
+    def boom(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(KeyboardInterrupt):
+        led.append(_rec(seed=1))
+    monkeypatch.undo()
+    assert led.path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["l.jsonl"]
+
+
+def test_concurrent_appends_lose_nothing(tmp_path):
+    """Appends from several threads (separate Ledger objects) all land exactly once."""
+    path = tmp_path / "l.jsonl"
+
+    def work(offset):
+        led = L.Ledger(path)
+        for s in range(offset, offset + 5):
+            led.append(_rec(seed=s))
+
+    threads = [threading.Thread(target=work, args=(10 * i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    seeds = sorted(r["seed"] for r in L.Ledger(path).records())
+    assert seeds == sorted(10 * i + j for i in range(4) for j in range(5))
+
+
+def test_config_hash_stable_and_sensitive():
+    """config_hash ignores key order and tuple/list and numpy types, but sees any value change."""
+    a = {"lr": 3e-4, "layers": (64, 64), "n": np.int64(3)}
+    b = {"n": 3, "layers": [64, 64], "lr": 3e-4}
+    assert L.config_hash(a) == L.config_hash(b)
+    assert L.config_hash(a) != L.config_hash({**b, "lr": 1e-3})
+    assert len(L.config_hash(a, length=64)) == 64
+    with pytest.raises(ValueError, match="non-finite"):
+        L.config_hash({"x": float("inf")})
+
+
+def test_code_version_env_override(monkeypatch, tmp_path):
+    """The environment variable wins; outside a git tree the answer is 'unknown'."""
+    monkeypatch.setenv("RATEBOUND_CODE_VERSION", "abc123+dirty")
+    assert L.code_version() == "abc123+dirty"
+    monkeypatch.delenv("RATEBOUND_CODE_VERSION")
+    assert L.code_version(tmp_path) == "unknown"
+    v = L.code_version()
+    assert v and isinstance(v, str)

@@ -1,0 +1,84 @@
+"""Tests of the experiment specs."""
+
+from __future__ import annotations
+
+import pytest
+
+from empirics.experiments import specs as S
+
+
+def test_main_spec_matches_paper_design():
+    """The main table trains 3 arenas x 4 conditions x 25 paired seeds at 15M steps."""
+    main = S.SPECS["main"]
+    assert main.arenas == ("uav_ugv", "bimanual", "bihumanoid")
+    assert set(main.conditions) == {"oracle", "engineered", "vq_k4", "silence"}
+    assert main.seeds == tuple(range(25)) and main.steps == 15_000_000
+    jobs = main.jobs()
+    assert len(jobs) == 300 == len({j.key for j in jobs})
+    blind = {j.arena: dict(j.arena_overrides) for j in jobs}
+    assert blind["bimanual"] == {"partner_blind": True}
+    assert blind["bihumanoid"] == {"partner_blind": True}
+    assert blind["uav_ugv"] == {}
+
+
+def test_every_paper_spec_present():
+    """Each table/figure/condition the issue lists has a spec with the named conditions."""
+    assert set(S.SPECS["baselines"].all_conditions) >= {
+        "vq_k4",
+        "rial",
+        "stdru_b2",
+        "dru_b2",
+        "eccles",
+        "ae_grounding",
+        "ib_vq",
+    }
+    assert S.SPECS["baselines"].arenas == ("uav_ugv",)
+    assert S.SPECS["estimator"].conditions == ("rial", "stdru_b2")
+    assert S.SPECS["estimator"].arenas == ("bimanual",)
+    assert dict(S.SPECS["warmstart"].trainer)["warm_start"] == "main/engineered"
+    assert dict(S.SPECS["mappo"].trainer) == {"critic": "mappo"}
+    assert set(S.SPECS["rate_sweep"].all_conditions) >= {"vq_k2", "vq_k4", "vq_k8", "vq_k16"}
+    open_ = S.SPECS["open_channel"]
+    assert all(dict(j.arena_overrides) == {"partner_blind": False} for j in open_.jobs())
+
+
+def test_borrowed_conditions_are_trained_by_the_lender():
+    """Every borrowed condition is trained by the lending spec on each borrowing arena."""
+    for spec in S.SPECS.values():
+        for condition, lender in spec.borrows:
+            src = S.SPECS[lender]
+            assert condition in src.conditions
+            assert set(spec.arenas) <= set(src.arenas)
+            assert set(spec.seeds) <= set(src.seeds)
+            for a in spec.arenas:
+                assert dict(src.arena_overrides.get(a, ())) == dict(spec.arena_overrides.get(a, ()))
+
+
+def test_condition_names_match_channel_registry():
+    """Every condition a spec names is a registered channel condition."""
+    registry = pytest.importorskip("empirics.channels.registry")
+    assert set(S.CONDITIONS) <= set(registry.names())
+
+
+def test_config_hash_is_seed_free_and_condition_sensitive():
+    """Seeds of one group share a config hash; different conditions do not."""
+    jobs = S.SPECS["main"].jobs()
+    by = {}
+    for j in jobs:
+        by.setdefault(j.group, set()).add(j.config_hash())
+    assert all(len(v) == 1 for v in by.values())
+    assert len({next(iter(v)) for v in by.values()}) == len(by)
+
+
+def test_bad_specs_rejected():
+    """Unknown arenas/conditions, repeated seeds and train-and-borrow clashes raise."""
+    with pytest.raises(ValueError, match="unknown arena"):
+        S.Spec("x", "", ("mars",), ("vq_k4",))
+    with pytest.raises(ValueError, match="unknown condition"):
+        S.Spec("x", "", ("uav_ugv",), ("vq_k5",))
+    with pytest.raises(ValueError, match="distinct"):
+        S.Spec("x", "", ("uav_ugv",), ("vq_k4",), seeds=(0, 0))
+    with pytest.raises(ValueError, match="both trained and borrowed"):
+        S.Spec("x", "", ("uav_ugv",), ("vq_k4",), borrows=(("vq_k4", "main"),))
+    with pytest.raises(ValueError, match="unknown spec"):
+        S.get_spec("nope")

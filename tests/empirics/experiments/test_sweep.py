@@ -1,0 +1,70 @@
+"""Tests of sweep planning: skipping recorded seeds and chunking to the command budget."""
+
+from __future__ import annotations
+
+import pytest
+
+from empirics.experiments import sweep as W
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import SPECS
+
+
+def _record(job, success=0.5):
+    return dict(
+        spec=job.spec,
+        arena=job.arena,
+        condition=job.condition,
+        seed=job.seed,
+        steps=job.steps,
+        success=success,
+        config_hash=job.config_hash(),
+        code_version="t",
+        device="cpu",
+        wall_s=1.0,
+    )
+
+
+def test_rerun_skips_recorded(tmp_path):
+    """pending() drops exactly the recorded keys and keeps order."""
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = SPECS["warmstart"].jobs()
+    led.extend([_record(j) for j in jobs[:10]])
+    left = W.pending(jobs, led)
+    assert left == jobs[10:]
+    led.extend([_record(j) for j in left])
+    assert W.pending(jobs, led) == []
+
+
+def test_chunks_fit_budget_and_cover_jobs():
+    """Every pending job lands in exactly one chunk, each within safety x budget."""
+    jobs = SPECS["main"].jobs()
+    tp = W.Throughput(steps_per_s=400_000.0, overhead_s=60.0, max_seeds=25)
+    chunks = W.plan_chunks(jobs, tp, budget_s=600.0, safety=0.8)
+    covered = [j for c in chunks for j in c.jobs]
+    assert sorted(covered, key=lambda j: j.key) == sorted(jobs, key=lambda j: j.key)
+    # 15M / 4e5 = 37.5 s per seed; usable 480 - 60 = 420 s -> 11 seeds per chunk
+    assert max(c.n_seeds for c in chunks) == 11
+    assert all(c.segments == 1 and c.seconds_per_segment <= 480.0 for c in chunks)
+    assert all(len({j.group for j in c.jobs}) == 1 for c in chunks)
+
+
+def test_slow_arena_gets_resumable_segments():
+    """When one seed cannot fit a command, the chunk is split into resumable segments."""
+    jobs = SPECS["warmstart"].jobs()
+    tp = {"bimanual": W.Throughput(steps_per_s=20_000.0, overhead_s=60.0, max_seeds=25)}
+    (chunk,) = W.plan_chunks(jobs, tp)
+    total = 25 * 15_000_000 / 20_000.0
+    assert chunk.segments == -(-int(total) // 420)
+    assert chunk.seconds_per_segment <= 480.0 + 1e-9
+    assert "resumable" in chunk.describe()
+
+
+def test_bad_throughput_rejected():
+    """An overhead that fills the budget or a missing arena estimate is an error."""
+    jobs = SPECS["main"].jobs()
+    with pytest.raises(ValueError, match="no time"):
+        W.plan_chunks(jobs, W.Throughput(1e6, overhead_s=500.0))
+    with pytest.raises(ValueError, match="no throughput"):
+        W.plan_chunks(jobs, {"uav_ugv": W.Throughput(1e6)})
+    with pytest.raises(ValueError):
+        W.Throughput(0.0)
