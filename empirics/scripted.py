@@ -143,6 +143,32 @@ def floor_policy(arena: MultiAgentArena, floor: FloorConfig | None = None) -> Po
     )
 
 
+def expected_floor(config, max_sectors: int | None = None) -> tuple[float, int]:
+    """The floor's success rate implied by the geometry, and the sectors it can reach.
+
+    Travelling at the top speed ``v`` for ``T = horizon * substeps * timestep`` seconds, the
+    UGV reaches sector ``k`` (``k = 1, 2, ...``) in the worst case after
+    ``R + (k - 1) R sqrt(2)`` metres (a ring hop is ``R sqrt(2)``) plus the final approach of
+    at most ``sqrt(2) goal_jitter - tolerance`` metres. The goal's sector is uniform and
+    independent of the order of visits, so the success rate is ``k_max / n_targets``, ignoring
+    acceleration and control-period rounding (a few centimetres).
+
+    >>> from empirics.arenas.uav_ugv import default_config
+    >>> expected_floor(default_config())
+    (0.5, 2)
+    >>> expected_floor(default_config(), max_sectors=1)
+    (0.25, 1)
+    """
+    c = config
+    budget = c.horizon * c.substeps * c.timestep * c.ugv_speed
+    approach = max(0.0, math.sqrt(2.0) * c.goal_jitter - c.tolerance)
+    k = 0
+    limit = c.n_targets if max_sectors is None else min(max_sectors, c.n_targets)
+    while k < limit and c.ring_radius + k * c.ring_radius * math.sqrt(2.0) + approach <= budget:
+        k += 1
+    return k / c.n_targets, k
+
+
 def _informed_uav_ugv(arena) -> Policy:
     init, act = _ugv_driver(
         arena, lambda key: jnp.zeros((), jnp.int32), False, 1, _arrive_radius(arena, FloorConfig())

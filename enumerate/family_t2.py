@@ -2,10 +2,10 @@ r"""The T2 families: ``healing``, ``flag`` and ``chain``, as exact Dec-POMDPs wi
 
 Every family is a two-agent :class:`theory.decpomdp.DecPOMDP` in Fractions. Agent 0 (the
 sender) watches the state and has one action (it only talks); agent 1 (the receiver) sees
-nothing itself and earns reward 1 for naming the current state (``guess_<state>``), 0
-otherwise. Transitions and observations do not depend on actions, so the receiver's best
-policy given any information is greedy on its belief, and the value of an information
-structure is :math:`\sum_{t<H} \mathbb E[\max_a \beta_t \cdot r_a]`.
+nothing itself and earns reward 1 for naming the current cell (chain) or failure mode
+(healing, flag), 0 otherwise. Transitions and observations do not depend on actions, so the
+receiver's best policy given any information is greedy on its belief, and the value of an
+information structure is :math:`\sum_{t<H} \mathbb E[\max_a \beta_t \cdot r_a]`.
 
 The *rate-limited channel* is a fixed per-step code ``code[o, m]`` :math:`= q(m \mid o)` on
 the sender's current observation with fewer letters than the sender's view has values; the
@@ -23,6 +23,21 @@ distortion. A code allowed to depend on the whole history could, in the flag fam
 later steps announcing the failure mode (an absorbing event needs only a bounded number of
 bits in total), and the quadratic regime would vanish; the rate deficit that makes the flag
 quadratic is a deficit *per step*, which is what these codes have.
+
+What the channel cannot carry, and the distortion that injects (the terms of
+:func:`theory.dobrushin.error_profile`, checked exactly in the tests):
+
+* healing / flag: the failure *mode*, which the sender sees only at the step it happens. The
+  per-step distortion is :math:`\varepsilon_t = \tfrac12 P(\text{failure event at } t) \le
+  \varepsilon/2`; nothing afterwards re-synchronises the receiver, so the error propagates
+  with factor exactly :math:`1 - \lambda` (a repair resets both beliefs):
+  :math:`e_t = (1-\lambda)e_{t-1} + \varepsilon_t`. At :math:`\lambda = 0` it accumulates,
+  :math:`e_t \approx \varepsilon t/2`, and the loss :math:`\sum_t e_t` is quadratic.
+* chain: the cell's position within its block. Every sighting injects
+  :math:`\varepsilon_t = (1-\eta)(1 - n_{blocks}/n_{cells})`, but the next sighting
+  re-synchronises both beliefs, so the error propagates with factor exactly
+  :math:`\eta(1-\lambda)`, far below ρ: :math:`e_t` settles at
+  :math:`\bar\varepsilon / (1 - \eta(1-\lambda))` and the loss is linear in :math:`H`.
 
 ρ of each family, from :func:`theory.dobrushin.rho_of_model` (the joint observation kernel is
 the sender's view, since the receiver observes nothing):
@@ -56,6 +71,7 @@ from theory.dobrushin import FilterInstance, rho_of_model
 
 __all__ = [
     "DEFAULT_HAZARD",
+    "PerStepCodeSender",
     "T2Family",
     "chain",
     "exact_fraction",
@@ -137,9 +153,45 @@ class T2Family:
         """
         return passive_instance(self.model, self.code)
 
+    def sender_policy(self) -> PerStepCodeSender:
+        """The deployed code as a sender policy for :mod:`theory.evaluate` (deterministic codes).
+
+        With it, ``evaluate.best_response(model, (policy, None), 1).value`` is :math:`J(H)`;
+        with :meth:`PerStepCodeSender.identity` on ``model.with_channel((O0, 1))`` it is
+        :math:`J^\\star(H)` (the tests cross-check :mod:`enumerate.sweep_t2` this way).
+        """
+        table = []
+        for o, row in enumerate(self.code):
+            hot = [m for m, x in enumerate(row) if x == 1]
+            if len(hot) != 1:
+                raise ValueError(f"{self.name}: the code is randomised at observation {o}")
+            table.append(hot[0])
+        return PerStepCodeSender(tuple(table))
+
     def params_json(self) -> dict:
         """The parameters as strings of Fractions (for JSON)."""
         return {k: str(v) for k, v in self.params.items()}
+
+
+@dataclass(frozen=True)
+class PerStepCodeSender:
+    """Sends ``table[o_t]`` for its current observation (message 0 at step 0); acts 0.
+
+    Implements the ``message`` / ``action`` methods :mod:`theory.evaluate` asks of a policy.
+    """
+
+    table: tuple[int, ...]
+
+    @classmethod
+    def identity(cls, n_observations: int) -> PerStepCodeSender:
+        """The sender that forwards its whole current observation."""
+        return cls(tuple(range(n_observations)))
+
+    def message(self, private: tuple[int, ...], record: tuple) -> int:
+        return self.table[private[-1]] if private else 0
+
+    def action(self, private: tuple[int, ...], record: tuple) -> int:
+        return 0
 
 
 def passive_instance(model: DecPOMDP, code: np.ndarray) -> FilterInstance:

@@ -57,7 +57,7 @@ import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cache
+from functools import cache, cached_property
 
 import numpy as np
 
@@ -84,6 +84,7 @@ __all__ = [
     "relabel_tree_constant",
     "restricted_growth_maps",
     "semantic_tree",
+    "to_decpomdp",
     "to_protocol",
     "tree_burnside_count",
     "tree_value",
@@ -171,6 +172,10 @@ class TreeGame:
     # exact integer weights ----------------------------------------------------------------------
     def integer_weights(self) -> tuple[int, list[list[tuple[int, ...]]]]:
         """``(D, W)`` with ``W[t][n][a] = D · p(n) · r_t(n, a)`` integers (exact scaling)."""
+        return self._integer_weights
+
+    @cached_property
+    def _integer_weights(self) -> tuple[int, list[list[tuple[int, ...]]]]:
         products = [
             [[self.prob[n] * r for r in self.reward[t][n]] for n in range(self.n_outcomes)]
             for t in range(self.horizon)
@@ -376,8 +381,13 @@ def _infos_at(game: TreeGame, t: int, outcomes: Sequence[int]) -> list:
 
 
 def tree_value(game: TreeGame, node: Node) -> Fraction:
-    """The exact value of a trimmed protocol against the best receiver (direct recomputation)."""
-    total = Fraction(0)
+    """The exact value of a trimmed protocol against the best receiver (direct recomputation).
+
+    Walks the tree of reachable histories, independently of the enumeration's bookkeeping;
+    sums the exact integer weights of :meth:`TreeGame.integer_weights`.
+    """
+    den, weights = game.integer_weights()
+    total = 0
     stack = [(0, game.support(), node)]
     while stack:
         t, outcomes, nd = stack.pop()
@@ -391,16 +401,15 @@ def tree_value(game: TreeGame, node: Node) -> Fraction:
         groups: dict[int, list[int]] = {}
         for n in outcomes:
             groups.setdefault(f[pos[game.info[t][n]]], []).append(n)
-        n_actions = len(game.reward[t][0])
+        w = weights[t]
+        n_actions = len(w[0])
         for m, g in groups.items():
-            total += max(
-                sum(game.prob[n] * game.reward[t][n][a] for n in g) for a in range(n_actions)
-            )
+            total += max(sum(w[n][a] for n in g) for a in range(n_actions))
             if t + 1 < game.horizon:
                 if not children or not children[m]:
                     raise ValueError(f"message {m} at step {t} is sent but has no child node")
                 stack.append((t + 1, tuple(g), children[m]))
-    return total
+    return Fraction(total, den)
 
 
 def full_information_value(game: TreeGame) -> Fraction:
@@ -670,4 +679,64 @@ def optimal_set(game: TreeGame, method: str = "representatives") -> OptimalSet:
         runner_up=None if second is None else Fraction(second, den),
         n_enumerated=count,
         n_optimal_enumerated=len(best_nodes),
+    )
+
+
+def to_decpomdp(game: TreeGame, name: str | None = None):
+    """The game as a :class:`theory.decpomdp.DecPOMDP` (exact), for ``theory.evaluate``.
+
+    In ``theory.evaluate`` an agent's first observation arrives after the first transition,
+    so the model has ``H + 1`` steps: step 0 at a ``start`` state draws the outcome (reward 0,
+    nothing to say yet); at step ``t + 1`` the state is ``(t, n)``, the sender (agent 0, one
+    action, ``K`` messages) observes the code of ``info[t][n]`` and the receiver (agent 1,
+    silent, one dummy observation) earns ``reward[t][n][a]``. A Dec-POMDP sender recalls all
+    its observations, so the model is the perfect-recall reading of ``info``; for a game whose
+    ``info`` forgets (a memoryless sender) its optimum can only be larger or equal.
+    """
+    from theory.decpomdp import DecPOMDP
+
+    h = game.horizon
+    n_out = game.n_outcomes
+    n_actions = len(game.reward[0][0])
+    if any(len(step[0]) != n_actions for step in game.reward):
+        raise ValueError("to_decpomdp needs the same number of receiver actions at every step")
+    codes = sorted({v for step in game.info for v in step})
+    code = {v: i for i, v in enumerate(codes)}
+    states = ("start",) + tuple(f"t{t}_n{n}" for t in range(h) for n in range(n_out))
+    n_s = len(states)
+
+    def sid(t: int, n: int) -> int:
+        return 1 + t * n_out + n
+
+    zero, one = Fraction(0), Fraction(1)
+    initial = np.array([one] + [zero] * (n_s - 1), dtype=object)
+    transition = np.full((n_s, 1, n_actions, n_s), zero, dtype=object)
+    for n in range(n_out):
+        transition[0, 0, :, sid(0, n)] = game.prob[n]
+        for t in range(h):
+            nxt = sid(t + 1, n) if t + 1 < h else sid(t, n)
+            transition[sid(t, n), 0, :, nxt] = one
+    observation = np.full((1, n_actions, n_s, len(codes), 1), zero, dtype=object)
+    observation[0, :, 0, 0, 0] = one
+    for t in range(h):
+        for n in range(n_out):
+            observation[0, :, sid(t, n), code[game.info[t][n]], 0] = one
+    reward = np.full((n_s, 1, n_actions), zero, dtype=object)
+    for t in range(h):
+        for n in range(n_out):
+            reward[sid(t, n), 0, :] = game.reward[t][n]
+    k = game.n_messages
+    return DecPOMDP(
+        states=states,
+        actions=(("say",), tuple(f"a{a}" for a in range(n_actions))),
+        observations=(tuple(f"o{c}" for c in range(len(codes))), ("none",)),
+        initial=initial,
+        transition=transition,
+        observation=observation,
+        reward=reward,
+        horizon=h + 1,
+        discount=1.0,
+        messages=(k, 1),
+        rates=(math.log2(k) if k > 1 else 0.0, 0.0),
+        name=name or game.name or "tree game",
     )

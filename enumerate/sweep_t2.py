@@ -27,6 +27,23 @@ the exact one.
 The exponent is the least-squares slope of :math:`\log(J^\star - J)` on :math:`\log H` over a
 stated window of horizons (a log-spaced grid, :func:`horizon_grid`), reported with the window
 and the root-mean-square residual of the fit in natural-log units.
+
+Comparison with the paper. Our families are our own constructions (see
+:mod:`enumerate.family_t2`) and the paper does not state its horizon window, so the numbers
+differ while the shape agrees: about 1 for every ρ < 1 row and for chain at every ρ, about 2 for
+the flag, healing rising with ρ. A finite window measures a *local* slope, and
+:func:`window_sensitivity` shows how it moves: the stable rows sit above 1 because step 0 loses
+nothing and the loss starts from a short transient (the loss is about :math:`c(H - 1) - c'`),
+an offset that fades as the window moves right (measured: 1.096 on [4, 64], 1.045 on [8, 128],
+1.022 on [16, 256] for healing at ρ = 0.2); healing at small λ is quadratic for
+:math:`H \lesssim 1/\lambda` and linear after, so its slope depends on where the window sits
+relative to :math:`1/\lambda`; the flag is quadratic while :math:`\varepsilon H \ll 1`. The
+window [8, 128] was chosen on the rationale at :data:`DEFAULT_H_RANGE`, not by comparison with
+the paper's numbers, and is not adjusted to match them. One observation, reported rather than
+acted on: refitted over [8, 32] (``ratebound theory t2 --h-max 32``) our ρ ≤ 1 healing rows and
+all chain rows land within about 0.001 of the paper's, which suggests the paper fitted a window
+about that short; the ρ > 1 healing rows and the flag still differ there, as they depend on the
+hazard ε, which the paper does not state.
 """
 
 from __future__ import annotations
@@ -53,6 +70,7 @@ __all__ = [
     "information_values",
     "table_families",
     "t2_table",
+    "window_sensitivity",
 ]
 
 #: Decimals to which float beliefs are rounded before merging.
@@ -356,3 +374,10 @@ def t2_table(
             )
         )
     return rows
+
+
+def window_sensitivity(
+    windows: Sequence[tuple[int, int]] = ((4, 64), (8, 128), (16, 256)), *, exact: bool = False
+) -> dict[tuple[int, int], list[T2Row]]:
+    """The table refitted over each window (float64 by default): how the local slope moves."""
+    return {tuple(w): t2_table(tuple(w), exact=exact) for w in windows}

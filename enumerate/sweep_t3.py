@@ -19,6 +19,7 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
 from fractions import Fraction
+from functools import cache
 
 from enumerate import family_t3
 from enumerate.protocols import (
@@ -155,20 +156,26 @@ def credit_sweep(
 
 
 def sequential_orbits(horizon: int = 2, n_messages: int = 2, recall: bool = True) -> dict:
-    """Optimal-set orbit counts of the sequential family under Ĝ and under G."""
+    """Optimal-set orbit counts of the sequential family under Ĝ and under G (a fresh dict;
+    the enumeration is done once per argument tuple and process)."""
+    return dict(_sequential_orbits(int(horizon), int(n_messages), bool(recall)))
+
+
+@cache
+def _sequential_orbits(horizon: int, n_messages: int, recall: bool) -> tuple:
     fam = family_t3.SequentialPairedTargets(horizon, n_messages, recall=recall)
     game = fam.game()
     opt = optimal_set(game)
     members = [m for rep in opt.representatives for m in ghat_orbit(rep, n_messages)]
     g_orbits = len({canonical_g(m, n_messages) for m in members})
-    return {
-        "horizon": horizon,
-        "K": n_messages,
-        "value": opt.value,
-        "optimal_protocols": len(members),
-        "orbits_Ghat": opt.n_orbits,
-        "orbits_G": g_orbits,
-    }
+    return (
+        ("horizon", horizon),
+        ("K", n_messages),
+        ("value", opt.value),
+        ("optimal_protocols", len(members)),
+        ("orbits_Ghat", opt.n_orbits),
+        ("orbits_G", g_orbits),
+    )
 
 
 def is_non_monotone(flags: Sequence[bool]) -> bool:

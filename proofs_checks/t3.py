@@ -87,23 +87,40 @@ def _one_step_arrays(game: TreeGame):
 
 
 def check_orbit_invariance(
-    game: TreeGame, n_random: int = 3, seed: int = 0, limit: int | None = None
+    game: TreeGame,
+    n_random: int = 3,
+    seed: int = 0,
+    limit: int | None = None,
+    one_step_values: bool = True,
 ) -> Check:
     """Every relabeling of every enumerated protocol has that protocol's value.
 
     The enumeration's incremental value is compared with a direct recomputation
     (:func:`tree_value`). One-step games: all K! relabelings of each protocol, applied with
-    :func:`theory.protocol.relabel_protocol` and valued by :mod:`enumerate.signalling` (an
-    independent evaluator). Sequential games: every constant relabeling (G) and ``n_random``
-    random elements of Ĝ per protocol. ``limit`` caps the protocols checked (None: all).
+    :func:`theory.protocol.relabel_protocol` (the shared action, not the tree code), and with
+    ``one_step_values`` every protocol is also valued by :mod:`enumerate.signalling` (an
+    independent evaluator on ``theory.protocol`` objects). Sequential games: every constant
+    relabeling (G) and ``n_random`` random elements of Ĝ per protocol. ``limit`` caps the
+    protocols checked (None: all).
     """
     rng = np.random.default_rng(seed)
     k = game.n_messages
+    if one_step_values and game.horizon == 1:
+        # the independent evaluator, on every protocol (exact, slower)
+        prior, reward = _one_step_arrays(game)
+        for value, node in enumerate_trimmed(game):
+            v = protocol_value(prior, reward, to_protocol(game, node))
+            if v != value:
+                return Check(
+                    "orbit invariance",
+                    False,
+                    {"checked": 0},
+                    {"protocol": node, "enumerated": value, "signalling_value": v},
+                )
     checked = 0
     relabelings = 0
     one_step = game.horizon == 1
     if one_step:
-        prior, reward = _one_step_arrays(game)
         elements = list(group_elements(1, k, "Ghat"))
     perms = list(itertools.permutations(range(k)))
     for value, node in enumerate_trimmed(game):
@@ -116,9 +133,10 @@ def check_orbit_invariance(
                 {"protocol": node, "enumerated": value, "recomputed": direct},
             )
         if one_step:
-            p = to_protocol(game, node)
+            p = to_protocol(game, node, exact=False)
             for g in elements:
-                v = protocol_value(prior, reward, relabel_protocol(p, g))
+                image = (tuple(int(m) for m in relabel_protocol(p, g).table[0]), ())
+                v = tree_value(game, image)
                 relabelings += 1
                 if v != value:
                     return Check(

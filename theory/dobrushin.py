@@ -72,6 +72,7 @@ __all__ = [
     "ErrorProfile",
     "FilterInstance",
     "bayes_filter",
+    "belief_path",
     "composite_rho",
     "contraction",
     "error_profile",
@@ -360,6 +361,50 @@ class FilterInstance:
     def rho(self) -> Any:
         """:math:`(1 - \\mathfrak d(T))(2 - \\mathfrak d(Z))` (a single action)."""
         return composite_rho([self.transition], [self.observation])
+
+
+def belief_path(
+    instance: FilterInstance, observations: Sequence[int], messages: Sequence[int]
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    r"""The omniscient and deployed beliefs along one history.
+
+    Returns :math:`(\beta_0, \dots, \beta_t)` with :math:`\beta_k = F(\beta_{k-1}, o_k)` and
+    :math:`(\hat\beta_0, \dots, \hat\beta_t)` with :math:`\hat\beta_k =
+    \mathrm{smooth}_\eta(F_L(\hat\beta_{k-1}, m_k))`, both from :math:`b_0`.
+
+    Raises
+    ------
+    ValueError
+        Unequal lengths, a message the code cannot send from that observation, or a history of
+        probability zero.
+
+    >>> from fractions import Fraction as F
+    >>> I = np.array([[F(1), F(0)], [F(0), F(1)]], dtype=object)
+    >>> silent = np.array([[F(1)], [F(1)]], dtype=object)
+    >>> beta, beta_hat = belief_path(FilterInstance([F(1, 2), F(1, 2)], I, I, silent), [1], [0])
+    >>> list(beta[-1]), list(beta_hat[-1])
+    ([Fraction(0, 1), Fraction(1, 1)], [Fraction(1, 2), Fraction(1, 2)])
+    """
+    if len(observations) != len(messages):
+        raise ValueError(
+            f"belief_path: {len(observations)} observations but {len(messages)} messages"
+        )
+    exact = instance.exact
+    T, Z, q, L = (
+        instance.transition,
+        instance.observation,
+        instance.code,
+        instance.message_likelihood,
+    )
+    beta = [_vec(instance.initial, exact)]
+    beta_hat = [_vec(instance.initial, exact)]
+    for k, (o, m) in enumerate(zip(observations, messages), start=1):
+        if q[o, m] == 0:
+            raise ValueError(f"belief_path: step {k}: the code never sends {m} on seeing {o}")
+        beta.append(bayes_filter(beta[-1], T, Z, o))
+        b = bayes_filter(beta_hat[-1], T, L, m)
+        beta_hat.append(smooth(b, instance.smoothing) if instance.smoothing else b)
+    return beta, beta_hat
 
 
 @dataclass(frozen=True)

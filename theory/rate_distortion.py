@@ -464,24 +464,80 @@ def _min_distortion(prob: _Problem, tol: float, max_iter: int, atol: float) -> R
     )
 
 
-def _bracket(prob, target, key, tol_inner, max_iter):
-    """Slopes ``lo < hi`` with ``key(lo) >= target >= key(hi)`` ('distortion') or
-    ``key(lo) <= target <= key(hi)`` ('rate')."""
+def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int, max_steps: int):
+    r"""Bisection on the slope with certified bounds at ``target``.
+
+    ``key="distortion"``: bound :math:`R(D)` at ``D = target`` (bits); ``key="rate"``: bound
+    :math:`D(R)` at ``R = target`` (bits). The two bracketing iterates ``lo`` (low slope: more
+    distortion, less rate) and ``hi`` are time-shared into a feasible code meeting the target
+    exactly (the upper bound); the lower bound is the better of their certified lines. The
+    bounds are valid whether or not an inner iteration has converged, so inner solves are
+    capped. Each step runs the midpoint slope from *both* bracketing output laws: on a linear
+    piece of the curve (a slope with a whole face of optimal codes, where Blahut–Arimoto slows
+    down critically) the two runs land on either side of the target at the same slope, and
+    the time-sharing of the two is optimal.
+    """
     scale = prob.scale
-    lo = _ba(prob, 1.0 / scale, tol_inner, max_iter)
-    hi = lo
-    above = (
-        (lambda r: r.distortion > target) if key == "distortion" else (lambda r: r.rate < target)
-    )
-    while above(hi):
+    by_d = key == "distortion"
+
+    def low_side(res: BAResult) -> bool:
+        return res.distortion > target if by_d else res.rate < target
+
+    def line(res: BAResult) -> float:
+        if by_d:
+            return res.line_bits(target)
+        return (res.intercept - target * LN2) / res.beta if res.beta > 0 else -math.inf
+
+    def upper_of(lo: BAResult, hi: BAResult):
+        if by_d:
+            span = lo.distortion - hi.distortion
+            theta = 1.0 if span <= 0 else (lo.distortion - target) / span
+        else:
+            span = hi.rate - lo.rate
+            theta = 1.0 if span <= 0 or hi.rate <= target else (target - lo.rate) / span
+        theta = min(max(theta, 0.0), 1.0)
+        mix = theta * hi.kernel + (1 - theta) * lo.kernel
+        if by_d:
+            return _cond_mi_nats(prob.weights, prob.source, mix) / LN2, mix
+        return prob.distortion_of(mix), mix
+
+    tol_inner = tol / 8 if by_d else tol / (8 * scale)
+    step_iter = min(max_iter, 20_000)
+    # Bracket: a slope on each side of the target.
+    lo = hi = _ba(prob, 1.0 / scale, tol_inner, max_iter)
+    while low_side(hi):
         if hi.beta > 1e9 / scale:
-            raise RuntimeError(f"no slope reaches {key} {target}; it is too close to the limit")
-        lo = hi
-        hi = _ba(prob, hi.beta * 4.0, tol_inner, max_iter, init=hi.output)
-    while not above(lo) and lo.beta > 1e-9 / scale:
-        hi = lo
-        lo = _ba(prob, lo.beta / 4.0, tol_inner, max_iter, init=lo.output)
-    return lo, hi
+            raise RuntimeError(f"no slope reaches {key} {target}: too close to the curve's end")
+        lo, hi = hi, _ba(prob, hi.beta * 4.0, tol_inner, max_iter, init=hi.output)
+    while not low_side(lo):
+        if lo.beta < 1e-9 / scale:
+            raise RuntimeError(f"no slope reaches {key} {target}: too close to rate 0")
+        lo, hi = _ba(prob, lo.beta / 4.0, tol_inner, max_iter, init=lo.output), lo
+    beta_lo, beta_hi = lo.beta, hi.beta
+    lows, highs = [lo], [hi]  # recent feasible codes on either side of the target
+    lower = max(line(lo), line(hi), 0.0 if by_d else prob.d_min)
+    iters = lo.iterations + hi.iterations
+    for _ in range(max_steps):
+        upper, mix = min((upper_of(l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0])
+        if upper - lower <= tol:
+            return upper, lower, mix, math.sqrt(beta_lo * beta_hi), iters
+        inner = max(tol_inner, (upper - lower) / (4 if by_d else 4 * scale))
+        beta = math.sqrt(beta_lo * beta_hi)
+        cands = [_ba(prob, beta, inner, step_iter, init=r.output) for r in (lows[-1], highs[-1])]
+        iters += sum(c.iterations for c in cands)
+        lower = max(lower, *(line(c) for c in cands))
+        for c in cands:
+            (lows if low_side(c) else highs).append(c)
+        del lows[:-4], highs[:-4]
+        # The slope's side is decided by the better-converged of the two runs.
+        if low_side(min(cands, key=lambda r: r.gap)):
+            beta_lo = beta
+        else:
+            beta_hi = beta
+    raise RuntimeError(
+        f"{key} target {target} not certified to {tol} in {max_steps} bisection steps "
+        f"(gap {upper - lower:.3g})"
+    )
 
 
 def rate_distortion(
@@ -520,46 +576,17 @@ def rate_distortion(
         )
     if D <= d_min + 1e-14 * prob.scale:
         return _min_distortion(prob, tol, 4 * max_iter, 1e-12)
-    tol_inner = tol / 8
-    lo, hi = _bracket(prob, D, "distortion", tol_inner, max_iter)
-    iters = lo.iterations + hi.iterations
-    for _ in range(max_steps):
-        theta = (
-            1.0
-            if lo.distortion == hi.distortion
-            else ((lo.distortion - D) / (lo.distortion - hi.distortion))
-        )
-        theta = min(max(theta, 0.0), 1.0)
-        mix = theta * hi.kernel + (1 - theta) * lo.kernel
-        upper = _cond_mi_nats(prob.weights, prob.source, mix) / LN2
-        lower = max(lo.line_bits(D), hi.line_bits(D), 0.0)
-        if upper - lower <= tol:
-            return RDResult(
-                0.5 * (upper + lower),
-                lower,
-                upper,
-                upper,
-                prob.distortion_of(mix),
-                prob.out(mix),
-                math.sqrt(lo.beta * hi.beta),
-                "blahut-arimoto",
-                iters,
-            )
-        mid = _ba(
-            prob,
-            math.sqrt(lo.beta * hi.beta),
-            max(tol_inner, (upper - lower) / 32),
-            max_iter,
-            init=0.5 * (lo.output + hi.output),
-        )
-        iters += mid.iterations
-        if mid.distortion > D:
-            lo = mid
-        else:
-            hi = mid
-    raise RuntimeError(
-        f"R({D}) not certified to {tol} bits in {max_steps} bisection steps "
-        f"(gap {upper - lower:.3g})"
+    upper, lower, mix, beta, iters = _certify(prob, "distortion", D, tol, max_iter, max_steps)
+    return RDResult(
+        0.5 * (upper + lower),
+        lower,
+        upper,
+        upper,
+        prob.distortion_of(mix),
+        prob.out(mix),
+        beta,
+        "blahut-arimoto",
+        iters,
     )
 
 
@@ -609,47 +636,17 @@ def distortion_rate(
             "blahut-arimoto",
             top.iterations,
         )
-    tol_inner = tol / (8 * prob.scale)
-    lo, hi = _bracket(prob, R, "rate", tol_inner, max_iter)
-    iters = lo.iterations + hi.iterations
-    r_nats = R * LN2
-    for _ in range(max_steps):
-        if hi.rate <= R:
-            mix, theta = hi.kernel, 1.0
-        else:
-            theta = (R - lo.rate) / (hi.rate - lo.rate)
-            theta = min(max(theta, 0.0), 1.0)
-            mix = theta * hi.kernel + (1 - theta) * lo.kernel
-        upper = prob.distortion_of(mix)
-        lines = [(r.intercept - r_nats) / r.beta for r in (lo, hi) if r.beta > 0]
-        lower = max([d_min, *lines])
-        if upper - lower <= tol:
-            rate_mix = _cond_mi_nats(prob.weights, prob.source, mix) / LN2
-            return RDResult(
-                0.5 * (upper + lower),
-                lower,
-                upper,
-                rate_mix,
-                upper,
-                prob.out(mix),
-                math.sqrt(lo.beta * hi.beta),
-                "blahut-arimoto",
-                iters,
-            )
-        mid = _ba(
-            prob,
-            math.sqrt(lo.beta * hi.beta),
-            max(tol_inner, (upper - lower) / (32 * prob.scale)),
-            max_iter,
-            init=0.5 * (lo.output + hi.output),
-        )
-        iters += mid.iterations
-        if mid.rate < R:
-            lo = mid
-        else:
-            hi = mid
-    raise RuntimeError(
-        f"D({R}) not certified to {tol} in {max_steps} bisection steps (gap {upper - lower:.3g})"
+    upper, lower, mix, beta, iters = _certify(prob, "rate", R, tol, max_iter, max_steps)
+    return RDResult(
+        0.5 * (upper + lower),
+        lower,
+        upper,
+        _cond_mi_nats(prob.weights, prob.source, mix) / LN2,
+        upper,
+        prob.out(mix),
+        beta,
+        "blahut-arimoto",
+        iters,
     )
 
 

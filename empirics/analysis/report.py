@@ -523,7 +523,32 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
             f"one-sided upper {_f(ec.get('upper'), sign=True)}."
         )
         lines.append("")
+        hist = contrast_history(warm, cold)
+        out["history"] = hist
+        if len(hist) > 1:
+            lines.append(
+                "Warm − cold as the paired seeds accumulated (in the order recorded): "
+                + "; ".join(f"n = {n}: {_f(m, sign=True)} (d_z {_f(dz, 2)})" for n, m, dz in hist)
+                + " (paper: n = 12: +0.372 (d_z 1.18); n = 16: +0.272 (d_z 0.83); "
+                "n = 25: +0.295 (d_z 0.93))."
+            )
+            lines.append("")
     return lines, out
+
+
+def contrast_history(
+    a: SeedValues, b: SeedValues, checkpoints: Sequence[int] = (8, 12, 16, 20, 25)
+) -> list[tuple[int, float, float]]:
+    """``(n, mean, d_z)`` of ``a - b`` over the first ``n`` paired seeds in ``a``'s order."""
+    seeds = [s for s in a if s in b]
+    ns = sorted({n for n in checkpoints if 2 <= n < len(seeds)} | {len(seeds)} - {0, 1})
+    out = []
+    for n in ns:
+        x = np.array([a[s] for s in seeds[:n]])
+        y = np.array([b[s] for s in seeds[:n]])
+        c = stats.paired_contrast(x, y)
+        out.append((n, c.mean, c.dz))
+    return out
 
 
 def _mappo(records, n_boot) -> tuple[list[str], dict]:
@@ -801,8 +826,10 @@ def _semantics(results_root: Path, n_boot: int) -> tuple[list[str], dict]:
         )
     n_eps = int(np.mean([np.unique(r.episode).size for r in rollouts]))
     lines.append(
-        f"{len(rollouts)} seeds, about {n_eps} episodes each; permutation p-values, "
-        "Holm across candidates; NMI is not comparable across rows."
+        f"{len(rollouts)} seeds, about {n_eps} episodes each. Lift intervals: bootstrap over "
+        "seeds; p: one-sided t-test over seeds of the lift in excess of shuffled codes "
+        "(permutation p with fewer than 3 seeds), Holm across candidates. NMI is not "
+        "comparable across rows."
     )
     lines.append("")
     lines += _table(
@@ -834,6 +861,42 @@ def _semantics(results_root: Path, n_boot: int) -> tuple[list[str], dict]:
             ],
         )
     return lines, out
+
+
+def nonsignificant(tables: Mapping[str, Any], alpha: float = 0.05) -> list[tuple[str, dict]]:
+    """Every testable contrast with Holm p >= ``alpha``, as ``(path, contrast dict)``."""
+    found: list[tuple[str, dict]] = []
+
+    def walk(obj: Any, path: str) -> None:
+        if isinstance(obj, Mapping):
+            if {"p_holm", "upper", "n"} <= set(obj):
+                p = obj["p_holm"]
+                if obj["n"] >= 2 and np.isfinite(p) and p >= alpha:
+                    found.append((path, dict(obj)))
+                return
+            for k, v in obj.items():
+                key = "/".join(k) if isinstance(k, tuple) else str(k)
+                walk(v, f"{path}/{key}" if path else key)
+
+    walk(tables, "")
+    return found
+
+
+def _upper_bounds(tables: Mapping[str, Any]) -> list[str]:
+    rows = [
+        [
+            path,
+            str(c["n"]),
+            _pm(c["mean"], c["hw"], True),
+            _p(c["p_holm"]),
+            _f(c["upper"], sign=True),
+        ]
+        for path, c in nonsignificant(tables)
+    ]
+    lines = ["## One-sided 95% upper bounds of every non-significant contrast", ""]
+    if not rows:
+        return lines + ["No testable contrast is non-significant (or none has data yet).", ""]
+    return lines + _table(["contrast", "n", "mean", "p (Holm)", "one-sided 95% upper"], rows)
 
 
 def _progress(records) -> list[str]:
@@ -902,6 +965,7 @@ def build_report(
         lines, t = _semantics(root, min(n_boot, 5_000))
         body += lines
         tables["semantics"] = t
+    body += _upper_bounds(tables)
     body += _progress(records)
     body += [
         "## Scripted floor (paper appendix `app:floor`)",

@@ -21,11 +21,11 @@ steps of one seed,
 
 (NMI is 0 when either entropy is 0). Lift is the accuracy of the best code-to-candidate
 lookup minus the majority-class rate; it is never negative. The table reports the mean over
-seeds, a percentile bootstrap interval over seeds, and a permutation p-value (the code
-shuffled within each seed, breaking its link to the candidate while keeping both marginals),
-Holm-corrected across the candidates. Because the best lookup is fitted in sample, lift is
-biased upwards on finite data; the mean lift of the shuffled codes (``null_lift``) is reported
-beside it as the size of that bias.
+seeds, a percentile bootstrap interval over seeds, and a p-value against codes shuffled
+within each seed (which breaks their link to the candidate while keeping both marginals;
+see :func:`semantics_table`), Holm-corrected across the candidates. Because the best lookup
+is fitted in sample, lift is biased upwards on finite data; the mean lift of the shuffled
+codes (``null_lift``) is reported beside it as the size of that bias.
 
 Decoders: a lookup ``code -> most frequent sector`` fitted within a seed (on half of its
 episodes, read on the other half), and the same decoder transferred to every other seed,
@@ -45,6 +45,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+from scipy import stats as sps
 
 from empirics.analysis.rollouts import SelfPlayRollouts
 from empirics.analysis.stats import holm
@@ -147,27 +148,45 @@ class CandidateResult:
     null_lift: float = math.nan
 
 
-def _null_lifts(m: np.ndarray, y: np.ndarray, n_perm: int, rng: np.random.Generator) -> np.ndarray:
-    """Lift of ``n_perm`` within-seed shuffles of the code (vectorised)."""
+def _null_lifts(
+    m: np.ndarray, y: np.ndarray, n_perm: int, rng: np.random.Generator, batch: int = 256
+) -> np.ndarray:
+    """Lift of ``n_perm`` within-seed shuffles of the code (vectorised in batches)."""
     ky = int(y.max()) + 1
     km = int(m.max()) + 1
-    perm = rng.permuted(np.broadcast_to(m, (n_perm, m.size)), axis=1)
-    idx = perm * ky + y[None, :] + (np.arange(n_perm) * km * ky)[:, None]
-    counts = np.bincount(idx.ravel(), minlength=n_perm * km * ky).reshape(n_perm, km, ky)
     total = m.size
     majority = np.bincount(y).max() / total
-    return counts.max(axis=2).sum(axis=1) / total - majority
+    out = np.empty(n_perm)
+    for start in range(0, n_perm, batch):
+        b = min(batch, n_perm - start)
+        perm = rng.permuted(np.broadcast_to(m, (b, m.size)), axis=1)
+        idx = perm * ky + y[None, :] + (np.arange(b) * km * ky)[:, None]
+        counts = np.bincount(idx.ravel(), minlength=b * km * ky).reshape(b, km, ky)
+        out[start : start + b] = counts.max(axis=2).sum(axis=1) / total - majority
+    return out
 
 
 def semantics_table(
     rollouts: Sequence[SelfPlayRollouts],
     *,
     n_boot: int = 5_000,
-    n_perm: int = 1_000,
+    n_perm: int = 500,
+    test: str = "excess_t",
     level: float = 0.95,
     seed: int = 0,
 ) -> list[CandidateResult]:
-    """Lift, NMI, seed-bootstrap interval and Holm-corrected permutation p per candidate."""
+    """Lift, NMI, seed-bootstrap interval and a Holm-corrected p-value per candidate.
+
+    ``test``: ``"excess_t"`` (default, needs >= 3 seeds) -- a one-sided one-sample t-test
+    over seeds of each seed's *excess lift*, its lift minus the mean lift of ``n_perm``
+    within-seed shuffles of its code (so the in-sample bias of the lookup is removed and the
+    seed is the unit, as for the intervals); ``"permutation"`` -- the share of joint
+    shuffles (every seed's code shuffled) whose mean lift reaches the observed one, whose
+    resolution is ``1 / (n_perm + 1)``. With fewer than 3 seeds, or excess lifts of zero
+    variance, the permutation p-value is used.
+    """
+    if test not in ("excess_t", "permutation"):
+        raise ValueError(f"test must be 'excess_t' or 'permutation', got {test!r}")
     if not rollouts:
         raise ValueError("semantics_table needs at least one seed's rollouts")
     rng = np.random.default_rng(seed)
@@ -181,13 +200,17 @@ def semantics_table(
         nmis = np.array([nmi(r.message, lab[name]) for r, lab in zip(rollouts, labels)])
         draws = lifts[rng.integers(0, n, size=(n_boot, n))].mean(axis=1)
         lo, hi = np.percentile(draws, [100 * (1 - level) / 2, 100 * (1 + level) / 2])
-        null = np.mean(
-            [_null_lifts(r.message, lab[name], n_perm, rng) for r, lab in zip(rollouts, labels)],
-            axis=0,
+        nulls = np.stack(
+            [_null_lifts(r.message, lab[name], n_perm, rng) for r, lab in zip(rollouts, labels)]
         )
         obs = float(lifts.mean())
-        p = (1.0 + float(np.sum(null >= obs - 1e-12))) / (1.0 + n_perm)
-        rows.append((name, float(nmis.mean()), obs, float(lo), float(hi), p, float(null.mean())))
+        excess = lifts - nulls.mean(axis=1)
+        if test == "excess_t" and n >= 3 and float(excess.std(ddof=1)) > 0:
+            p = float(sps.ttest_1samp(excess, 0.0, alternative="greater").pvalue)
+        else:
+            joint = nulls.mean(axis=0)
+            p = (1.0 + float(np.sum(joint >= obs - 1e-12))) / (1.0 + n_perm)
+        rows.append((name, float(nmis.mean()), obs, float(lo), float(hi), p, float(nulls.mean())))
     adj = holm([r[5] for r in rows])
     return [CandidateResult(*r[:6], float(a), n, r[6]) for r, a in zip(rows, adj)]
 

@@ -140,6 +140,8 @@ class MultiAgentArena(abc.ABC):
         ):
             if hasattr(cfg, name):
                 out[name] = getattr(cfg, name)
+        if "lift" in out:
+            out["lift_above_start"] = bool(getattr(self, "lift_above_start", False))
         return out
 
     # ----------------------------------------------------------------------------- dynamics

@@ -121,6 +121,8 @@ class BiHumanoid(MultiAgentArena):
     agents = ("a", "b")
     registry_name = "bihumanoid"
     target_segment = "target"
+    #: the lift requirement is measured from the height where control starts (else absolute)
+    lift_above_start = True
     sender_layout = SENDER_LAYOUT
     receiver_layout = RECEIVER_LAYOUT
     blind_zeroed = blind_indices(RECEIVER_LAYOUT, BLIND_SEGMENTS)

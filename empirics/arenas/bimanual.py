@@ -115,6 +115,8 @@ class Bimanual(MultiAgentArena):
     agents = ("left", "right")
     registry_name = "bimanual"
     target_segment = "target"
+    #: the lift requirement is measured from the height where control starts (else absolute)
+    lift_above_start = False
     sender_layout = SENDER_LAYOUT
     receiver_layout = RECEIVER_LAYOUT
     blind_zeroed = blind_indices(RECEIVER_LAYOUT, BLIND_SEGMENTS)

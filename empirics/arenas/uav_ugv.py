@@ -221,10 +221,20 @@ class UavUgv(MultiAgentArena):
     def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
         cfg = self.config
         data = _mjx.control_step(self.mx, state.pipeline_state, self.control(actions), cfg.substeps)
+        return self._finish(state, data)
+
+    def outcome(self, data, info) -> tuple[jax.Array, jax.Array]:
+        """``(reached, dropped)`` of a physics state; this arena has no drop."""
+        distance = jnp.linalg.norm(info["goal"] - self.ugv_xy(data))
+        return distance <= self.config.tolerance, jnp.zeros((), bool)
+
+    def _finish(self, state: State, data) -> State:
+        """Reward, termination and observation of a new physics state (after a step)."""
+        cfg = self.config
         info = dict(state.info)
         info["step"] = state.info["step"] + 1
         distance = jnp.linalg.norm(info["goal"] - self.ugv_xy(data))
-        reached = distance <= cfg.tolerance
+        reached, _ = self.outcome(data, info)
         first = reached & ~state.info["success"]
         success = state.info["success"] | reached
         progress = cfg.progress_reward * (state.info["distance"] - distance)

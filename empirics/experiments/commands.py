@@ -12,6 +12,9 @@ Subcommands
 ``run``
     train the pending chunks of one spec through the trainer (``empirics.ppo``), recording
     every seed in the ledger. The trainer is imported only here.
+``merge``
+    append the records of another ledger (e.g. one copied back from the accelerator's
+    ``$OUT``) that are not yet here; identical records are skipped, conflicting ones refused.
 """
 
 from __future__ import annotations
@@ -33,6 +36,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     """Add the ``sweep`` subcommands."""
     sub = parser.add_subparsers(dest="action", required=True)
     sub.add_parser("list", help="every experiment spec")
+    m = sub.add_parser("merge", help="append another ledger's new records to this one")
+    m.add_argument("source", help="ledger to merge from")
+    m.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
     for name, help_ in (
         ("status", "seeds recorded per spec, arena and condition"),
         ("plan", "pending jobs cut into chunks that fit one accelerator command"),
@@ -158,6 +164,10 @@ def run_cli(args) -> int:
                     f"{len(spec.seeds)} seeds x {spec.steps:,} steps ({spec.n_jobs} jobs)"
                 )
             return 0
+        if args.action == "merge":
+            added = Ledger(args.ledger).merge(args.source)
+            print(f"merged {added} new records from {args.source} into {args.ledger}")
+            return 0
         if args.action == "status":
             ledger = Ledger(args.ledger)
             print(f"ledger {ledger.path}: {len(ledger)} records")
@@ -183,7 +193,7 @@ def run_cli(args) -> int:
                 print(f"running {c.describe()}", flush=True)
                 fn(list(c.jobs), ledger=ledger)
             return 0
-    except (ValueError, RuntimeError, IndexError) as err:
+    except (ValueError, RuntimeError, IndexError, OSError) as err:
         print(f"ratebound sweep: error: {err}", file=sys.stderr)
         return 2
     raise AssertionError(f"unhandled action {args.action!r}")

@@ -23,7 +23,9 @@ spec           str       the experiment spec (see :mod:`empirics.experiments.spe
 arena          str       registry name of the arena
 condition      str       channel condition (``vq_k4``, ``engineered``, ...)
 seed           int >= 0  training seed
-steps          int > 0   environment steps trained
+steps          int > 0   the spec's environment-step budget per seed (a trainer
+                         that rounds to whole updates keeps the budget here and
+                         may add the steps taken as ``steps_trained``)
 success        float     evaluation success rate, in [0, 1]
 config_hash    str       :func:`config_hash` of the run's configuration
 code_version   str       :func:`code_version` of the tree that ran

@@ -148,7 +148,9 @@ class Spec:
     arena_overrides
         ``{arena: ((key, value), ...)}`` passed to ``empirics.arenas.load``.
     trainer
-        Trainer options, e.g. ``(("critic", "mappo"),)`` or a warm start source.
+        Trainer options: ``critic`` (``"ippo"`` default, ``"mappo"``); ``warm_start``
+        ``"<spec>/<condition>"`` -- start from the final parameters of that spec's run of the
+        same arena and seed; ``reinit_codebook`` -- re-initialise the channel's codebook.
     borrows
         ``((condition, spec), ...)``: conditions read from another spec's records.
     note

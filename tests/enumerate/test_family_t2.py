@@ -107,6 +107,26 @@ def test_chain_per_step_loss_closed_form():
     assert [a - b for a, b in zip(o, d)] == want
 
 
+def test_distortion_and_propagation_mechanisms():
+    """Exact recursion terms: healing propagates its error with factor 1 - lam and injects at
+    most eps/2 per step; chain injects (1-eta)/2 per step and propagates with eta(1-lam) < 1
+    although its rho = (1-lam)(2-eta) > 1."""
+    from theory.dobrushin import error_profile
+
+    lam, eps = F(1, 10), F(1, 50)
+    prof = error_profile(family_t2.healing(lam, eps).filter_instance(), 6)
+    assert prof.propagated[0] == 0
+    assert all(p == (1 - lam) * e for p, e in zip(prof.propagated[1:], prof.error))
+    assert all(0 < d <= eps / 2 for d in prof.distortion)
+    assert all(e == p + d for e, p, d in zip(prof.error, prof.propagated, prof.distortion))
+    lam, eta = F(1, 20), F(1, 4)
+    fam = family_t2.chain(lam, eta)
+    assert fam.rho > 1
+    prof = error_profile(fam.filter_instance(), 6)
+    assert prof.distortion == ((1 - eta) / 2,) * 6
+    assert all(p == eta * (1 - lam) * e for p, e in zip(prof.propagated[1:], prof.error))
+
+
 @pytest.mark.parametrize(
     "call, match",
     [

@@ -28,6 +28,30 @@ def test_flag_loss_exact_small_horizons():
 
 
 @pytest.mark.parametrize(
+    "fam, H",
+    [
+        (family_t2.healing("1/2", "1/10"), 4),
+        (family_t2.flag("1/10"), 4),
+        (family_t2.chain("1/2", "1/4"), 3),
+    ],
+    ids=["healing", "flag", "chain"],
+)
+def test_values_match_the_independent_evaluator(fam, H):
+    """J(H) and J*(H) equal theory.evaluate's exact best-response values of the receiver
+    against the per-step code sender and against a sender forwarding its whole view."""
+    from theory import evaluate
+
+    model = fam.model.with_horizon(H)
+    j = evaluate.best_response(model, (fam.sender_policy(), None), 1).value
+    n_obs = model.n_observations[0]
+    full = model.with_channel((n_obs, 1))
+    forward = family_t2.PerStepCodeSender.identity(n_obs)
+    j_star = evaluate.best_response(full, (forward, None), 1).value
+    curve = sweep_t2.compression_loss(fam, [H])
+    assert (j, j_star) == (curve.j[0], curve.j_star[0])
+
+
+@pytest.mark.parametrize(
     "fam",
     [family_t2.healing("1/20"), family_t2.chain("1/20", "1/4"), family_t2.chain("7/20", "1/4")],
     ids=["healing", "chain-slow", "chain"],
@@ -116,3 +140,16 @@ def test_table_rows_and_shape(rows):
     assert heal == sorted(heal) and heal[-1] - heal[0] > 0.5
     shape = check_table_shape(rows)
     assert shape.passed, shape.witness
+
+
+@pytest.mark.slow
+def test_window_sensitivity_trend():
+    """Slow: moving the window right drives every stable (rho < 1) and chain exponent down
+    towards 1, while the flag stays within 0.1 of 2 (its eps H is still small at H = 256)."""
+    table = sweep_t2.window_sensitivity(((4, 64), (8, 128), (16, 256)))
+    early, mid, late = (table[w] for w in ((4, 64), (8, 128), (16, 256)))
+    for a, b, c in zip(early, mid, late):
+        if a.family == "chain" or a.rho < 1:
+            assert a.exponent > b.exponent > c.exponent > 1
+        if a.family == "flag":
+            assert all(abs(r.exponent - 2) < 0.1 for r in (a, b, c))

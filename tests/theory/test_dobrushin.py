@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from theory.dobrushin import (
     FilterInstance,
     bayes_filter,
+    belief_path,
     composite_rho,
     contraction,
     error_profile,
@@ -152,3 +153,19 @@ def test_rho_of_decpomdp_model():
     from enumerate import family_t2
 
     assert rho_of_model(family_t2.flag().model) == 2
+
+
+def test_belief_path_flag_never_learns_the_mode():
+    """Along a flag history (fail into mode a at step 2, then quiet) the omniscient belief knows
+    mode a for good while the deployed belief stays split evenly between the two modes."""
+    from enumerate import family_t2
+
+    inst = family_t2.flag().filter_instance()
+    obs = [0, 1, 3, 3, 3]  # see_ok, see_fail_a, see_failed x3
+    msgs = [int(np.argmax([float(x) for x in inst.code[o]])) for o in obs]
+    beta, beta_hat = belief_path(inst, obs, msgs)
+    assert list(beta[-1]) == [0, 0, 0, 1, 0]
+    assert beta_hat[-1][3] == beta_hat[-1][4] == F(1, 2)
+    assert tv(beta[-1], beta_hat[-1]) == F(1, 2)
+    with pytest.raises(ValueError, match="never sends"):
+        belief_path(inst, [0], [1])

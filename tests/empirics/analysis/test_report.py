@@ -162,9 +162,34 @@ def test_rate_column_shows_given_rates():
     assert "| vq_k8 | — | 3.000 | 0 | no records |" in rep.markdown
 
 
+@pytest.mark.slow  # imports the channel registry, hence JAX (seconds)
 def test_channel_rates_come_from_the_registry():
     """channel_rates() reads every condition's bits from the channel registry."""
     registry = pytest.importorskip("empirics.channels.registry")
     rates = R.channel_rates()
     assert rates == {k: v["bits"] for k, v in registry.rate_table().items()}
     assert "vq_k16" in rates
+
+
+def test_contrast_history_follows_record_order():
+    """The running contrast uses the first n paired seeds in recording order."""
+    a = {3: 1.0, 1: 0.0, 2: 1.0, 0: 0.5}
+    b = {0: 0.0, 1: 0.0, 2: 0.0, 3: 0.0}
+    hist = R.contrast_history(a, b, checkpoints=(2, 3))
+    assert [n for n, _, _ in hist] == [2, 3, 4]
+    assert hist[0][1] == pytest.approx(0.5) and hist[-1][1] == pytest.approx(0.625)
+
+
+def test_warmstart_history_in_report(report):
+    """The warm-start section reports the contrast at each n reached."""
+    assert [n for n, _, _ in report.tables["warmstart"]["history"]] == [8, 12, 16, 20, 25]
+    assert "as the paired seeds accumulated" in report.markdown
+
+
+def test_every_nonsignificant_contrast_has_an_upper_bound(report):
+    """Each non-significant contrast is listed with its one-sided bound, none significant."""
+    found = dict(R.nonsignificant(report.tables))
+    assert "main/vs_silence/bimanual/vq_k4" in found
+    assert all(c["p_holm"] >= 0.05 and c["upper"] >= c["mean"] for c in found.values())
+    assert "main/matched/bimanual" not in found
+    assert "## One-sided 95% upper bounds of every non-significant contrast" in report.markdown

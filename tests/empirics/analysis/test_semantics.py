@@ -73,3 +73,15 @@ def test_decoders_within_reads_cross_fails_alignment_repairs():
     assert d.within > d.majority + 0.4
     assert d.cross_unaligned < d.within - 0.2
     assert d.cross_aligned == pytest.approx(d.within, abs=0.1)
+
+
+def test_permutation_and_excess_t_agree_on_planted_code():
+    """Both tests find the planted sector code and not the unrelated aligned flag."""
+    rs = planted_semantics(seeds=tuple(range(5)), episodes=20, seed=8)
+    for test in ("permutation", "excess_t"):
+        rows = M.table_dict(M.semantics_table(rs, n_boot=200, n_perm=200, test=test, seed=3))
+        assert rows["sector"].p_holm < 0.05, test
+        assert rows["aligned"].p_holm > 0.05, test
+        assert rows["aligned"].null_lift == pytest.approx(rows["aligned"].lift, abs=0.01)
+    with pytest.raises(ValueError, match="test must be"):
+        M.semantics_table(rs, test="bogus")

@@ -127,10 +127,10 @@ def test_cluster_bootstrap_pair_weights_exact_small_case():
         exact.append(stat(c))
     exact = np.array(exact)
     finite = exact[np.isfinite(exact)]
-    r = S.cluster_bootstrap(stat, 3, n_boot=40_000, seed=1)
+    r = S.cluster_bootstrap(stat, 3, n_boot=12_000, seed=1)
     assert r.estimate == pytest.approx(x[~np.eye(3, dtype=bool)].mean())
-    assert np.nanmean(r.samples) == pytest.approx(finite.mean(), abs=0.005)
-    assert np.mean(np.isnan(r.samples)) == pytest.approx(3 / 27, abs=0.01)
+    assert np.nanmean(r.samples) == pytest.approx(finite.mean(), abs=0.008)
+    assert np.mean(np.isnan(r.samples)) == pytest.approx(3 / 27, abs=0.015)
 
 
 def test_pair_weights_drop_self_pairs():

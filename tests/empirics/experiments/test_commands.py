@@ -96,3 +96,19 @@ def test_parse_throughput_per_arena():
     assert tp["uav_ugv"] == Throughput(2e5, 60.0, 25)
     rc = main(["sweep", "plan", "--steps-per-s", "mars=1e5"])
     assert rc == 2
+
+
+def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
+    """`sweep merge` adds only new keys, is idempotent, and exits 2 on a conflict."""
+    jobs = SPECS["warmstart"].jobs()
+    src = Ledger(tmp_path / "gpu.jsonl")
+    src.extend([_record(j) for j in jobs[:3]])
+    dst = tmp_path / "l.jsonl"
+    assert main(["sweep", "merge", str(src.path), "--ledger", str(dst)]) == 0
+    assert main(["sweep", "merge", str(src.path), "--ledger", str(dst)]) == 0
+    assert "merged 0 new" in capsys.readouterr().out
+    bad = Ledger(tmp_path / "bad.jsonl")
+    bad.append({**_record(jobs[0]), "success": 0.9})
+    assert main(["sweep", "merge", str(bad.path), "--ledger", str(dst)]) == 2
+    assert "different values in ['success']" in capsys.readouterr().err
+    assert len(Ledger(dst)) == 3

@@ -54,6 +54,7 @@ def test_borrowed_conditions_are_trained_by_the_lender():
                 assert dict(src.arena_overrides.get(a, ())) == dict(spec.arena_overrides.get(a, ()))
 
 
+@pytest.mark.slow  # imports the channel registry, hence JAX (seconds)
 def test_condition_names_match_channel_registry():
     """Every condition a spec names is a registered channel condition."""
     registry = pytest.importorskip("empirics.channels.registry")

@@ -1,0 +1,61 @@
+"""Benchmark the arenas' throughput and write one JSON record per (arena, envs).
+
+    python benchmarks/bench_arenas.py --envs 4096 16384 65536 --out results/arena_bench
+
+Prints physics-only and full-step control steps per second (see empirics/arenas/bench.py)
+and writes ``<out>/<arena>_<envs>_<device>_<date>.json`` atomically, refusing to overwrite an
+existing file. ``CODE_VERSION`` in the environment (the tree's ``git describe``) is recorded,
+since the GPU machine's copy of the tree has no git metadata.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from empirics.arenas import bench  # noqa: E402
+
+
+def write_record(out_dir: Path, record: dict) -> Path:
+    device = re.sub(r"[^A-Za-z0-9]+", "-", record["device"]).strip("-")
+    stamp = record["date"].replace(":", "").replace("-", "")
+    path = out_dir / f"{record['arena']}_{record['envs']}_{device}_{stamp}.json"
+    if path.exists():
+        raise FileExistsError(f"{path} exists; refusing to overwrite a benchmark record")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--envs", type=int, nargs="+", default=[4096, 16384, 65536])
+    p.add_argument("--arenas", nargs="+", default=["uav_ugv", "bimanual", "bihumanoid"])
+    p.add_argument("--steps", type=int, default=100)
+    p.add_argument("--out", type=Path, default=Path("results/arena_bench"))
+    args = p.parse_args(argv)
+    for name in args.arenas:
+        for n in args.envs:
+            rec = bench.measure(name, n, steps=args.steps)
+            rec["code_version"] = os.environ.get("CODE_VERSION", "unknown")
+            path = write_record(args.out, rec)
+            print(
+                f"{name:<11} envs {n:>6}: physics {rec['physics_ctrl_steps_per_s']:.3e} "
+                f"full {rec['full_ctrl_steps_per_s']:.3e} control steps/s "
+                f"(compile {rec['compile_s']['physics']:.0f}+{rec['compile_s']['full']:.0f} s, "
+                f"{rec['device']}) -> {path}",
+                flush=True,
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
