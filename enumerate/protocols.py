@@ -242,63 +242,122 @@ class EnumerationStats:
     node_maps: int = 0
 
 
+def _valued_maps(agg: list[list[int]], k: int, rgs: bool) -> list[tuple[tuple[int, ...], int]]:
+    """Every map of the private values into ``k`` messages (restricted-growth ones only when
+    ``rgs``) with its immediate value ``Σ_m max_a Σ_{i ∈ f⁻¹(m)} agg[i][a]``.
+
+    Depth-first over the private values with running per-message sums, so a map costs
+    ``O(K · A)`` at its leaf instead of a pass over all values.
+    """
+    n = len(agg)
+    n_actions = len(agg[0]) if n else 0
+    sums = [[0] * n_actions for _ in range(k)]
+    sizes = [0] * k
+    seq = [0] * n
+    out: list[tuple[tuple[int, ...], int]] = []
+    actions = range(n_actions)
+
+    def rec(i: int, used: int) -> None:
+        if i == n:
+            immediate = 0
+            for m in range(k):
+                if sizes[m]:
+                    immediate += max(sums[m])
+            out.append((tuple(seq), immediate))
+            return
+        row = agg[i]
+        for m in range(min(used + 1, k) if rgs else k):
+            seq[i] = m
+            cell = sums[m]
+            for a in actions:
+                cell[a] += row[a]
+            sizes[m] += 1
+            rec(i + 1, used if m < used else m + 1)
+            sizes[m] -= 1
+            for a in actions:
+                cell[a] -= row[a]
+
+    rec(0, 0)
+    return out
+
+
 def _enumerate(
-    game: TreeGame,
-    maps: Callable[[int, int], Sequence[tuple[int, ...]]],
-    stats: EnumerationStats | None = None,
+    game: TreeGame, rgs: bool, stats: EnumerationStats | None = None
 ) -> Iterator[tuple[int, Node]]:
-    """Yield ``(D · value, node)`` for every protocol whose node maps come from ``maps``."""
-    den, weights = game.integer_weights()
-    del den
+    """Yield ``(D · value, node)`` for every protocol (``rgs``: one per Ĝ-orbit).
+
+    Memoised on (step, reachable outcomes): the subtrees below a history depend only on the
+    outcomes that reach it, so each distinct set is expanded once and its list of
+    ``(value, subtree)`` pairs is shared by every protocol above it.
+    """
+    _, weights = game.integer_weights()
     k = game.n_messages
     horizon = game.horizon
     info = game.info
-    memo: dict[tuple[int, tuple[int, ...]], list[tuple[int, Node]]] = {}
+    memo: dict[tuple[int, tuple[int, ...]], tuple[list[int], list[Node]]] = {}
     stats = stats if stats is not None else EnumerationStats()
+    absent = ([0], [()])
 
     def split(t: int, outcomes: tuple[int, ...]):
         values = sorted({info[t][n] for n in outcomes})
         pos = {v: i for i, v in enumerate(values)}
-        index = [pos[info[t][n]] for n in outcomes]
         w = weights[t]
         n_actions = len(w[outcomes[0]])
-        for f in maps(len(values), k):
-            stats.node_maps += 1
-            groups: list[list[int]] = [[] for _ in range(k)]
-            for n, i in zip(outcomes, index):
-                groups[f[i]].append(n)
-            immediate = 0
-            for g in groups:
-                if g:
-                    immediate += max(sum(w[n][a] for n in g) for a in range(n_actions))
-            yield f, immediate, groups
+        # per private value: its outcomes and its summed weight per action
+        members: list[list[int]] = [[] for _ in values]
+        for n in outcomes:
+            members[pos[info[t][n]]].append(n)
+        agg = [[sum(w[n][a] for n in ms) for a in range(n_actions)] for ms in members]
+        valued = _valued_maps(agg, k, rgs)
+        stats.node_maps += len(valued)
+        if t + 1 == horizon:
+            for f, immediate in valued:
+                yield f, immediate, None
+            return
+        for f, immediate in valued:
+            cells: list[list[int]] = [[] for _ in range(k)]
+            for i, m in enumerate(f):
+                cells[m].extend(members[i])
+            yield f, immediate, [tuple(sorted(c)) for c in cells]
 
-    def sub(t: int, outcomes: tuple[int, ...]) -> list[tuple[int, Node]]:
+    def sub(t: int, outcomes: tuple[int, ...]) -> tuple[list[int], list[Node]]:
         key = (t, outcomes)
         cached = memo.get(key)
         if cached is not None:
             return cached
-        out: list[tuple[int, Node]] = []
+        vals: list[int] = []
+        nodes: list[Node] = []
         for f, immediate, groups in split(t, outcomes):
-            if t + 1 == horizon:
-                out.append((immediate, (f, ())))
+            if groups is None:
+                vals.append(immediate)
+                nodes.append((f, ()))
                 continue
-            child_lists = [sub(t + 1, tuple(g)) if g else _ABSENT for g in groups]
-            for combo in itertools.product(*child_lists):
-                out.append((immediate + sum(v for v, _ in combo), (f, tuple(c for _, c in combo))))
-        memo[key] = out
-        return out
+            children = [sub(t + 1, g) if g else absent for g in groups]
+            for vs, ns in zip(
+                itertools.product(*[c[0] for c in children]),
+                itertools.product(*[c[1] for c in children]),
+            ):
+                vals.append(immediate + sum(vs))
+                nodes.append((f, ns))
+        memo[key] = (vals, nodes)
+        return vals, nodes
 
-    root = game.support()
-    for f, immediate, groups in split(0, root):
-        if horizon == 1:
-            stats.protocols += 1
-            yield immediate, (f, ())
-            continue
-        child_lists = [sub(1, tuple(g)) if g else _ABSENT for g in groups]
-        for combo in itertools.product(*child_lists):
-            stats.protocols += 1
-            yield immediate + sum(v for v, _ in combo), (f, tuple(c for _, c in combo))
+    count = 0
+    try:
+        for f, immediate, groups in split(0, game.support()):
+            if groups is None:
+                count += 1
+                yield immediate, (f, ())
+                continue
+            children = [sub(1, g) if g else absent for g in groups]
+            for vs, ns in zip(
+                itertools.product(*[c[0] for c in children]),
+                itertools.product(*[c[1] for c in children]),
+            ):
+                count += 1
+                yield immediate + sum(vs), (f, ns)
+    finally:
+        stats.protocols += count
 
 
 _ABSENT: list[tuple[int, Node]] = [(0, ())]
@@ -318,7 +377,7 @@ def enumerate_trimmed(
     With ``exact=False`` the values are the integers ``D · V`` (``D`` from
     :meth:`TreeGame.integer_weights`), which is what the benchmark times.
     """
-    it = _enumerate(game, all_maps, stats)
+    it = _enumerate(game, False, stats)
     return _fractions(game, it) if exact else it
 
 
@@ -330,7 +389,7 @@ def enumerate_representatives(
     Orderly generation: only restricted-growth maps are tried at every node (see the module
     docstring for why each orbit then appears exactly once).
     """
-    it = _enumerate(game, restricted_growth_maps, stats)
+    it = _enumerate(game, True, stats)
     return _fractions(game, it) if exact else it
 
 
@@ -735,7 +794,7 @@ def to_decpomdp(game: TreeGame, name: str | None = None):
         observation=observation,
         reward=reward,
         horizon=h + 1,
-        discount=1.0,
+        discount=Fraction(1),
         messages=(k, 1),
         rates=(math.log2(k) if k > 1 else 0.0, 0.0),
         name=name or game.name or "tree game",

@@ -427,6 +427,12 @@ class _Parser:
         # The expectation is taken exactly, then rounded once: a float file's expected reward
         # is then the nearest float to the true one, as a constructor would build it.
         reward = expected_reward(T, O, R)
+        # Where R does not depend on (s', o) its expectation is that constant; taking it as is
+        # keeps float rows that sum to one only within tolerance from perturbing the reward.
+        for idx in np.ndindex(*R.shape[:3]):
+            block = R[idx].reshape(-1)
+            if all(v == block[0] for v in block):
+                reward[idx] = block[0]
         for key in ("initial", "transition", "observation"):
             kwargs[key] = np.array(kwargs[key], dtype=np.float64)
         kwargs["discount"] = float(discount)

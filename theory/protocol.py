@@ -36,6 +36,13 @@ private information into classes with equal message distributions. For determini
 it is the partition into level sets of :math:`x \mapsto \mu(c, x)`, and two deterministic
 protocols have the same semantic partition exactly when they lie in one Ĝ-orbit.
 
+Here contexts are fixed labels: relabeling a message does not rename any context, which is the
+situation of a partition of time or of a public record that excludes the messages themselves
+(:func:`time_contexts`, :func:`record_contexts`). When the contexts are the message histories
+themselves, relabeling at a history also renames the histories below it; that tree action, with
+its trimmed protocols and orbit enumeration, is ``enumerate.protocols`` (it agrees with this
+module at horizon 1, where there is one context).
+
 Canonical forms sort the message columns: under Ĝ each context's columns
 :math:`(\mu(k \mid c, x))_x` are sorted in decreasing lexicographic order, under G the columns
 stacked over all contexts are. For a deterministic protocol under Ĝ this is the restricted-growth
@@ -71,6 +78,7 @@ __all__ = [
     "canonical_form",
     "canonical_relabeling",
     "count_orbits",
+    "distinct_permutations",
     "enumerate_deterministic",
     "estimate_protocol",
     "group_elements",
@@ -78,10 +86,12 @@ __all__ = [
     "orbit",
     "orbit_representatives",
     "random_relabeling",
+    "record_contexts",
     "relabel_protocol",
     "relabel_receiver",
     "same_semantics",
     "semantic_partition",
+    "time_contexts",
 ]
 
 #: the accepted group names: the constant group and the context-adapted group
@@ -203,6 +213,15 @@ class Relabeling:
 
     def __repr__(self) -> str:
         return f"Relabeling({self.perms.tolist()})"
+
+
+def distinct_permutations(g: Relabeling) -> int:
+    """Number of distinct per-context permutations in ``g`` (1 for an element of G).
+
+    >>> distinct_permutations(Relabeling([[0, 1], [1, 0], [0, 1]]))
+    2
+    """
+    return len({row.tobytes() for row in g.perms})
 
 
 def group_order(n_contexts: int, n_messages: int, group: str) -> int:
@@ -327,18 +346,24 @@ class Protocol:
     def deterministic(
         cls,
         table: Sequence[Sequence[int]] | np.ndarray,
-        n_messages: int,
+        n_messages: int | None = None,
         support: np.ndarray | None = None,
         exact: bool = False,
     ) -> Protocol:
         """The protocol sending ``table[c, x]``; entries < 0 mark unsupported rows.
 
-        With ``exact=True`` the kernel holds ``Fraction`` 0/1 entries.
+        ``n_messages`` defaults to one more than the largest message in the table. With
+        ``exact=True`` the kernel holds ``Fraction`` 0/1 entries.
+
+        >>> Protocol.deterministic([[0, 2]]).n_messages
+        3
         """
         table = np.asarray(table)
         if table.ndim != 2:
             raise ValueError(f"table must be 2-d [context, private], got shape {table.shape}")
         table = table.astype(np.int64)
+        if n_messages is None:
+            n_messages = max(int(table.max(initial=0)) + 1, 1)
         if support is None:
             support = table >= 0
         else:
@@ -836,3 +861,42 @@ def best_alignment(
             rows, cols = linear_sum_assignment(s[c], maximize=True)
             perms[c, rows] = cols
     return Relabeling(perms)
+
+
+# ----------------------------------------------------------------------------------------------
+# contexts: cells of common information
+# ----------------------------------------------------------------------------------------------
+
+
+def time_contexts(steps: np.ndarray, edges: Sequence[int]) -> np.ndarray:
+    """The context of each time step under a partition of time into cells.
+
+    ``edges = (e_1 < e_2 < ...)`` cut time into ``[0, e_1), [e_1, e_2), ..., [e_last, ∞)``;
+    step ``t`` lies in cell ``#{i : e_i <= t}``. Time is common knowledge, so every such cell is
+    a cell of common information.
+
+    >>> time_contexts([0, 3, 4, 9, 12], edges=[4, 10]).tolist()
+    [0, 0, 1, 1, 2]
+    """
+    edges = np.asarray(edges, dtype=np.int64)
+    if edges.ndim != 1 or np.any(np.diff(edges) <= 0) or (edges.size and edges[0] <= 0):
+        raise ValueError(f"edges must be strictly increasing positive steps, got {edges.tolist()}")
+    steps = np.asarray(steps)
+    if steps.size and (not np.issubdtype(steps.dtype, np.integer) or steps.min() < 0):
+        raise ValueError("steps must be non-negative integers")
+    return np.searchsorted(edges, steps, side="right").astype(np.int64)
+
+
+def record_contexts(records: Iterable) -> tuple[np.ndarray, tuple]:
+    """Index hashable public records (e.g. message histories) as contexts.
+
+    Returns ``(index, cells)``: ``cells`` lists the distinct records in order of first
+    appearance and ``index[i]`` is the cell of ``records[i]``.
+
+    >>> idx, cells = record_contexts([(), (1,), (), (0,), (1,)])
+    >>> idx.tolist(), cells
+    ([0, 1, 0, 2, 1], ((), (1,), (0,)))
+    """
+    cells: dict = {}
+    index = [cells.setdefault(r, len(cells)) for r in records]
+    return np.asarray(index, dtype=np.int64), tuple(cells)

@@ -502,7 +502,7 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         return prob.distortion_of(mix), mix
 
     tol_inner = tol / 8 if by_d else tol / (8 * scale)
-    step_iter = min(max_iter, 20_000)
+    step_iter = max_iter
     # Bracket: a slope on each side of the target.
     lo = hi = _ba(prob, 1.0 / scale, tol_inner, max_iter)
     while low_side(hi):
@@ -521,7 +521,7 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         upper, mix = min((upper_of(l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0])
         if upper - lower <= tol:
             return upper, lower, mix, math.sqrt(beta_lo * beta_hi), iters
-        inner = max(tol_inner, (upper - lower) / (4 if by_d else 4 * scale))
+        inner = max(tol_inner, (upper - lower) / (32 if by_d else 32 * scale))
         beta = math.sqrt(beta_lo * beta_hi)
         cands = [_ba(prob, beta, inner, step_iter, init=r.output) for r in (lows[-1], highs[-1])]
         iters += sum(c.iterations for c in cands)

@@ -168,3 +168,19 @@ def test_bad_parameters_raise(build, message):
     """Invalid family parameters raise ValueError naming the parameter."""
     with pytest.raises(ValueError, match=message):
         build()
+
+
+@pytest.mark.parametrize(
+    "family",
+    [PairedTargets(2), PairedTargets(3), PairedTargets(4), Parity(2, 2), Parity(2, 3)],
+    ids=["paired-K2", "paired-K3", "paired-K4", "parity-n2-K2", "parity-n2-K3"],
+)
+def test_optimum_agrees_with_theory_evaluate(family):
+    """The exact Dec-POMDP solver of theory.evaluate, on the family written as a DecPOMDP,
+    finds the same optimal value as the enumeration (exactly, in Fractions)."""
+    from enumerate.protocols import to_decpomdp
+    from theory.evaluate import solve
+
+    game = family.game()
+    solution = solve(to_decpomdp(game))
+    assert solution.exact_value == optimal_set(game).value

@@ -108,3 +108,15 @@ def test_cli_readable_table(capsys):
     assert t3.run_cli(parser.parse_args([])) == 0
     text = capsys.readouterr().out
     assert "paper" in text and "39/40 = 0.9750" in text and "4 G-orbits" in text
+
+
+@pytest.mark.slow
+def test_sequential_recall_brute_force_cross_check():
+    """Exhaustive: on the perfect-recall sequential family (about 10^6 trimmed protocols) the
+    brute-force optimal set equals the representatives' and every protocol's value is invariant
+    under G and a random Ĝ element."""
+    game = SequentialPairedTargets(2, 2, recall=True).game()
+    check = t3.check_identifiability(game)
+    assert check.ok and check.numbers["brute_force_agrees"]
+    assert (check.numbers["orbits_Ghat"], check.numbers["orbits_G"]) == (1, 4)
+    assert t3.check_orbit_invariance(game, n_random=1).ok

@@ -22,6 +22,7 @@ from theory.protocol import (
     canonical_form,
     canonical_relabeling,
     count_orbits,
+    distinct_permutations,
     enumerate_deterministic,
     estimate_protocol,
     group_elements,
@@ -29,10 +30,12 @@ from theory.protocol import (
     orbit,
     orbit_representatives,
     random_relabeling,
+    record_contexts,
     relabel_protocol,
     relabel_receiver,
     same_semantics,
     semantic_partition,
+    time_contexts,
 )
 from theory.protocol_strategies import (
     deterministic_protocols,
@@ -368,3 +371,48 @@ def test_orbit_sizes_small_exact():
         Protocol.deterministic([[0, 0]], 2),
         Protocol.deterministic([[0, 1]], 2),
     ]
+
+
+def test_contexts_helpers():
+    """Time partitions and public records index contexts; bad edges raise; a G element has one
+    distinct permutation."""
+    assert time_contexts(np.arange(6), [2, 5]).tolist() == [0, 0, 1, 1, 1, 2]
+    with pytest.raises(ValueError, match="strictly increasing"):
+        time_contexts([0], [3, 3])
+    idx, cells = record_contexts(["a", "b", "a"])
+    assert idx.tolist() == [0, 1, 0] and cells == ("a", "b")
+    assert distinct_permutations(Relabeling.constant([1, 0], 5)) == 1
+    rng = np.random.default_rng(3)
+    assert distinct_permutations(random_relabeling(rng, 6, 4, "Ghat")) > 1
+
+
+@settings(max_examples=10)
+@given(data=st.data())
+def test_joint_relabeling_preserves_the_decpomdp_return(data):
+    """On the paired-target game written as a DecPOMDP, theory.evaluate.expected_return of
+    (sender µ, receiver π) equals that of (g·µ, g·π) for g ∈ Ĝ, exactly."""
+    from enumerate.family_t3 import PairedTargets
+    from enumerate.protocols import to_decpomdp
+    from theory.evaluate import AgentPolicy, expected_return
+
+    k = 3
+    model = to_decpomdp(PairedTargets(k).game())
+    p = data.draw(deterministic_protocols((1, 4, k)))
+    receiver = np.zeros((1, k, 4), dtype=np.int64)
+    for m in range(k):
+        receiver[0, m, data.draw(st.integers(0, 3))] = 1
+    g = data.draw(relabelings(1, k, "Ghat"))
+
+    def policies(protocol, recv):
+        table = protocol.table[0]
+        sender = AgentPolicy(
+            actions={},
+            messages={((), ()): 0, **{((o,), ((0, 0),)): int(table[o]) for o in range(4)}},
+            default_action=0,
+        )
+        acts = {((0,), ((0, 0), (m, 0))): int(np.argmax(recv[0, m])) for m in range(k)}
+        return sender, AgentPolicy(actions={((), ((0, 0),)): 0, **acts})
+
+    before = expected_return(model, policies(p, receiver))
+    after = expected_return(model, policies(relabel_protocol(p, g), relabel_receiver(receiver, g)))
+    assert isinstance(before, Fraction) and before == after

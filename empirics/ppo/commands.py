@@ -1,0 +1,135 @@
+"""``ratebound train``: train one condition on one arena over seeds, as one program.
+
+``ratebound train --arena A --condition C --seeds N --steps S`` trains seeds
+``seed_offset .. seed_offset+N-1`` (those not yet in the ledger) for ``S`` environment steps
+each, checkpointing the full training state every ``--checkpoint-every`` updates under
+``--checkpoint-dir``; re-running the same command resumes from the last checkpoint and gives
+the result an uninterrupted run would. With ``--max-wall-s`` the run stops after the chunk
+that would overrun, leaving its checkpoint (exit status 3: resume later). When training ends
+every seed is evaluated greedily on held-out episodes, its final parameters are written
+(``final_seed<k>.npz``: agents; ``channel_seed<k>.npz``: channel) and one record per seed is
+appended to the results ledger.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+#: exit status of a run that stopped at ``--max-wall-s`` with its checkpoint on disk
+EXIT_PAUSED = 3
+
+
+def _kv(text: str) -> tuple[str, Any]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
+    k, v = text.split("=", 1)
+    try:
+        value = json.loads(v)
+    except json.JSONDecodeError:
+        value = v
+    return k, value
+
+
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    from empirics.ppo.train import TrainConfig
+
+    d = TrainConfig.__dataclass_fields__
+    p = parser
+    p.add_argument("--arena", required=True, help="arena registry name ('toy' = test arena)")
+    p.add_argument("--condition", required=True, help="channel condition (ratebound channels)")
+    p.add_argument("--seeds", type=int, required=True, help="number of seeds")
+    p.add_argument("--steps", type=int, required=True, help="environment steps per seed")
+    p.add_argument("--seed-offset", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--spec", default="main", help="experiment spec of the ledger records")
+    p.add_argument("--label", default=None, help="condition name in the ledger (default C)")
+    p.add_argument("--critic", choices=("ippo", "mappo"), default="ippo")
+    p.add_argument("--num-envs", type=int, default=d["num_envs"].default)
+    p.add_argument("--rollout-len", type=int, default=d["rollout_len"].default)
+    p.add_argument("--epochs", type=int, default=d["update_epochs"].default)
+    p.add_argument("--minibatches", type=int, default=d["num_minibatches"].default)
+    p.add_argument("--lr", type=float, default=d["lr"].default)
+    p.add_argument("--hidden", default="128,128", help="trunk widths, comma separated")
+    p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
+    p.add_argument("--arena-set", type=_kv, action="append", default=[], metavar="F=V")
+    p.add_argument("--channel-set", type=_kv, action="append", default=[], metavar="F=V")
+    p.add_argument("--checkpoint-dir", default="checkpoints")
+    p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
+    p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
+    p.add_argument("--ledger", default=None, help="results ledger (default results/ledger.jsonl)")
+    p.add_argument("--warm-start", default=None, help="run dir whose final params to load")
+    p.add_argument("--device-name", default=None, help="device label for the records")
+    p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
+
+
+def config_from_args(args: argparse.Namespace):
+    from empirics.ppo.train import TrainConfig
+
+    return TrainConfig(
+        arena=args.arena,
+        condition=args.condition,
+        arena_overrides=tuple(sorted(args.arena_set)),
+        channel_overrides=tuple(sorted(args.channel_set)),
+        critic=args.critic,
+        total_steps=args.steps,
+        num_envs=args.num_envs,
+        rollout_len=args.rollout_len,
+        update_epochs=args.epochs,
+        num_minibatches=args.minibatches,
+        lr=args.lr,
+        hidden=tuple(int(w) for w in args.hidden.split(",") if w),
+        eval_episodes=args.eval_episodes,
+    )
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    from empirics.experiments.ledger import Ledger, default_ledger_path
+    from empirics.ppo.session import TrainSession
+
+    if args.seeds < 1:
+        print("--seeds must be >= 1", file=sys.stderr)
+        return 2
+    config = config_from_args(args)
+    label = args.label or args.condition
+    ledger = None if args.no_ledger else Ledger(args.ledger or default_ledger_path())
+    seeds = list(range(args.seed_offset, args.seed_offset + args.seeds))
+    if ledger is not None:
+        todo = [s for s in seeds if not ledger.has((args.spec, args.arena, label, s, args.steps))]
+        if len(todo) < len(seeds):
+            print(f"{len(seeds) - len(todo)} seed(s) already in {ledger.path}; skipping them")
+        seeds = todo
+    if not seeds:
+        print("nothing to do: every seed is recorded")
+        return 0
+    session = TrainSession(
+        config,
+        seeds,
+        spec=args.spec,
+        label=label,
+        checkpoint_dir=Path(args.checkpoint_dir),
+        chunk=args.checkpoint_every,
+        warm_start=Path(args.warm_start) if args.warm_start else None,
+        device_name=args.device_name,
+    )
+    t0 = time.perf_counter()
+    done = session.train(max_wall_s=args.max_wall_s, progress=print)
+    if not done:
+        print(
+            f"paused at update {session.updates_done}/{config.num_updates} after "
+            f"{time.perf_counter() - t0:.0f} s; re-run the same command to resume"
+        )
+        return EXIT_PAUSED
+    records = session.finish()
+    for rec in records:
+        line = {k: rec[k] for k in ("seed", "success", "return") if k in rec}
+        if "perplexity_eval" in rec:
+            line["perplexity"] = rec["perplexity_eval"]
+        print(json.dumps(line))
+    if ledger is not None:
+        added = ledger.extend(records)
+        print(f"appended {added} record(s) to {ledger.path}")
+    return 0

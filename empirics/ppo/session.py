@@ -1,0 +1,260 @@
+"""A resumable training run of several seeds: chunks, checkpoints, final records.
+
+``TrainSession(config, seeds, ...)`` owns one run directory under ``checkpoint_dir``, named
+by spec, arena, label, seeds, steps and the configuration hash. ``train()`` runs the
+updates in chunks of ``chunk`` updates (one compiled program, reused), writing after each
+chunk the full training state (``state.npz``: parameters, optimiser state, environment
+state, keys, update counter) and the metric history (``history.npz``). A new session on
+the same directory resumes from ``state.npz``; since a chunk is a pure function of the
+state, the resumed run is bit-for-bit the uninterrupted one. ``finish()`` evaluates every
+seed, writes its final parameters and returns the ledger records.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from empirics.ppo import checkpoint
+from empirics.ppo.train import TrainConfig, Trainer, seed_keys
+
+
+def device_label() -> str:
+    """``"<platform>:<device kind> x<count>"`` of the local devices."""
+    devs = jax.local_devices()
+    return f"{devs[0].platform}:{devs[0].device_kind} x{len(devs)}"
+
+
+def _chunk_size(num_updates: int, chunk: int) -> int:
+    """The largest divisor of ``num_updates`` not above ``chunk`` (so every chunk has one
+    length and compiles once), unless that is under half of ``chunk``: then ``chunk``."""
+    chunk = max(1, min(chunk, num_updates))
+    best = max(d for d in range(1, chunk + 1) if num_updates % d == 0)
+    return best if 2 * best >= chunk else chunk
+
+
+class TrainSession:
+    """One resumable run of ``config`` over ``seeds``."""
+
+    def __init__(
+        self,
+        config: TrainConfig,
+        seeds: list[int],
+        *,
+        spec: str = "main",
+        label: str | None = None,
+        checkpoint_dir: Path = Path("checkpoints"),
+        chunk: int = 50,
+        warm_start: Path | None = None,
+        device_name: str | None = None,
+        devices: list | None = None,
+    ):
+        from empirics.experiments.ledger import config_hash
+
+        self.config = config
+        self.seeds = [int(s) for s in seeds]
+        self.spec = spec
+        self.label = label or config.condition
+        self.warm_start = Path(warm_start) if warm_start else None
+        self.device_name = device_name or device_label()
+        self.trainer = Trainer(config, devices=devices)
+        hashed = {"train": config.to_dict(), "warm_start": str(self.warm_start or "")}
+        self.config_hash = config_hash(hashed)
+        seeds_txt = f"{self.seeds[0]}-{self.seeds[-1]}" if len(self.seeds) > 1 else f"{seeds[0]}"
+        name = (
+            f"{spec}_{config.arena}_{self.label}_seeds{seeds_txt}_{config.total_steps}"
+            f"_{self.config_hash[:8]}"
+        )
+        self.run_dir = Path(checkpoint_dir) / name
+        self.chunk = _chunk_size(config.num_updates, chunk)
+        self.state = None
+        self.history: dict[str, np.ndarray] = {}
+        self.train_wall_s = 0.0
+        self.compute_s = 0.0
+
+    # ----------------------------------------------------------------------- state
+    @property
+    def updates_done(self) -> int:
+        return 0 if self.state is None else int(np.asarray(self.state.update).reshape(-1)[0])
+
+    def _fresh_state(self):
+        keys = seed_keys(self.seeds)
+        if self.warm_start is None:
+            return self.trainer.init(keys)
+        template = jax.vmap(self.trainer.init_params)(keys)
+        agents_t = {"sender": template["sender"], "receiver": template["receiver"]}
+        per_seed = []
+        for i, s in enumerate(self.seeds):
+            one = jax.tree.map(lambda x, i=i: x[i], agents_t)
+            tree, _ = checkpoint.load(self.warm_start / f"final_seed{s}.npz", one)
+            per_seed.append(tree)
+        warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
+        return self.trainer.init(keys, warm_agents=warm)
+
+    def _meta(self) -> dict[str, Any]:
+        return {
+            "config": self.config.to_dict(),
+            "config_hash": self.config_hash,
+            "seeds": self.seeds,
+            "spec": self.spec,
+            "label": self.label,
+            "warm_start": str(self.warm_start or ""),
+            "updates_done": self.updates_done,
+            "train_wall_s": self.train_wall_s,
+            "compute_s": self.compute_s,
+        }
+
+    def load_or_init(self) -> None:
+        """Resume from ``run_dir/state.npz`` if present, else initialise."""
+        fresh = self._fresh_state()
+        path = self.run_dir / "state.npz"
+        if path.exists():
+            meta = checkpoint.read_meta(path)
+            if meta.get("config_hash") != self.config_hash or meta.get("seeds") != self.seeds:
+                raise ValueError(f"checkpoint {path} belongs to another configuration or seeds")
+            self.state, meta = checkpoint.load(path, fresh)
+            self.train_wall_s = float(meta.get("train_wall_s", 0.0))
+            self.compute_s = float(meta.get("compute_s", 0.0))
+            hist = self.run_dir / "history.npz"
+            if hist.exists():
+                with np.load(hist, allow_pickle=False) as h:
+                    self.history = {k: h[k] for k in h.files}
+        else:
+            self.state = fresh
+
+    def save(self) -> None:
+        checkpoint.save(self.run_dir / "state.npz", self.state, self._meta())
+        tmp = self.run_dir / ".history.npz.tmp"
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **self.history)
+        os.replace(tmp, self.run_dir / "history.npz")
+
+    # ----------------------------------------------------------------------- training
+    def train(
+        self,
+        max_wall_s: float | None = None,
+        progress: Callable[[str], None] | None = None,
+        max_updates: int | None = None,
+    ) -> bool:
+        """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False)."""
+        if self.state is None:
+            self.load_or_init()
+        cfg = self.config
+        t_start = time.perf_counter()
+        last_chunk_s = 0.0
+        ran = 0
+        while self.updates_done < cfg.num_updates:
+            n = min(self.chunk, cfg.num_updates - self.updates_done)
+            if max_updates is not None and ran + n > max_updates:
+                return False
+            elapsed = time.perf_counter() - t_start
+            if max_wall_s is not None and ran and elapsed + last_chunk_s > max_wall_s:
+                return False
+            t0 = time.perf_counter()
+            self.state, metrics = self.trainer.run(self.state, n)
+            metrics = jax.device_get(metrics)
+            last_chunk_s = time.perf_counter() - t0
+            self.train_wall_s += last_chunk_s
+            if ran:  # the first chunk of a process includes compilation
+                self.compute_s += last_chunk_s
+            ran += n
+            for k, v in metrics.items():
+                v = np.asarray(v)
+                self.history[k] = v if k not in self.history else np.concatenate(
+                    [self.history[k], v], axis=1
+                )
+            self.save()
+            if progress is not None:
+                progress(self._progress_line(metrics, n, last_chunk_s))
+        return True
+
+    def _progress_line(self, metrics: dict[str, np.ndarray], n: int, secs: float) -> str:
+        cfg = self.config
+        u = self.updates_done
+        sps = len(self.seeds) * n * cfg.steps_per_update / max(secs, 1e-9)
+        line = (
+            f"[{cfg.arena}/{self.label}] update {u}/{cfg.num_updates} "
+            f"steps {u * cfg.steps_per_update:,}/{cfg.steps_trained:,} "
+            f"train-success {float(np.mean(metrics['train/success'][:, -1])):.3f}"
+        )
+        if "channel/perplexity" in metrics:
+            line += f" perplexity {float(np.mean(metrics['channel/perplexity'][:, -1])):.2f}"
+        return line + f" {sps:,.0f} steps/s ({secs:.1f} s)"
+
+    def throughput(self) -> float | None:
+        """Training environment steps per second of the program (all seeds), compile excluded."""
+        n_updates = self.updates_done - self.chunk if self.compute_s else 0
+        if self.compute_s <= 0 or n_updates <= 0:
+            return None
+        return len(self.seeds) * n_updates * self.config.steps_per_update / self.compute_s
+
+    # ----------------------------------------------------------------------- the end
+    def evaluate(self) -> dict[str, np.ndarray]:
+        return jax.device_get(self.trainer.evaluate(self.state))
+
+    def finish(self) -> list[dict[str, Any]]:
+        """Evaluate, write per-seed final parameters, and return one record per seed."""
+        from empirics.experiments.ledger import code_version
+
+        if self.state is None or self.updates_done < self.config.num_updates:
+            raise RuntimeError("finish() before training is complete")
+        ev = self.evaluate()
+        params = jax.device_get(self.state.params)
+        curve_idx = np.unique(np.linspace(0, self.config.num_updates - 1, 16).astype(int))
+        spu = self.config.steps_per_update
+        version = code_version()
+        records = []
+        rate = self.trainer.channel.rate_bits
+        for i, seed in enumerate(self.seeds):
+            agents = {"sender": params["sender"], "receiver": params["receiver"]}
+            agents = jax.tree.map(lambda x, i=i: x[i], agents)
+            chan = jax.tree.map(lambda x, i=i: x[i], params["channel"])
+            final = self.run_dir / f"final_seed{seed}.npz"
+            checkpoint.save(final, agents, {"seed": seed, **self._meta()})
+            checkpoint.save(self.run_dir / f"channel_seed{seed}.npz", chan, {"seed": seed})
+            rec: dict[str, Any] = {
+                "spec": self.spec,
+                "arena": self.config.arena,
+                "condition": self.label,
+                "seed": seed,
+                "steps": self.config.total_steps,
+                "success": float(ev["success"][i]),
+                "return": float(ev["return"][i]),
+                "config_hash": self.config_hash,
+                "code_version": version,
+                "device": self.device_name,
+                "wall_s": round(self.train_wall_s, 3),
+                "channel": self.config.condition,
+                "rate_bits": rate,
+                "critic": self.config.critic,
+                "steps_trained": self.config.steps_trained,
+                "eval_episodes": self.config.eval_episodes,
+                "n_seeds_program": len(self.seeds),
+                "warm_start": str(self.warm_start) if self.warm_start else None,
+                "checkpoint": str(final),
+                "train_success_curve": [
+                    [int((j + 1) * spu), float(self.history["train/success"][i, j])]
+                    for j in curve_idx
+                ],
+            }
+            tput = self.throughput()
+            if tput is not None:
+                rec["throughput_steps_per_s"] = round(tput, 1)
+            if "perplexity" in ev:
+                rec["perplexity_eval"] = float(ev["perplexity"][i])
+                rec["perplexity_curve"] = [
+                    [int((j + 1) * spu), float(self.history["channel/perplexity"][i, j])]
+                    for j in curve_idx
+                ]
+            records.append(rec)
+        with open(self.run_dir / "records.json", "w") as fh:
+            json.dump(records, fh, indent=1)
+        return records

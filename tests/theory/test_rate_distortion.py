@@ -1,0 +1,154 @@
+"""Tests of theory.rate_distortion: Blahut–Arimoto and Clarabel against closed forms and each
+other, the certificates, the decision problem, and input validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from theory import info
+from theory import rate_distortion as rd
+from theory.rd_strategies import decision_problems, probability_vectors, rd_instances
+
+
+@settings(max_examples=6)
+@given(p=st.floats(0.05, 0.95), t=st.floats(0.05, 0.8))
+def test_binary_hamming_closed_form(p, t):
+    """Both methods give R(D) = h(p) - h(D) for a binary source with Hamming distortion, and
+    D(R) inverts it, to 1e-8."""
+    D = t * min(p, 1 - p)
+    exact = rd.binary_hamming_rate(p, D)
+    ba = rd.rate_distortion([p, 1 - p], rd.hamming_distortion(2), D)
+    cv = rd.rate_distortion_cvxpy([p, 1 - p], rd.hamming_distortion(2), D)
+    assert abs(ba.value - exact) < 1e-8 and ba.lower <= exact + 1e-12 <= ba.upper + 2e-12
+    assert abs(cv.value - exact) < 1e-8
+    if exact > 0.05:
+        dr = rd.distortion_rate([p, 1 - p], rd.hamming_distortion(2), exact)
+        dc = rd.distortion_rate_cvxpy([p, 1 - p], rd.hamming_distortion(2), exact)
+        assert abs(dr.value - D) < 1e-8 and abs(dc.value - D) < 1e-8
+
+
+@settings(max_examples=6)
+@given(k=st.integers(2, 5), t=st.floats(0.05, 0.8))
+def test_uniform_hamming_closed_form(k, t):
+    """Both methods give R(D) = log k - h(D) - D log(k-1) for a uniform k-ary source with
+    Hamming distortion, and D(R) inverts it, to 1e-8."""
+    D = t * (1 - 1 / k)
+    exact = rd.uniform_hamming_rate(k, D)
+    src, dist = np.full(k, 1 / k), rd.hamming_distortion(k)
+    assert abs(rd.rate_distortion(src, dist, D).value - exact) < 1e-8
+    assert abs(rd.rate_distortion_cvxpy(src, dist, D).value - exact) < 1e-8
+    if exact > 0.05:
+        assert abs(rd.distortion_rate(src, dist, exact).value - D) < 1e-8
+        assert abs(rd.distortion_rate_cvxpy(src, dist, exact).value - D) < 1e-8
+
+
+@settings(max_examples=6)
+@given(inst=rd_instances())
+def test_ba_and_clarabel_agree_on_random_instances(inst):
+    """On random sources and distortions, R(D) and D(R) by Blahut–Arimoto and by Clarabel agree
+    to 1e-6, the Clarabel value lies in the certified bracket, and the returned codes are
+    feasible."""
+    p, d, t = inst
+    d_min = float((p * d.min(axis=1)).sum())
+    d_max = float((p @ d).min())
+    D = d_min + t * (d_max - d_min)
+    ba = rd.rate_distortion(p, d, D)
+    cv = rd.rate_distortion_cvxpy(p, d, D)
+    assert abs(ba.value - cv.value) < 1e-6
+    assert ba.lower - 1e-8 <= cv.value <= ba.upper + 1e-8
+    assert ba.distortion <= D + 1e-12
+    if ba.value < 0.1:
+        return
+    R = 0.5 * ba.value
+    dr, dc = rd.distortion_rate(p, d, R), rd.distortion_rate_cvxpy(p, d, R)
+    assert abs(dr.value - dc.value) < 1e-6
+    assert dr.rate <= R + 1e-12
+
+
+@settings(max_examples=6)
+@given(prob=decision_problems(max_contexts=2, max_states=3, max_observations=2, max_actions=2),
+       t=st.floats(0.2, 0.8))
+def test_decision_problem_both_ways(prob, t):
+    """The information-constrained decision problem solved by Blahut–Arimoto and by Clarabel
+    agrees to 1e-6; its zero-loss rate agrees too, and below R0 the loss is positive."""
+    r0_ba = rd.zero_loss_rate(prob)
+    r0_cv = rd.zero_loss_rate(prob, method="clarabel")
+    assert abs(r0_ba.value - r0_cv.value) < 1e-6
+    rate = max(t * r0_ba.value, 0.02)
+    ba = rd.optimal_value(prob, rate)
+    cv = rd.optimal_value(prob, rate, method="clarabel")
+    assert abs(ba.value - cv.value) < 1e-6
+    assert ba.cost <= rate + 1e-9 and ba.value <= ba.upper
+    assert prob.silent_value() - 1e-9 <= ba.value <= prob.envelope_value() + 1e-9
+    if r0_ba.lower > rate + 1e-6:
+        assert prob.envelope_value() - ba.upper > 0
+
+
+def test_value_curve_and_zero_loss_rate_of_a_two_class_problem():
+    """For a receiver that needs one fair bit of a 2-bit state, R0 = 1 bit, the loss vanishes
+    at R0 and is positive and decreasing below it, with a positive multiplier."""
+    prob = rd.DecisionProblem.simple([0.25] * 4, [[1, 0], [1, 0], [0, 1], [0, 1]])
+    r0 = rd.zero_loss_rate(prob)
+    assert abs(r0.value - 1.0) < 1e-9
+    curve = rd.value_curve(prob, [0.2, 0.6, r0.upper])
+    assert curve["loss"][-1] < 1e-12
+    assert curve["loss"][0] > curve["loss"][1] > 0
+    assert np.all(curve["multiplier"][:2] > 0)
+    # binary symmetric loss: V*(R) = 1 - h^{-1}(1 - R) for this problem
+    eps = rd.distortion_rate([0.5, 0.5], rd.hamming_distortion(2), 0.6).value
+    assert abs(curve["value"][1] - (1 - eps)) < 1e-8
+
+
+def test_certified_line_is_a_lower_bound_everywhere():
+    """The Blahut–Arimoto line a - beta D' lies below the true R(D') at other D' too."""
+    res = rd.blahut_arimoto([0.3, 0.7], rd.hamming_distortion(2), 2.0)
+    for D in (0.0, 0.05, 0.1, 0.2, 0.29):
+        assert res.line_bits(D) <= rd.binary_hamming_rate(0.3, D) + 1e-12
+    assert res.gap <= 1e-10
+
+
+@settings(max_examples=10)
+@given(p=probability_vectors(3), k=st.integers(2, 3), data=st.data())
+def test_private_mi_helper_matches_theory_info(p, k, data):
+    """The hot-loop helper conditional_mutual_information_bits equals theory.info's I(X;Y|U)."""
+    kern = np.array([data.draw(probability_vectors(k, min_mass=0.0)) for _ in range(3)])
+    w = np.array([0.4, 0.6])
+    src = np.stack([p, p[::-1]])
+    kernel = np.stack([kern, kern[::-1]])
+    joint = w[:, None, None] * src[:, :, None] * kernel
+    ref = float(info.conditional_mutual_information(joint, 1, 2, 0))
+    assert abs(rd.conditional_mutual_information_bits(w, src, kernel) - ref) < 1e-12
+
+
+def test_bad_inputs_raise():
+    """Malformed sources, distortions, targets and decision problems raise ValueError."""
+    with pytest.raises(ValueError, match="probability"):
+        rd.rate_distortion([0.5, 0.6], rd.hamming_distortion(2), 0.1)
+    with pytest.raises(ValueError, match="below the minimum"):
+        rd.rate_distortion([0.5, 0.5], rd.hamming_distortion(2) + 0.5, 0.1)
+    with pytest.raises(ValueError, match="rate"):
+        rd.distortion_rate([0.5, 0.5], rd.hamming_distortion(2), -1.0)
+    with pytest.raises(ValueError, match="2-D"):
+        rd.rate_distortion([0.5, 0.5], np.zeros(2), 0.1)
+    with pytest.raises(ValueError, match="weights"):
+        rd.rate_distortion(np.full((2, 2), 0.5), np.zeros((2, 2, 2)), 0.1)
+    with pytest.raises(ValueError, match="sum 1"):
+        rd.DecisionProblem.simple([0.5, 0.4], [[1, 0], [0, 1]])
+    with pytest.raises(ValueError, match="method"):
+        rd.optimal_value(rd.DecisionProblem.simple([0.5, 0.5], np.eye(2)), 0.5, method="x")
+    prob = rd.DecisionProblem.simple([0.5, 0.5], np.eye(2))
+    with pytest.raises(ValueError, match="probability vector"):
+        prob.code_value(np.array([[[0.5, 0.6], [1.0, 0.0]]]))
+
+
+def test_trivial_rates():
+    """At rate 0 D(R) is the best constant output; above R(D_min) it is D_min."""
+    p, d = np.array([0.2, 0.8]), rd.hamming_distortion(2)
+    assert math.isclose(rd.distortion_rate(p, d, 0.0).value, 0.2)
+    assert rd.distortion_rate(p, d, 1.0).value == 0.0
+    assert rd.rate_distortion(p, d, 0.5).value == 0.0
