@@ -11,11 +11,14 @@ since the GPU machine's copy of the tree has no git metadata.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
 import re
 import sys
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -35,13 +38,56 @@ def write_record(out_dir: Path, record: dict) -> Path:
     return path
 
 
+def scripted_record(episodes: int, seed: int = 0) -> dict:
+    """The scripted floor (both variants) and every arena's informed team, one record."""
+    import jax
+
+    from empirics import arenas, scripted
+
+    env = arenas.load("uav_ugv")
+    key = jax.random.key(seed)
+    out = {"episodes": episodes, "seed": seed, "floor": {}, "informed": {}}
+    for label, limit in (("search", None), ("one_sector", 1)):
+        pol = scripted.floor_policy(env, scripted.FloorConfig(max_sectors=limit))
+        summary = scripted.summarize(scripted.evaluate(env, pol, key, episodes))
+        expected, k_max = scripted.expected_floor(env.config, limit)
+        out["floor"][label] = {**summary, "expected": expected, "sectors_reachable": k_max}
+    out["floor"]["paper"] = {"success": 0.242, "pm": 0.037, "second_sector": 0.0}
+    for name in arenas.names():
+        arena = arenas.load(name)
+        res = scripted.evaluate(arena, scripted.informed_policy(arena), key, episodes)
+        summary = scripted.summarize(res)
+        summary["drop"] = float(np.mean(np.asarray(res["drop"])))
+        summary["mean_length"] = float(np.mean(np.asarray(res["length"])))
+        out["informed"][name] = summary
+    device = jax.devices()[0]
+    out["device"] = f"{device.platform}:{getattr(device, 'device_kind', '?')}"
+    out["date"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    out["arena"] = "scripted"
+    out["envs"] = episodes
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--envs", type=int, nargs="+", default=[4096, 16384, 65536])
     p.add_argument("--arenas", nargs="+", default=["uav_ugv", "bimanual", "bihumanoid"])
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--out", type=Path, default=Path("results/arena_bench"))
+    p.add_argument(
+        "--scripted",
+        type=int,
+        default=0,
+        metavar="EPISODES",
+        help="instead of timing, record the scripted floor and informed teams over EPISODES",
+    )
     args = p.parse_args(argv)
+    if args.scripted:
+        rec = scripted_record(args.scripted)
+        rec["code_version"] = os.environ.get("CODE_VERSION", "unknown")
+        print(json.dumps(rec, indent=2), flush=True)
+        print(write_record(args.out, rec))
+        return 0
     for name in args.arenas:
         for n in args.envs:
             rec = bench.measure(name, n, steps=args.steps)

@@ -181,6 +181,17 @@ def main(argv: list[str] | None = None) -> int:
                 f"  {r['name']:<14} speed-up {s:10.1f}x   |Ghat|/2 = {r['order'] / 2:g}"
                 + ("   (both under 10 ms: timer noise)" if r["brute"]["seconds"] < 0.01 else "")
             )
+    if any(
+        r["brute"]["seconds"] >= 0.01
+        and r["brute"]["seconds"] / max(r["reps"]["seconds"], 1e-9) < r["order"] / 2
+        for r in shared
+    ):
+        lines += [
+            "note: where the speed-up falls short of |Ghat|/2 the time goes to evaluating the",
+            "maps at the last histories (many reachable private values, few protocols per map);",
+            "the brute force's memo shares those subtree lists between the K! relabelings of the",
+            "map above them, so there the representatives save only about K! per history.",
+        ]
     text = "\n".join(lines) + "\n"
     print("\n".join(lines[len(lines) - (len(shared) + 4) :]))
     args.output.parent.mkdir(parents=True, exist_ok=True)

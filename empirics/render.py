@@ -75,7 +75,10 @@ def render_all(out_dir: str | Path, names=None) -> list[Path]:
         imgs = frames(name)
         gap = np.full((imgs[0].shape[0], 6, 3), 255, np.uint8)
         strip = np.concatenate(sum(([im, gap] for im in imgs), [])[:-1], axis=1)
-        for path, img in ((out_dir / f"{name}.png", imgs[0]), (out_dir / f"{name}_strip.png", strip)):
+        for path, img in (
+            (out_dir / f"{name}.png", imgs[0]),
+            (out_dir / f"{name}_strip.png", strip),
+        ):
             tmp = path.with_suffix(".tmp.png")
             mpimg.imsave(tmp, img)
             os.replace(tmp, path)

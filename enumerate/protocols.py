@@ -54,7 +54,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache, cached_property
@@ -393,6 +393,20 @@ def enumerate_representatives(
     return _fractions(game, it) if exact else it
 
 
+@cache
+def _stirling2(n: int, j: int) -> int:
+    if n == j:
+        return 1
+    if j == 0 or j > n:
+        return 0
+    return j * _stirling2(n - 1, j) + _stirling2(n - 1, j - 1)
+
+
+def _n_maps(n: int, k: int, rgs: bool) -> int:
+    """``k^n`` maps, or ``Σ_{j<=k} S(n, j)`` restricted-growth ones."""
+    return sum(_stirling2(n, j) for j in range(min(n, k) + 1)) if rgs else k**n
+
+
 def _count(game: TreeGame, maps) -> int:
     """Number of protocols the recursion would yield, without building them."""
     k = game.n_messages
@@ -405,11 +419,12 @@ def _count(game: TreeGame, maps) -> int:
         values = sorted({game.info[t][n] for n in outcomes})
         pos = {v: i for i, v in enumerate(values)}
         index = [pos[game.info[t][n]] for n in outcomes]
+        if t + 1 == game.horizon:
+            total = _n_maps(len(values), k, maps is restricted_growth_maps)
+            memo[key] = total
+            return total
         total = 0
         for f in maps(len(values), k):
-            if t + 1 == game.horizon:
-                total += 1
-                continue
             groups: list[list[int]] = [[] for _ in range(k)]
             for n, i in zip(outcomes, index):
                 groups[f[i]].append(n)

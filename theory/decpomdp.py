@@ -184,7 +184,8 @@ class DecPOMDP:
     horizon : int
         Number of decision steps :math:`H \\ge 1`.
     discount : float
-        :math:`\\gamma \\in [0, 1]`; a Fraction is kept as given (exact models).
+        :math:`\\gamma \\in [0, 1]`; stored as a Fraction when it is rational (an int or a
+        Fraction) and the tables are exact, else as a float.
     messages : (int, int)
         Alphabet sizes :math:`|M^0|, |M^1| \\ge 1` (1 = silent).
     rates : (float, float)
@@ -308,7 +309,10 @@ class DecPOMDP:
             raise TypeError(f"{where}: discount must be a real number, got {g!r}")
         if not (0 <= g <= 1):
             raise DecPOMDPError(f"{where}: discount is {g}; it must lie in [0, 1]")
-        put(self, "discount", g if isinstance(g, Fraction) else float(g))
+        # Exact models keep a rational discount exact (an int 1 becomes Fraction(1)).
+        exact_tables = all(is_exact(arrays[k]) for k in ("transition", "observation", "reward"))
+        rational = isinstance(g, numbers.Rational)
+        put(self, "discount", Fraction(g) if rational and exact_tables else float(g))
 
         m_raw = _pair(self.messages, "messages", name)
         r_raw = _pair(self.rates, "rates", name)

@@ -608,11 +608,14 @@ class _Solver:
         if swap:
             Q = Q.transpose(1, 0, 3, 2)
             n0, n1, A0, A1 = n1, n0, A1, A0
-        D = np.array(list(itertools.product(range(A0), repeat=n0)), dtype=np.int64)
-        G = Q[np.arange(n0)[None, :], :, D, :].sum(axis=1)  # (K, n1, A1)
+        # G[k, c1, a1] = sum_c0 Q[c0, c1, d_k(c0), a1] over all rules d_k (lexicographic, c0 = 0
+        # most significant), accumulated one type at a time.
+        G = np.zeros((1, n1, A1))
+        for c0 in range(n0):
+            G = (G[:, None] + Q[c0].transpose(1, 0, 2)[None]).reshape(-1, n1, A1)
         vals = G.max(axis=2).sum(axis=1)
         k = int(np.argmax(vals))
-        d_enum = D[k]
+        d_enum = np.array(np.unravel_index(k, (A0,) * n0), dtype=np.int64).reshape(n0)
         d_resp = G[k].argmax(axis=1)
         if swap:
             return float(vals[k]), d_resp, d_enum
@@ -638,11 +641,13 @@ class _Solver:
         D0 = np.array(list(itertools.product(range(alph[0]), repeat=n0)), dtype=np.int64)
         D1 = np.array(list(itertools.product(range(alph[1]), repeat=n1)), dtype=np.int64)
         U = self.local_bounds(phase, Pc)
-        ub = np.empty((len(D0), len(D1)))
-        r0, r1 = np.arange(n0), np.arange(n1)
-        for k0, d0 in enumerate(D0):
-            W = U[r0, :, d0, :].sum(axis=0)  # (n1, X1)
-            ub[k0] = W[r1[None, :], D1].sum(axis=1)
+        # ub[k0, k1] = sum_{c0, c1} U[c0, c1, D0[k0, c0], D1[k1, c1]], accumulated type by type.
+        W = np.zeros((1, n1, alph[1]))
+        for c0 in range(n0):
+            W = (W[:, None] + U[c0].transpose(1, 0, 2)[None]).reshape(-1, n1, alph[1])
+        ub = np.zeros((len(D0), 1))
+        for c1 in range(n1):
+            ub = (ub[:, :, None] + W[:, c1, None, :]).reshape(len(D0), -1)
         order = np.argsort(-ub, axis=None, kind="stable")
         best, best_d = -math.inf, None
         for n_done, flat in enumerate(order):

@@ -312,6 +312,14 @@ def _ba(prob: _Problem, beta: float, tol_bits: float, max_iter: int, init=None) 
         gap = max(rate - (a - beta * dist), 0.0) / LN2
         if gap <= tol_bits or it == max_iter:
             return BAResult(beta, kern, q, rate / LN2, dist, a, gap, it)
+        # Active set: Blahut-Arimoto removes an output letter that leaves the support only
+        # geometrically slowly (with ratio c(y) -> 1 near a support transition). Drop letters
+        # that are small and shrinking (c < 1); put back any dropped letter whose c exceeds 1.
+        # The certificate above runs over every letter, so this changes speed, never bounds.
+        drop = (q < 1e-5) & (c < 1.0)
+        back = (q == 0) & (c > 1.0 + 1e-12)
+        q = np.where(drop, 0.0, np.where(back, 1e-3, q))
+        q = q / q.sum(axis=1, keepdims=True)
         logr = _safe_log(q)
     raise AssertionError("unreachable")
 

@@ -27,9 +27,7 @@ def load_model(
     if timestep <= 0:
         raise ValueError(f"timestep must be positive, got {timestep}")
     if iterations < 1 or ls_iterations < 1:
-        raise ValueError(
-            f"solver iterations must be >= 1, got {iterations} and {ls_iterations}"
-        )
+        raise ValueError(f"solver iterations must be >= 1, got {iterations} and {ls_iterations}")
     model = mujoco.MjModel.from_xml_path(str(xml_path))
     model.opt.timestep = timestep
     model.opt.iterations = iterations

@@ -46,14 +46,19 @@ def _floor(args) -> int:
         env, scripted.floor_policy(env, floor), jax.random.key(args.seed), args.episodes
     )
     result = scripted.summarize(out)
+    expected, k_max = scripted.expected_floor(env.config, args.max_sectors)
+    result["expected"] = expected
+    result["sectors_reachable"] = k_max
+    result["paper"] = {"success": 0.242, "pm": 0.037, "second_sector": 0.0}
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         lo, hi = result["ci95"]
         print(
             f"scripted floor over {args.episodes} episodes: success {result['success']:.3f} "
-            f"[{lo:.3f}, {hi:.3f}], second sector in {100 * result['second_sector']:.1f}% "
-            "(paper: 0.242 +- 0.037, 0%)"
+            f"[{lo:.3f}, {hi:.3f}], second sector in {100 * result['second_sector']:.1f}%; "
+            f"geometric expectation {expected:.3f} ({k_max} sectors reachable); "
+            "paper: 0.242 +- 0.037, 0%"
         )
     return 0
 
@@ -81,8 +86,8 @@ def _informed(args) -> int:
 
 
 def _bench(args) -> int:
-    from empirics.arenas import bench as bench_arenas
     from empirics import arenas
+    from empirics.arenas import bench as bench_arenas
 
     names = [args.arena] if args.arena else list(arenas.names())
     records = []

@@ -184,9 +184,7 @@ class UavUgv(MultiAgentArena):
         cfg = self.config
         k_next, k_hidden, k_jitter = jax.random.split(key, 3)
         hidden = jax.random.randint(k_hidden, (), 0, cfg.n_targets, dtype=jnp.int32)
-        jitter = jax.random.uniform(
-            k_jitter, (2,), jnp.float32, -cfg.goal_jitter, cfg.goal_jitter
-        )
+        jitter = jax.random.uniform(k_jitter, (2,), jnp.float32, -cfg.goal_jitter, cfg.goal_jitter)
         goal = self.targets[hidden] + jitter
         data = self._data0.replace(
             mocap_pos=self._data0.mocap_pos.at[0, :2].set(goal),

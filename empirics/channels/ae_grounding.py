@@ -49,7 +49,7 @@ class AEGrounding(Channel):
             g = jax.random.gumbel(key, logits.shape)
             soft = jax.nn.softmax((logits + g) / self.tau)
             k = jnp.argmax(soft).astype(jnp.int32)
-            z = soft + jax.lax.stop_gradient(jax.nn.one_hot(k, self.symbols) - soft)
+            z = jax.nn.one_hot(k, self.symbols) + (soft - jax.lax.stop_gradient(soft))
         else:
             k = jnp.argmax(logits).astype(jnp.int32)
             z = jax.nn.one_hot(k, self.symbols)

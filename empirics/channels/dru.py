@@ -8,7 +8,7 @@
   bits ``1[m > 0]``.
 * ST-DRU: in training the receiver sees the hard bits ``1[m + sigma * eps > 0]`` in the
   forward pass with the DRU's sigmoid gradient in the backward pass
-  (``b = s + sg(1[.] - s)``), so training and evaluation see the same kind of message.
+  (``b = 1[.] + (s - sg(s))``), so training and evaluation see the same kind of message.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class DRU(Channel):
             z = m + self.sigma * jax.random.normal(key, m.shape)
             soft = jax.nn.sigmoid(z)
             hard = (z > 0).astype(jnp.float32)
-            msg = soft + jax.lax.stop_gradient(hard - soft) if self.straight_through else soft
+            msg = hard + (soft - jax.lax.stop_gradient(soft)) if self.straight_through else soft
         else:
             msg = hard_eval
         probs = jax.nn.one_hot(bits_to_symbol(hard_eval), self.alphabet)

@@ -2,7 +2,7 @@
 
 The first K head entries are logits. In training the receiver sees the hard one-hot of
 ``argmax(logits + g)``, ``g`` i.i.d. Gumbel(0, 1), with the gradient of the relaxed sample
-``softmax((logits + g) / tau)`` (``m = y_soft + sg(y_hard - y_soft)``); in evaluation the
+``softmax((logits + g) / tau)`` (``m = y_hard + (y_soft - sg(y_soft))``, exactly ``y_hard`` in value); in evaluation the
 one-hot of ``argmax(logits)``. K one-hot messages: ``log2 K`` bits.
 """
 
@@ -43,7 +43,7 @@ class GumbelST(Channel):
             soft = jax.nn.softmax((logits + g) / self.tau)
             k = jnp.argmax(soft).astype(jnp.int32)
             hard = jax.nn.one_hot(k, self.symbols)
-            msg = soft + jax.lax.stop_gradient(hard - soft)
+            msg = hard + (soft - jax.lax.stop_gradient(soft))
         else:
             k = jnp.argmax(logits).astype(jnp.int32)
             msg = jax.nn.one_hot(k, self.symbols)

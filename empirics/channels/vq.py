@@ -4,7 +4,7 @@ The sender's head ``h`` (``float32[8]``) is snapped to its nearest codeword
 ``e_k = argmin_j ||h - e_j||^2`` of a learned codebook ``E`` (``K x 8``), and the receiver
 sees ``e_k``. Gradients reach the sender straight through the quantiser (van den Oord et
 al., 2017): the forward value is ``e_k`` and the backward map is the identity,
-``m = h + sg(e_k - h)``, so the receiver's loss trains the sender's head (DIAL; Foerster et
+``m = e_k + (h - sg(h))``, so the receiver's loss trains the sender's head (DIAL; Foerster et
 al., 2016). The codebook is trained by the VQ-VAE auxiliary loss
 ``||sg(h) - e_k||^2 + beta ||h - sg(e_k)||^2``. The alphabet is the ``K`` codewords, so the
 fixed-length charge is ``log2 K`` bits whatever the realised usage; codebook perplexity
@@ -66,7 +66,7 @@ class VQ(Channel):
         book = params["codebook"]
         k, d = nearest_code(head, book)
         code = book[k]
-        msg = head + jax.lax.stop_gradient(code - head)
+        msg = code + (head - jax.lax.stop_gradient(head))
         loss = jnp.sum((jax.lax.stop_gradient(head) - code) ** 2) + self.beta * jnp.sum(
             (head - jax.lax.stop_gradient(code)) ** 2
         )
@@ -75,4 +75,4 @@ class VQ(Channel):
     def encode(self, params, head, context, key, training, symbol=None):
         del context, key, training, symbol
         msg, k, _, aux = self.quantise(params, head)
-        return self.output(msg, symbol=k, probs=jax.nn.one_hot(k, self.codes), aux=aux)
+        return self.output(msg, symbol=k, aux=aux)

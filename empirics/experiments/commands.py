@@ -10,8 +10,10 @@ Subcommands
     the pending jobs cut into chunks that fit one accelerator command, from a throughput
     estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``).
 ``run``
-    train the pending chunks of one spec through the trainer (``empirics.ppo``), recording
-    every seed in the ledger. The trainer is imported only here.
+    train the pending chunks through the trainer (:mod:`empirics.experiments.runner`, which
+    drives ``empirics.ppo.session.TrainSession``), recording every seed in the ledger;
+    with ``--max-wall-s`` it stops when the time is spent, leaving checkpoints to resume
+    from (exit status 3). The trainer is imported only here.
 ``merge``
     append the records of another ledger (e.g. one copied back from the accelerator's
     ``$OUT``) that are not yet here; identical records are skipped, conflicting ones refused.
@@ -23,13 +25,11 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from empirics.experiments.ledger import Ledger, default_ledger_path
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import COMMAND_BUDGET_S, Chunk, Throughput, pending, plan_chunks
-
-#: the trainer entry point the run path calls: ``run_jobs(jobs, ledger=...) -> records``
-TRAINER_ENTRY = ("empirics.ppo", "run_jobs")
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
@@ -62,7 +62,19 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
             p.add_argument("--json", action="store_true", help="machine-readable output")
         if name == "run":
-            p.add_argument("--chunk", type=int, default=None, help="run only this chunk index")
+            p.add_argument("--first", type=int, default=None, help="run only the first N chunks")
+            p.add_argument("--max-wall-s", type=float, default=None, help="stop after this long")
+            p.add_argument("--checkpoint-dir", default="checkpoints")
+            p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
+            p.add_argument("--device-name", default=None, help="device label for the records")
+            p.add_argument(
+                "--set",
+                type=_kv,
+                action="append",
+                default=[],
+                metavar="F=V",
+                help="TrainConfig field override, e.g. num_envs=1024",
+            )
 
 
 def _specs(names: Sequence[str] | None) -> list[str]:
@@ -133,23 +145,43 @@ def _plan(args) -> list[Chunk]:
     return plan_chunks(jobs, tp, budget_s=args.budget_s)
 
 
-def _trainer():
-    import importlib
-
-    module_name, attr = TRAINER_ENTRY
+def _kv(text: str) -> tuple[str, object]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
+    k, v = text.split("=", 1)
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:  # pragma: no cover - depends on the trainer being installed
-        raise RuntimeError(f"the trainer package {module_name} cannot be imported: {err}") from err
-    fn = getattr(module, attr, None)
-    if fn is None:
-        raise RuntimeError(
-            f"`ratebound sweep run` needs the trainer entry point {module_name}.{attr}"
-            "(jobs, ledger=Ledger) that trains a chunk of same-group jobs as one vmapped "
-            "program and appends one ledger record per seed; it does not exist yet. Use "
-            "`ratebound sweep plan` to see the chunks and `ratebound train` to run them."
+        return k, json.loads(v)
+    except json.JSONDecodeError:
+        return k, v
+
+
+def _run(args, chunks: list[Chunk]) -> int:
+    import time
+
+    from empirics.experiments.runner import EXIT_PAUSED, run_chunk
+
+    ledger = Ledger(args.ledger)
+    todo = chunks[: args.first] if args.first else chunks
+    t0 = time.perf_counter()
+    for c in todo:
+        left = None if args.max_wall_s is None else args.max_wall_s - (time.perf_counter() - t0)
+        if left is not None and left <= 0:
+            print("wall-clock budget spent; re-run to continue")
+            return EXIT_PAUSED
+        print(f"running {c.describe()}", flush=True)
+        status = run_chunk(
+            list(c.jobs),
+            ledger,
+            checkpoint_dir=Path(args.checkpoint_dir),
+            checkpoint_every=args.checkpoint_every,
+            max_wall_s=left,
+            overrides=dict(args.set),
+            device_name=args.device_name,
         )
-    return fn
+        if status == EXIT_PAUSED:
+            print("paused with checkpoints on disk; re-run the same command to resume")
+            return EXIT_PAUSED
+    return 0
 
 
 def run_cli(args) -> int:
@@ -186,13 +218,7 @@ def run_cli(args) -> int:
                     print(f"  [{i}] {c.describe()}")
             return 0
         if args.action == "run":
-            fn = _trainer()
-            ledger = Ledger(args.ledger)
-            todo = chunks if args.chunk is None else [chunks[args.chunk]]
-            for c in todo:
-                print(f"running {c.describe()}", flush=True)
-                fn(list(c.jobs), ledger=ledger)
-            return 0
+            return _run(args, chunks)
     except (ValueError, RuntimeError, IndexError, OSError) as err:
         print(f"ratebound sweep: error: {err}", file=sys.stderr)
         return 2

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
 
 import jax
 import numpy as np
 import pytest
 
 from empirics import arenas, scripted
+from empirics.arenas import commands
 from empirics.arenas.uav_ugv import default_config
 
 
@@ -39,23 +42,25 @@ def test_expected_floor_grows_with_time():
     assert scripted.expected_floor(dataclasses.replace(cfg, ugv_speed=0.4)) == (0.0, 0)
 
 
-def test_floor_within_its_interval(uav):
-    """On 96 episodes the scripted floor's success and its share of episodes reaching a
-    second sector are within 99% Wilson intervals of the geometric expectation (k_max / 4
-    and 3/4: the first guess is wrong in three of four episodes)."""
-    out = scripted.evaluate(uav, scripted.floor_policy(uav), jax.random.key(11), 96)
-    summary = scripted.summarize(out)
-    expected, k_max = scripted.expected_floor(uav.config)
-    assert k_max == 2
-    n = summary["episodes"]
-    k = int(np.sum(np.asarray(out["success"])))
+def test_floor_command_within_its_interval(capsys):
+    """`ratebound arena floor --json` on 96 episodes: the floor's success and its share of
+    episodes reaching a second sector are within 99% Wilson intervals of the geometric
+    expectation (k_max / 4, and 3/4: the first guess is wrong in three of four episodes)."""
+    parser = argparse.ArgumentParser()
+    commands.configure_cli(parser)
+    args = parser.parse_args(["floor", "--episodes", "96", "--seed", "11", "--json"])
+    assert commands.run_cli(args) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"success", "ci95", "second_sector"}
+    n = result["episodes"]
+    assert n == 96 and result["sectors_reachable"] == 2
+    lo, hi = result["ci95"]
+    assert lo <= result["success"] <= hi
+    k = round(result["success"] * n)
     lo, hi = scripted.wilson_interval(k, n, z=2.5758)
-    assert lo <= expected <= hi, summary
-    second = int(np.sum(np.asarray(out["reached"]) >= 2))
-    lo2, hi2 = scripted.wilson_interval(second, n, z=2.5758)
-    assert lo2 <= 0.75 <= hi2, summary
-    # no episode is a success without having reached the goal's sector
-    assert np.all(np.asarray(out["reached"])[np.asarray(out["success"])] >= 1)
+    assert lo <= result["expected"] <= hi, result
+    lo2, hi2 = scripted.wilson_interval(round(result["second_sector"] * n), n, z=2.5758)
+    assert lo2 <= 0.75 <= hi2, result
 
 
 def test_floor_rejects_other_arenas_and_bad_limits(uav):
@@ -98,3 +103,23 @@ def test_single_sector_floor(uav):
     lo, hi = scripted.wilson_interval(k, 128, z=2.5758)
     assert lo <= 0.25 <= hi
     assert np.all(np.asarray(out["reached"]) <= 1)
+
+
+@pytest.mark.slow
+def test_bench_and_render_commands(tmp_path, capsys):
+    """`arena bench` reports both rates for a tiny batch; `arena render` writes PNGs
+    (skipped without an OpenGL backend)."""
+    parser = argparse.ArgumentParser()
+    commands.configure_cli(parser)
+    args = parser.parse_args(["bench", "--envs", "2", "--steps", "2", "--arena", "uav_ugv"])
+    assert commands.run_cli(args) == 0
+    assert "control steps/s" in capsys.readouterr().out
+    try:
+        import mujoco
+
+        mujoco.Renderer(arenas.load("uav_ugv").mj_model, 32, 32).close()
+    except Exception as err:  # no GL backend on this machine
+        pytest.skip(f"no OpenGL backend for mujoco.Renderer: {err}")
+    args = parser.parse_args(["render", "--arena", "uav_ugv", "--out", str(tmp_path)])
+    assert commands.run_cli(args) == 0
+    assert (tmp_path / "uav_ugv.png").stat().st_size > 1000

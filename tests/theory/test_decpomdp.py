@@ -127,3 +127,12 @@ def test_as_table_rules():
     assert as_table(np.array([1, 2]), "x").dtype == np.float64
     with pytest.raises(TypeError, match="non-numeric"):
         as_table(["a"], "x")
+
+
+def test_docstring_examples():
+    """The module's docstring examples hold."""
+    import doctest
+
+    import theory.decpomdp as module
+
+    assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0

@@ -156,3 +156,12 @@ def test_write_refuses_to_clobber(tmp_path):
     write_dpomdp(b, path, overwrite=True)
     assert read_dpomdp(path).discount == 0.5
     assert [p.name for p in tmp_path.iterdir()] == ["m.dpomdp"]
+
+
+def test_docstring_examples():
+    """The module's docstring examples hold."""
+    import doctest
+
+    import theory.dpomdp_format as module
+
+    assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0

@@ -106,10 +106,16 @@ def test_best_response_beats_all_enumerated_policies(model, data):
 
 
 @settings(max_examples=25)
-@given(decpomdps(max_states=2, max_actions=2, max_observations=2, max_messages=2, horizons=(1, 2)))
-def test_solver_equals_enumeration(model):
+@given(
+    decpomdps(max_states=2, max_actions=2, max_observations=2, max_messages=2, horizons=(1, 2)),
+    st.booleans(),
+)
+def test_solver_equals_enumeration(model, both_talk):
     """The clustered-statistic DP attains the enumeration optimum on tiny random instances
-    (with and without channels)."""
+    (with and without channels; when both agents may talk, only at horizon 1, as enumeration
+    is otherwise too slow)."""
+    if not both_talk or model.horizon > 1:
+        model = model.with_channel((model.messages[0], 1))
     sol = solve(model)
     ref = optimum_by_enumeration(model)
     assert sol.value == pytest.approx(ref.value, abs=1e-9)
@@ -154,3 +160,22 @@ def test_policy_errors_are_clear():
         expected_return(m, (ok, AgentPolicy(actions={})))
     with pytest.raises(ValueError, match="agent must be 0 or 1"):
         best_response(m, (ok, ok), 2)
+
+
+def test_docstring_examples():
+    """The module's docstring examples hold."""
+    import doctest
+
+    import theory.evaluate as module
+
+    assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0
+
+
+@pytest.mark.slow
+def test_enumeration_agrees_on_dec_tiger_h3():
+    """Enumerating all 3^7 = 2187 Dec-Tiger h=3 policies of one agent with exact best
+    responses reproduces the solver's optimum (an independent check of the search)."""
+    m = dec_tiger(horizon=3)
+    ref = optimum_by_enumeration(m)
+    assert ref.stats["policies_enumerated"] == 2187
+    assert ref.value == pytest.approx(solve(m).value, abs=1e-9)

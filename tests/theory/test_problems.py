@@ -58,3 +58,12 @@ def test_constructors_take_a_channel():
     assert dec_tiger(messages=(2, 1), rates=(1.0, 0.0)).messages == (2, 1)
     with pytest.raises(ValueError, match="larger than its rate"):
         broadcast_channel(messages=(2, 2), rates=(1.0, 0.5))
+
+
+def test_docstring_examples():
+    """The module's docstring examples hold."""
+    import doctest
+
+    import theory.problems as module
+
+    assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0

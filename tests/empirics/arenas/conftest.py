@@ -1,4 +1,9 @@
-"""Arenas built once per session, with their batched ``reset``/``step`` compiled once."""
+"""Arenas built once per session, with their batched ``reset``/``step`` compiled once.
+
+The compiled functions are traced and always called under ``jax.debug_key_reuse(True)``,
+so every test that steps an arena also checks that no PRNG key is consumed twice, within
+a step or across calls and auto-resets.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +18,14 @@ from empirics import arenas
 BATCH = 2
 
 
+def _checked(fn):
+    def call(*args):
+        with jax.debug_key_reuse(True):
+            return fn(*args)
+
+    return call
+
+
 @pytest.fixture(scope="session")
 def built():
     """``built(name)`` -> namespace(env, reset, step): jitted ``vmap`` of reset and step."""
@@ -23,8 +36,8 @@ def built():
             env = arenas.load(name)
             cache[name] = SimpleNamespace(
                 env=env,
-                reset=jax.jit(jax.vmap(env.reset)),
-                step=jax.jit(jax.vmap(env.step)),
+                reset=_checked(jax.jit(jax.vmap(env.reset))),
+                step=_checked(jax.jit(jax.vmap(env.step))),
             )
         return cache[name]
 

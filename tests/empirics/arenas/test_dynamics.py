@@ -26,8 +26,9 @@ def _random_actions(env, rng, batch):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_determinism_and_finite_full_horizon(built, batch, name):
-    """The same key gives the same episode, and a full horizon of random actions (beyond
-    the clip range) keeps every observation and reward finite and ends every episode."""
+    """The same key gives the same episode; a full horizon of random actions (beyond the
+    clip range) keeps every observation and reward finite and ends every episode; one more
+    step auto-resets, all without reusing a key (the fixture checks under debug_key_reuse)."""
     b = built(name)
     env = b.env
     keys = jax.random.split(jax.random.key(7), batch)
@@ -52,6 +53,8 @@ def test_determinism_and_finite_full_horizon(built, batch, name):
         assert np.all(np.asarray(state.info["step"]) <= env.horizon)
         ended |= np.asarray(state.done)
     assert ended.all()
+    state = b.step(state.replace(done=jnp.ones(batch, bool)), _random_actions(env, rng, batch))
+    assert np.all(np.asarray(state.info["step"]) == 0)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -72,27 +75,14 @@ def test_auto_reset(built, batch, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_key_reuse_trace(name):
-    """Under jax.debug_key_reuse(True), tracing reset and step finds no reused key."""
+    """Under jax.debug_key_reuse(True), tracing reset and step finds no reused key (the
+    cross-call check runs in every test through the ``built`` fixture)."""
     env = arenas.load(name)
     with jax.debug_key_reuse(True):
         state = env.reset(jax.random.key(0))
         acts = {a: jnp.zeros(env.action_size[a]) for a in env.agents}
         jax.jit(env.step).trace(state, acts)
         jax.jit(env.reset).trace(jax.random.key(1))
-
-
-def test_key_reuse_across_calls_and_auto_reset():
-    """Repeated jitted steps across two auto-resets never pass a consumed key."""
-    env = arenas.load("uav_ugv", horizon=2)
-    acts = {a: jnp.zeros(env.action_size[a]) for a in env.agents}
-    with jax.debug_key_reuse(True):
-        step = jax.jit(env.step)
-        state = jax.jit(env.reset)(jax.random.key(0))
-        hidden = []
-        for _ in range(6):
-            state = step(state, acts)
-            hidden.append(int(state.info["hidden"]))
-    assert int(state.info["step"]) == 0  # 6 steps = two episodes of 2 + 2 fresh resets
 
 
 # ----------------------------------------------------------------------------- termination

@@ -55,7 +55,11 @@ def test_sizes_and_config_match_table(envs, name):
     assert env.horizon == row["horizon"]
     cfg = env.config
     assert (cfg.timestep, cfg.substeps, cfg.n_targets) == (0.005, 5, 4)
-    assert (cfg.ring_radius, cfg.tolerance, cfg.progress_reward) == (row["ring"], row["tol"], row["progress"])
+    assert (cfg.ring_radius, cfg.tolerance, cfg.progress_reward) == (
+        row["ring"],
+        row["tol"],
+        row["progress"],
+    )
     assert (cfg.success_reward, cfg.step_cost) == (1.0, 0.004)
     assert env.mj_model.opt.timestep == cfg.timestep
 
@@ -65,7 +69,11 @@ def test_arena_specific_constants(envs):
     u, b, h = envs["uav_ugv"].config, envs["bimanual"].config, envs["bihumanoid"].config
     assert (u.goal_jitter, u.sense_radius, u.ugv_speed) == (0.45, 0.7, 1.6)
     assert (b.lift, b.lift_reward, b.drop_penalty, b.preload, b.settle_steps) == (
-        0.16, 0.6, 0.25, 0.02, 40,
+        0.16,
+        0.6,
+        0.25,
+        0.02,
+        40,
     )
     assert (h.lift, h.lift_reward, h.drop_penalty, h.drop_tilt) == (0.14, 0.9, 0.30, 0.55)
     assert b.partner_blind and h.partner_blind

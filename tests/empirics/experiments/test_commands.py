@@ -60,33 +60,52 @@ def test_plan_json_skips_recorded(tmp_path, capsys):
     assert all(c["seconds_per_segment"] <= 480 for c in chunks)
 
 
-def test_run_without_trainer_entry_is_a_clear_error(tmp_path, capsys, monkeypatch):
-    """Without empirics.ppo.run_jobs the run path exits 2 and names the missing entry."""
-    import empirics.ppo
-
-    monkeypatch.delattr(empirics.ppo, "run_jobs", raising=False)
-    rc = main(["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "warmstart"])
-    assert rc == 2
-    assert "empirics.ppo.run_jobs" in capsys.readouterr().err
-
-
-def test_run_calls_trainer_entry_per_chunk(tmp_path, monkeypatch):
-    """The run path hands each chunk's jobs and the ledger to the trainer entry point."""
-    import empirics.ppo
+def test_run_hands_each_pending_chunk_to_the_runner(tmp_path, monkeypatch):
+    """`sweep run` passes every pending chunk to runner.run_chunk; a re-run passes none."""
+    from empirics.experiments import runner
 
     calls = []
 
-    def fake(jobs, ledger):
+    def fake(jobs, ledger, **kw):
         calls.append([j.seed for j in jobs])
         ledger.extend([_record(j) for j in jobs])
+        return runner.EXIT_DONE
 
-    monkeypatch.setattr(empirics.ppo, "run_jobs", fake, raising=False)
+    monkeypatch.setattr(runner, "run_chunk", fake)
     path = tmp_path / "l.jsonl"
-    args = ["sweep", "run", "--ledger", str(path), "--spec", "warmstart", "--steps-per-s", "1e6"]
+    args = ["sweep", "run", "--ledger", str(path), "--spec", "warmstart", "--steps-per-s", "2e5"]
     assert main(args) == 0
-    assert sorted(s for c in calls for s in c) == list(range(25))
+    assert sorted(s for c in calls for s in c) == list(range(25)) and len(calls) > 1
     calls.clear()
     assert main(args) == 0 and calls == []
+
+
+def test_run_stops_when_a_chunk_pauses(tmp_path, monkeypatch, capsys):
+    """A paused chunk ends the command with exit status 3 and runs nothing after it."""
+    from empirics.experiments import runner
+
+    calls = []
+
+    def fake(jobs, ledger, **kw):
+        calls.append(kw["max_wall_s"])
+        return runner.EXIT_PAUSED
+
+    monkeypatch.setattr(runner, "run_chunk", fake)
+    args = [
+        "sweep",
+        "run",
+        "--ledger",
+        str(tmp_path / "l.jsonl"),
+        "--spec",
+        "main",
+        "--max-wall-s",
+        "100",
+        "--set",
+        "num_envs=64",
+    ]
+    assert main(args) == 3
+    assert len(calls) == 1 and 0 < calls[0] <= 100
+    assert "resume" in capsys.readouterr().out
 
 
 def test_parse_throughput_per_arena():

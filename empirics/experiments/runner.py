@@ -1,0 +1,135 @@
+"""Run sweep chunks through the trainer (``empirics.ppo.session.TrainSession``).
+
+A chunk (:class:`empirics.experiments.sweep.Chunk`) is a group of jobs differing only by
+seed; it becomes one :class:`~empirics.ppo.session.TrainSession`: one vmapped program,
+checkpointed every ``checkpoint_every`` updates under ``checkpoint_dir`` and resumed from
+there by the next command. When training completes, every seed's record is appended to the
+ledger. The trainer is imported only when a chunk runs, so planning never imports JAX.
+
+Spec trainer options map to the session as follows: ``critic`` -> ``TrainConfig.critic``;
+``warm_start = "<spec>/<condition>"`` -> the run directory holding that spec's final
+parameters for the same arena and seeds, found through the ``checkpoint`` field of its
+ledger records (a chunk whose seeds come from several source runs is split accordingly);
+``reinit_codebook`` needs no action, because a session's warm start loads the agents'
+parameters only and the channel (its codebook) is always freshly initialised.
+
+On the accelerator the ledger must come back through ``$OUT``::
+
+    cp results/ledger.jsonl "$OUT/ledger.jsonl"
+    ratebound sweep run --spec main --ledger "$OUT/ledger.jsonl" \\
+        --checkpoint-dir "$OUT/checkpoints" --max-wall-s 480
+
+and, back here, ``ratebound sweep merge <files_at>/ledger.jsonl``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import Job
+
+__all__ = ["EXIT_DONE", "EXIT_PAUSED", "warm_start_dirs", "train_config", "run_chunk"]
+
+EXIT_DONE = 0
+#: a chunk stopped at its wall-clock limit with its checkpoint on disk (resume later)
+EXIT_PAUSED = 3
+
+
+def warm_start_dirs(jobs: Sequence[Job], ledger: Ledger) -> dict[Path, list[Job]] | None:
+    """Group ``jobs`` by the run directory of their warm-start source (None: no warm start).
+
+    Raises
+    ------
+    ValueError
+        A source record is missing, or carries no ``checkpoint`` path.
+    """
+    opts = dict(jobs[0].trainer)
+    source = opts.get("warm_start")
+    if not source:
+        return None
+    if not isinstance(source, str) or source.count("/") != 1:
+        raise ValueError(f"warm_start must be '<spec>/<condition>', got {source!r}")
+    spec, condition = source.split("/")
+    groups: dict[Path, list[Job]] = {}
+    missing = []
+    for job in jobs:
+        rec = ledger.get((spec, job.arena, condition, job.seed, job.steps))
+        if rec is None or not rec.get("checkpoint"):
+            missing.append(job.seed)
+            continue
+        groups.setdefault(Path(str(rec["checkpoint"])).parent, []).append(job)
+    if missing:
+        raise ValueError(
+            f"warm start from {source} on {jobs[0].arena}: no recorded checkpoint for seeds "
+            f"{missing}; run that spec first"
+        )
+    return groups
+
+
+def train_config(job: Job, overrides: Mapping[str, Any] | None = None):
+    """The trainer's ``TrainConfig`` of a job (``overrides``: other TrainConfig fields)."""
+    from empirics.ppo.train import TrainConfig
+
+    opts = dict(job.trainer)
+    return TrainConfig(
+        arena=job.arena,
+        condition=job.condition,
+        arena_overrides=tuple(job.arena_overrides),
+        critic=str(opts.get("critic", "ippo")),
+        total_steps=job.steps,
+        **dict(overrides or {}),
+    )
+
+
+def run_chunk(
+    jobs: Sequence[Job],
+    ledger: Ledger,
+    *,
+    checkpoint_dir: Path = Path("checkpoints"),
+    checkpoint_every: int = 50,
+    max_wall_s: float | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    device_name: str | None = None,
+    progress: Callable[[str], None] | None = print,
+    session_factory: Callable[..., Any] | None = None,
+) -> int:
+    """Train one chunk and record it; returns :data:`EXIT_DONE` or :data:`EXIT_PAUSED`.
+
+    Seeds already in the ledger are dropped first. ``session_factory`` defaults to
+    ``empirics.ppo.session.TrainSession`` (tests pass a stand-in).
+    """
+    jobs = [j for j in jobs if not ledger.has(j.key)]
+    if not jobs:
+        return EXIT_DONE
+    if len({j.group for j in jobs}) != 1:
+        raise ValueError("a chunk's jobs must differ only by seed")
+    if session_factory is None:
+        from empirics.ppo.session import TrainSession
+
+        session_factory = TrainSession
+    groups = warm_start_dirs(jobs, ledger)
+    parts = [(None, jobs)] if groups is None else list(groups.items())
+    config = train_config(jobs[0], overrides)
+    t0 = time.perf_counter()
+    for warm, part in parts:
+        left = None if max_wall_s is None else max_wall_s - (time.perf_counter() - t0)
+        if left is not None and left <= 0:
+            return EXIT_PAUSED
+        session = session_factory(
+            config,
+            [j.seed for j in part],
+            spec=part[0].spec,
+            label=part[0].condition,
+            checkpoint_dir=Path(checkpoint_dir),
+            chunk=checkpoint_every,
+            warm_start=warm,
+            device_name=device_name,
+        )
+        if not session.train(max_wall_s=left, progress=progress):
+            return EXIT_PAUSED
+        ledger.extend(session.finish())
+    return EXIT_DONE

@@ -1,0 +1,159 @@
+"""Tests of the sweep runner's adapter to the trainer (with a stand-in session)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from empirics.experiments import runner
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import SPECS
+
+
+def _record(job, **extra):
+    return dict(
+        spec=job.spec,
+        arena=job.arena,
+        condition=job.condition,
+        seed=job.seed,
+        steps=job.steps,
+        success=0.5,
+        config_hash="h",
+        code_version="t",
+        device="cpu",
+        wall_s=1.0,
+        **extra,
+    )
+
+
+class FakeSession:
+    """Records how it was built; trains in ``budget`` calls; finishes with one record/seed."""
+
+    made: list = []
+
+    def __init__(
+        self, config, seeds, *, spec, label, checkpoint_dir, chunk, warm_start, device_name
+    ):
+        self.config, self.seeds, self.spec, self.label = config, seeds, spec, label
+        self.warm_start = warm_start
+        FakeSession.made.append(self)
+
+    def train(self, max_wall_s=None, progress=None):
+        return max_wall_s is None or max_wall_s > 50
+
+    def finish(self):
+        return [
+            dict(
+                spec=self.spec,
+                arena=self.config.arena,
+                condition=self.label,
+                seed=s,
+                steps=self.config.total_steps,
+                success=0.7,
+                config_hash="x",
+                code_version="t",
+                device="fake",
+                wall_s=2.0,
+            )
+            for s in self.seeds
+        ]
+
+
+@pytest.fixture(autouse=True)
+def _reset():
+    FakeSession.made = []
+
+
+class _Cfg:
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+@pytest.fixture(autouse=True)
+def _no_jax(monkeypatch):
+    monkeypatch.setattr(
+        runner,
+        "train_config",
+        lambda job, overrides=None: _Cfg(
+            arena=job.arena,
+            total_steps=job.steps,
+            critic=dict(job.trainer).get("critic", "ippo"),
+            overrides=dict(overrides or {}),
+        ),
+    )
+
+
+def test_chunk_trains_and_records(tmp_path):
+    """A chunk becomes one session over its seeds; its records land in the ledger."""
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = SPECS["mappo"].jobs()[:5]
+    status = runner.run_chunk(jobs, led, session_factory=FakeSession, progress=None)
+    assert status == runner.EXIT_DONE
+    (s,) = FakeSession.made
+    assert s.seeds == [0, 1, 2, 3, 4] and s.spec == "mappo" and s.config.critic == "mappo"
+    assert all(led.has(j.key) for j in jobs)
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession) == runner.EXIT_DONE
+    assert len(FakeSession.made) == 1
+
+
+def test_pause_records_nothing(tmp_path):
+    """A session stopped by the wall clock reports EXIT_PAUSED and appends nothing."""
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = SPECS["main"].jobs()[:3]
+    assert runner.run_chunk(jobs, led, max_wall_s=10, session_factory=FakeSession) == 3
+    assert len(led) == 0
+
+
+def test_warm_start_found_through_source_checkpoints(tmp_path):
+    """Warm-start seeds are grouped by the run dir of their engineered source records."""
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    for j in eng:
+        run = "runA" if j.seed < 10 else "runB"
+        led.append(_record(j, checkpoint=f"/ck/{run}/final_seed{j.seed}.npz"))
+    jobs = SPECS["warmstart"].jobs()[:15]
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession) == runner.EXIT_DONE
+    got = {s.warm_start: s.seeds for s in FakeSession.made}
+    assert got == {Path("/ck/runA"): list(range(10)), Path("/ck/runB"): list(range(10, 15))}
+
+
+def test_warm_start_without_source_is_a_clear_error(tmp_path):
+    """Warm start before its source spec ran names the missing seeds."""
+    led = Ledger(tmp_path / "l.jsonl")
+    with pytest.raises(ValueError, match=r"no recorded checkpoint for seeds \[0, 1\]"):
+        runner.run_chunk(SPECS["warmstart"].jobs()[:2], led, session_factory=FakeSession)
+
+
+def test_mixed_groups_refused(tmp_path):
+    """Jobs of different conditions cannot share one program."""
+    jobs = [SPECS["main"].jobs()[0], SPECS["main"].jobs()[30]]
+    with pytest.raises(ValueError, match="differ only by seed"):
+        runner.run_chunk(jobs, Ledger(tmp_path / "l.jsonl"), session_factory=FakeSession)
+
+
+@pytest.mark.slow  # compiles a real (tiny) training program with JAX
+def test_real_session_on_the_toy_arena(tmp_path, monkeypatch):
+    """End to end through TrainSession: a 2-seed toy chunk trains, then warm-starts."""
+    monkeypatch.undo()  # the real train_config
+    from empirics.experiments.specs import Job
+
+    tiny = dict(
+        num_envs=8, rollout_len=8, update_epochs=1, num_minibatches=2, hidden=(16,), eval_episodes=4
+    )
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [Job("main", "toy", "engineered", s, 256) for s in (0, 1)]
+    status = runner.run_chunk(
+        eng, led, checkpoint_dir=tmp_path / "ck", overrides=tiny, progress=None
+    )
+    assert status == runner.EXIT_DONE and all(led.has(j.key) for j in eng)
+    warm = [
+        Job("warm", "toy", "vq_k4", s, 256, trainer=(("warm_start", "main/engineered"),))
+        for s in (0, 1)
+    ]
+    assert (
+        runner.run_chunk(warm, led, checkpoint_dir=tmp_path / "ck", overrides=tiny, progress=None)
+        == runner.EXIT_DONE
+    )
+    rec = led.get(warm[0].key)
+    assert rec["warm_start"] and 0.0 <= rec["success"] <= 1.0
