@@ -5,7 +5,9 @@ package's own constructor (Fraction model, so the optimum is also reported as an
 rational); the table lists the optimum to full float digits, the exact rational, the published
 value beside it (a reference column, never an input), the best and median wall time, and the
 number of distinct clustered statistics the search expanded. Silent agents (no channel) unless
-a row says otherwise; two rows add a 1-bit channel to Dec-Tiger for scale.
+a row says otherwise; two rows add a 1-bit channel to Dec-Tiger for scale. Published values:
+``../shared/design.md`` (Dec-Tiger h<=4, broadcast h<=4) and Oliehoek et al., JAIR 2013
+(GMAA*-ICE tables; Dec-Tiger h=5).
 
 Usage: ``.venv/bin/python benchmarks/bench_solver.py [--repeat 3] [--output PATH] [--replace]``.
 Writes ``results/benchmarks/solver.txt`` atomically and refuses to replace an existing different
@@ -34,6 +36,7 @@ CASES = [
     ("dec-tiger", dec_tiger, 2, (1, 1), "-4.000000"),
     ("dec-tiger", dec_tiger, 3, (1, 1), "5.190812"),
     ("dec-tiger", dec_tiger, 4, (1, 1), "4.802755"),
+    ("dec-tiger", dec_tiger, 5, (1, 1), "7.026451"),
     ("broadcast", broadcast_channel, 2, (1, 1), "2.00"),
     ("broadcast", broadcast_channel, 3, (1, 1), "2.99"),
     ("broadcast", broadcast_channel, 4, (1, 1), "3.89"),

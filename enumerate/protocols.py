@@ -190,6 +190,10 @@ class TreeGame:
 
     def support(self) -> tuple[int, ...]:
         """Outcomes of positive probability."""
+        return self._support
+
+    @cached_property
+    def _support(self) -> tuple[int, ...]:
         return tuple(n for n, p in enumerate(self.prob) if p > 0)
 
 

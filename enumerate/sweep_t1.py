@@ -53,3 +53,36 @@ def waste_range(rows: list[dict]) -> tuple[float, float]:
     if not vals:
         raise ValueError("no row has positive communication value")
     return min(vals), max(vals)
+
+
+def t3_value_curve(rates: Iterable[float] = (1.0, 1.584962500721156, 2.0)) -> dict:
+    r"""The value curve and zero-loss rate of the T3 paired-target family
+    (:class:`enumerate.family_t3.PairedTargets`, one step, default credits), as an
+    information-constrained decision problem.
+
+    Returns ``{"zero_loss_rate": R0, "rate": [...], "value": [...], "loss": [...]}``. The
+    information-constrained value is a relaxation of the K-letter alphabet constraint, so it is
+    at least the K-letter optimum at :math:`R = \log_2 K`.
+    """
+    import numpy as np
+
+    from enumerate import family_t3
+    from theory.rate_distortion import DecisionProblem, optimal_value, zero_loss_rate
+
+    fam = family_t3.PairedTargets(n_messages=4)
+    prob = DecisionProblem.simple(
+        np.array([float(p) for p in fam.prior]),
+        np.array([[float(v) for v in row] for row in fam.reward]),
+    )
+    r0 = zero_loss_rate(prob)
+    rates = [float(r) for r in rates]
+    values = [
+        prob.envelope_value() if r >= r0.upper else optimal_value(prob, r, tol=1e-8).value
+        for r in rates
+    ]
+    return {
+        "zero_loss_rate": float(r0.value),
+        "rate": rates,
+        "value": values,
+        "loss": [prob.envelope_value() - v for v in values],
+    }

@@ -65,8 +65,13 @@ def check_garbling(problem: DecisionProblem, kernel, *, atol: float = 1e-10) -> 
     mu = np.asarray(kernel, float)
     labels = receiver_facing_statistic(problem)
     mu2 = garble(problem, mu, labels)
-    law_diff = float(np.max(np.abs(receiver_facing_law(problem, mu, labels)
-                                   - receiver_facing_law(problem, mu2, labels))))
+    law_diff = float(
+        np.max(
+            np.abs(
+                receiver_facing_law(problem, mu, labels) - receiver_facing_law(problem, mu2, labels)
+            )
+        )
+    )
     v1, v2 = problem.code_value(mu), problem.code_value(mu2)
     c1, c2 = problem.information_cost(mu), problem.information_cost(mu2)
     cond = psi_conditional_information(problem, mu, labels)
@@ -117,13 +122,23 @@ def check_optimum_sufficiency(
         "psi_conditional_information": cond,
     }
     if not sol.multiplier > 0:
-        return Check("optimum_sufficiency", False, numbers,
-                     {"failures": ["the rate does not bind (multiplier 0): the claim is vacuous"]})
+        return Check(
+            "optimum_sufficiency",
+            False,
+            numbers,
+            {"failures": ["the rate does not bind (multiplier 0): the claim is vacuous"]},
+        )
     bound = gap / sol.multiplier + 1e-9
     numbers["certified_tolerance"] = bound
     ok = cond <= bound
-    witness = None if ok else {"failures": ["I(X; M | Psi, U) exceeds the certified tolerance"],
-                               "kernel": sol.kernel}
+    witness = (
+        None
+        if ok
+        else {
+            "failures": ["I(X; M | Psi, U) exceeds the certified tolerance"],
+            "kernel": sol.kernel,
+        }
+    )
     return Check("optimum_sufficiency", ok, numbers, witness)
 
 
@@ -150,8 +165,9 @@ def check_reconstruction_suboptimal(
         "garbled_reconstruction_cost": problem.information_cost(g),
     }
     ok = sol.value - rec.value > tol
-    witness = None if ok else {"failures": ["reconstruction is not strictly worse"],
-                               "kernel": rec.kernel}
+    witness = (
+        None if ok else {"failures": ["reconstruction is not strictly worse"], "kernel": rec.kernel}
+    )
     return Check("reconstruction_suboptimal", ok, numbers, witness)
 
 
@@ -206,6 +222,8 @@ def run_cli(args: argparse.Namespace) -> int:
     for name, value, ref in rows:
         ref_s = "" if ref is None else f"{ref:.4f}"
         print(f"{name:<24}{value:>12.4f}{ref_s:>12}")
-    print("(the paper's family is not published in full: its numbers are a reference, not a "
-          "target; the waste fraction is a property of the parameters, see enumerate.sweep_t1)")
+    print(
+        "(the paper's family is not published in full: its numbers are a reference, not a "
+        "target; the waste fraction is a property of the parameters, see enumerate.sweep_t1)"
+    )
     return 0

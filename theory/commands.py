@@ -2,7 +2,9 @@
 
 Reads a ``.dpomdp`` file (:mod:`theory.dpomdp_format`), solves it exactly at horizon ``H``
 (:func:`theory.evaluate.solve`) with the file's discount unless ``--discount`` overrides it, and
-prints the value, the horizon and the seconds the solver took -- as one JSON object with
+prints the value, the horizon and the seconds the solver took (including the exact
+re-evaluation of the optimal policy; tables are read as Fractions when the file's rows sum to one
+exactly, else as floats) -- as one JSON object with
 ``--json``: ``{"value": ..., "horizon": H, "seconds": ...}``.
 """
 
@@ -33,7 +35,12 @@ def run_cli(args: argparse.Namespace) -> int:
     from theory.evaluate import solve
 
     try:
-        model = read_dpomdp(args.path, horizon=args.horizon)
+        try:
+            # Exact (Fraction) tables when the file's rows sum to one exactly: the returned
+            # policy is then evaluated in exact arithmetic; the search itself is float64.
+            model = read_dpomdp(args.path, horizon=args.horizon, exact=True)
+        except DecPOMDPError:
+            model = read_dpomdp(args.path, horizon=args.horizon)
         if args.discount is not None:
             model = model.with_discount(args.discount)
     except (OSError, DpomdpSyntaxError, DecPOMDPError, TypeError) as exc:

@@ -26,7 +26,9 @@ Numbers are read as exact :class:`~fractions.Fraction` (decimal text is exact: `
 ``289/400``); as a small extension the reader also accepts ``p/q``, which the writer uses for a
 Fraction whose decimal expansion does not terminate. With ``exact=False`` (the default) the model
 is converted to float64 before validation, so float files whose rows sum to one only within
-:data:`theory.decpomdp.FLOAT_TOLERANCE` still load.
+:data:`theory.decpomdp.FLOAT_TOLERANCE` still load. The expected reward
+:math:`r(s,a) = \sum_{s',o} T\,O\,R` is taken exactly and rounded once; where ``R`` does not
+depend on :math:`(s', o)` it is that constant.
 
 The format carries no horizon and no channel: :func:`read_dpomdp` takes ``horizon``,
 ``messages`` and ``rates`` as arguments. A malformed file raises :class:`DpomdpSyntaxError`

@@ -237,9 +237,7 @@ def expected_return_bruteforce(model: DecPOMDP, policies: Sequence[PolicyLike]):
         if b0[states[0]] == 0:
             continue
         for obs in itertools.product(itertools.product(range(O0), range(O1)), repeat=H - 1):
-            total += _trajectory_sum(
-                pi, states, obs, b0[states[0]], T, O, R, g, (M0, M1), (A0, A1)
-            )
+            total += _trajectory_sum(pi, states, obs, b0[states[0]], T, O, R, g, (M0, M1), (A0, A1))
     return total if isinstance(total, Fraction) else float(total)
 
 
@@ -305,8 +303,6 @@ def best_response(model: DecPOMDP, policies: Sequence[PolicyLike], agent: int) -
     H, g = model.horizon, model.discount
     Mi, Mj = model.messages[agent], model.messages[j]
     Ai, Aj = model.n_actions[agent], model.n_actions[j]
-    actions: dict[Key, int] = {}
-    messages: dict[Key, int] = {}
 
     def pair(mine: int, theirs: int) -> tuple[int, int]:
         return (mine, theirs) if agent == 0 else (theirs, mine)
@@ -319,51 +315,61 @@ def best_response(model: DecPOMDP, policies: Sequence[PolicyLike], agent: int) -
             return succ[s][ai][aj]
         return [(s2, o1, o0, q) for s2, o0, o1, q in succ[s][aj][ai]]
 
+    # Each node returns (value, actions, messages) for its subtree. The tables of a subtree are
+    # kept only for the chosen option: the keys below an action node do not record the
+    # responder's own action, so the subtrees of different candidate actions share keys.
     def message_node(t: int, x: tuple, c: tuple, W: dict):
-        best, best_m = None, 0
+        best = None
         for m in range(Mi):
             split: dict = defaultdict(lambda: defaultdict(int))
             for (s, xj), w in W.items():
                 for mj, q in _dist(other.message(xj, c), Mj, f"agent {j} message at {xj}, {c}"):
                     split[mj][(s, xj)] += w * q
             v: Any = 0
+            acts: dict = {}
+            msgs: dict = {(x, c): m} if Mi > 1 else {}
             for mj, Wm in split.items():
-                v += action_node(t, x, c + (pair(m, mj),), Wm)
-            if best is None or v > best:
-                best, best_m = v, m
-        if Mi > 1:
-            messages[(x, c)] = best_m
+                val, a_tab, m_tab = action_node(t, x, c + (pair(m, mj),), Wm)
+                v += val
+                acts.update(a_tab)
+                msgs.update(m_tab)
+            if best is None or v > best[0]:
+                best = (v, acts, msgs)
         return best
 
     def action_node(t: int, x: tuple, c: tuple, W: dict):
         # Partner's action distribution per (s, xj), shared by all own actions.
-        acts = {
+        partner = {
             key: _dist(other.action(key[1], c), Aj, f"agent {j} action at {key[1]}, {c}")
             for key in W
         }
-        best, best_a = None, 0
+        best = None
         for a in range(Ai):
             v: Any = 0
             nxt: dict = defaultdict(lambda: defaultdict(int))
             for (s, xj), w in W.items():
-                for aj, q in acts[(s, xj)]:
+                for aj, q in partner[(s, xj)]:
                     wq = w * q
                     v += wq * reward(s, a, aj)
                     if t + 1 < H:
                         for s2, oi, oj, p in step(s, a, aj):
                             nxt[oi][(s2, xj + (oj,))] += wq * p
+            acts: dict = {(x, c): a}
+            msgs: dict = {}
             if t + 1 < H:
                 cont: Any = 0
                 for oi, Wo in nxt.items():
-                    cont += message_node(t + 1, x + (oi,), c, Wo)
+                    val, a_tab, m_tab = message_node(t + 1, x + (oi,), c, Wo)
+                    cont += val
+                    acts.update(a_tab)
+                    msgs.update(m_tab)
                 v = v + g * cont
-            if best is None or v > best:
-                best, best_a = v, a
-        actions[(x, c)] = best_a
+            if best is None or v > best[0]:
+                best = (v, acts, msgs)
         return best
 
     W0 = {(s, ()): p for s, p in enumerate(b0) if p != 0}
-    value = message_node(0, (), (), W0)
+    value, actions, messages = message_node(0, (), (), W0)
     value = value if isinstance(value, Fraction) else float(value)
     policy = AgentPolicy(actions=actions, messages=messages, default_action=0, default_message=0)
     return BestResponse(value=value, policy=policy, agent=agent)
@@ -535,6 +541,7 @@ class _Solver:
                 self.phases.append((t, "m"))
             self.phases.append((t, "a"))
         self.memo: dict = {}
+        self.bounds: dict = {}
         self.pomdp_memo: dict = {}
         self.expanded = 0
         self.pruned = 0
@@ -622,12 +629,19 @@ class _Solver:
         return float(vals[k]), d_enum, d_resp
 
     # -- the recursion
-    def value(self, phase: int, P: np.ndarray) -> float:
+    def value(self, phase: int, P: np.ndarray, need: float = -math.inf) -> float:
+        """The optimal value of the phases from ``phase`` on, from statistic ``P``, if it
+        exceeds ``need`` (exact, memoised with its decision); otherwise an upper bound on it
+        that is at most ``need`` (memoised as a bound). ``need`` is what the caller requires
+        to improve on its best so far, so a subtree that cannot beat it is not solved."""
         key, o0, o1 = _canonical(P)
         key = (phase, key)
         hit = self.memo.get(key)
         if hit is not None:
             return hit[0]
+        bound = self.bounds.get(key)
+        if bound is not None and bound <= need:
+            return bound
         self.expanded += 1
         t, kind = self.phases[phase]
         n0, n1 = P.shape[1:]
@@ -652,7 +666,8 @@ class _Solver:
         best, best_d = -math.inf, None
         for n_done, flat in enumerate(order):
             k0, k1 = divmod(int(flat), len(D1))
-            if ub[k0, k1] <= best + 1e-9 * max(1.0, abs(best)):
+            thr = max(best, need)
+            if ub[k0, k1] <= thr + _tol(thr):
                 self.pruned += len(order) - n_done
                 break
             d0, d1 = D0[k0], D1[k1]
@@ -661,12 +676,17 @@ class _Solver:
             else:
                 (r, N), disc = self.act(Pc, d0, d1, False), self.g
             C, _, _ = _cluster(N)
-            v = r + disc * self.value(phase + 1, C)
+            child_need = (thr - r) / disc if disc > 0 and thr > -math.inf else -math.inf
+            v = r + disc * self.value(phase + 1, C, child_need)
             if v > best:
                 best, best_d = v, (d0, d1)
-        assert best_d is not None
-        self.memo[key] = (best, best_d[0], best_d[1])
-        return best
+        if best_d is not None and best > need + _tol(need):
+            self.memo[key] = (best, best_d[0], best_d[1])
+            return best
+        # Nothing here beats ``need``: every choice is worth at most max(best, need).
+        upper = max(best, need)
+        self.bounds[key] = upper
+        return upper
 
     # -- policy extraction: replay the optimal decisions on actual histories
     def extract(self) -> tuple[AgentPolicy, AgentPolicy]:
@@ -712,16 +732,8 @@ class _Solver:
                 ]
             else:
                 _, N = self.act(P, d0, d1, False)
-                new0 = [
-                    [(x + (o,), c) for x, c in hs]
-                    for hs in groups0
-                    for o in range(self.Ob[0])
-                ]
-                new1 = [
-                    [(x + (o,), c) for x, c in hs]
-                    for hs in groups1
-                    for o in range(self.Ob[1])
-                ]
+                new0 = [[(x + (o,), c) for x, c in hs] for hs in groups0 for o in range(self.Ob[0])]
+                new1 = [[(x + (o,), c) for x, c in hs] for hs in groups1 for o in range(self.Ob[1])]
             P, lab0, lab1 = _cluster(N)
             groups0 = _regroup(new0, lab0, P.shape[1])
             groups1 = _regroup(new1, lab1, P.shape[2])
@@ -729,6 +741,11 @@ class _Solver:
             AgentPolicy(actions=acts[i], messages=msgs[i], default_action=0, default_message=0)
             for i in range(2)
         )
+
+
+def _tol(x: float) -> float:
+    """The pruning tolerance at value ``x`` (relative 1e-9, absolute near zero)."""
+    return 1e-9 * max(1.0, abs(x)) if math.isfinite(x) else 0.0
 
 
 def _regroup(types: list[list], labels: np.ndarray, k: int) -> list[list]:
@@ -743,8 +760,8 @@ def solve(model: DecPOMDP) -> Solution:
     r"""The exact optimal joint policy (messages and actions) and its value.
 
     Method: dynamic programming over *sufficient plan-time statistics* (Oliehoek 2013) with
-    *lossless clustering* of histories (Oliehoek, Whiteson and Spaan 2009), with branch and
-    bound inside each node.
+    *lossless clustering* of histories (Oliehoek, Whiteson and Spaan 2009), and depth-first
+    branch and bound.
 
     * The statistic before a phase (a message or an action phase of a step) is the joint law
       :math:`\sigma(s, \theta^0, \theta^1)` of the state and the agents' types induced by the
@@ -764,8 +781,25 @@ def solve(model: DecPOMDP) -> Solution:
       decision rules of the agent with fewer of them and best-responding with the other.
     * Inside a node, children are ordered by an admissible upper bound (their immediate
       reward plus the value of a centralised controller that sees both agents' types and all
-      later observations, i.e. the POMDP value of each joint type's belief); a child whose
-      bound does not exceed the best value found is skipped, which cannot remove an optimum.
+      later observations, i.e. the POMDP value of each joint type's belief). Bounds of all
+      joint decision rules are sums of per-type terms and are computed at once.
+    * Branch and bound across the tree: each call carries ``need``, the value its subtree
+      must exceed to improve on the best joint policy found so far by its ancestors (the
+      recursion is depth first, children in bound order). A child whose bound does not exceed
+      ``max(best, need)`` (plus a relative 1e-9) is skipped; a subtree that cannot beat
+      ``need`` returns an upper bound instead of its value, memoised as a bound and re-solved
+      if a later caller needs less. Skipping cannot remove a joint policy better than the one
+      kept by more than that tolerance, so the value returned at the root is the optimum.
+
+    Reach (measured on the shared 2-core machine, see ``benchmarks/bench_solver.py``):
+    Dec-Tiger h=4 in well under a second, h=5 in seconds; the broadcast channel to h=5 in
+    under a second. Message phases multiply the types by the alphabet and their rules are not
+    pruned by the centralised bound (a message changes no centralised value), so channels
+    cost more: Dec-Tiger h=3 with a 1-bit sender takes about 0.1 s, with 1 bit each way it is
+    slow.
+
+    Deterministic policies suffice: the value is linear in each agent's randomisation, so some
+    deterministic joint policy attains the optimum over randomised ones.
 
     Arithmetic is float64; conditionals are compared after rounding to 11 decimals (two
     distinct conditionals closer than that would be merged, the only approximation). The

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from theory import info
 from theory.rate_distortion import (
     DecisionProblem,
     conditional_mutual_information_bits,
@@ -179,9 +180,7 @@ def psi_entropy(problem: DecisionProblem, labels=None) -> float:
     """
     lab = _labels(problem, labels)
     joint = _atom_law(problem, lab).sum(axis=2)  # p(u, psi)
-    w = joint.sum(axis=1, keepdims=True)
-    cond = np.where(joint > 0, joint / np.where(w > 0, w, 1.0), 1.0)
-    return float(-(joint * np.log2(cond)).sum() + 0.0)
+    return float(info.entropy(joint) - info.entropy(joint, 0))
 
 
 @dataclass(frozen=True)

@@ -129,11 +129,14 @@ WARMSTART: Mapping[str, object] = dict(
     dz_warm_minus_cold=0.93,
     improved_worse_tied=(16, 2, 7),
     warm_vs_silence=(0.362, 0.134),
+    p_warm_vs_silence="<0.001",
     dz_warm_vs_silence=1.11,
     engineered_minus_warm=(0.079, 0.092),
     p_engineered_minus_warm="0.090",
     dz_engineered_minus_warm=0.35,
     upper_engineered_minus_warm=0.155,
+    # (n, warm - cold, d_z) as the seeds accumulated
+    history=((12, 0.372, 1.18), (16, 0.272, 0.83), (25, 0.295, 0.93)),
 )
 
 #: MAPPO appendix: critic -> values
@@ -191,5 +194,5 @@ DECODERS: Mapping[str, float] = {
     "cross_aligned": 0.416,
 }
 
-#: the scripted no-channel floor on the uncoupled arena (512 episodes)
-FLOOR: tuple[float, float] = (0.242, 0.037)
+#: the scripted no-channel floor on the uncoupled arena: (mean, half-width, episodes)
+FLOOR: tuple[float, float, int] = (0.242, 0.037, 512)

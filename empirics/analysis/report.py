@@ -1,7 +1,8 @@
 """``results/REPORT.md``: every table of the paper recomputed from the ledger, on the CPU.
 
 :func:`build_report` reads the ledger (and, where present, the cross-play outcomes and
-self-play rollouts under ``results/``) and returns a :class:`Report`: the markdown text and
+self-play rollouts under ``results/`` and the scripted floor ``results/floor.json``, the
+output of ``ratebound arena floor --json``) and returns a :class:`Report`: the markdown text and
 the computed numbers of every table (``Report.tables``), so tests can check that planted
 effects are recovered. Our values stand beside the paper's, which come only from
 :mod:`empirics.analysis.paper_values` and sit in columns headed "paper". Every table states
@@ -487,7 +488,11 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
             f"{pw['dz_warm_minus_cold']:.2f}",
         ),
         crow(
-            "warm − silence", ws, pw["warm_vs_silence"], "<0.001", f"{pw['dz_warm_vs_silence']:.2f}"
+            "warm − silence",
+            ws,
+            pw["warm_vs_silence"],
+            pw["p_warm_vs_silence"],
+            f"{pw['dz_warm_vs_silence']:.2f}",
         ),
         crow(
             "engineered − warm",
@@ -529,8 +534,9 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
             lines.append(
                 "Warm − cold as the paired seeds accumulated (in the order recorded): "
                 + "; ".join(f"n = {n}: {_f(m, sign=True)} (d_z {_f(dz, 2)})" for n, m, dz in hist)
-                + " (paper: n = 12: +0.372 (d_z 1.18); n = 16: +0.272 (d_z 0.83); "
-                "n = 25: +0.295 (d_z 0.93))."
+                + " (paper: "
+                + "; ".join(f"n = {n}: {m:+.3f} (d_z {dz:.2f})" for n, m, dz in pw["history"])
+                + ")."
             )
             lines.append("")
     return lines, out
@@ -882,6 +888,45 @@ def nonsignificant(tables: Mapping[str, Any], alpha: float = 0.05) -> list[tuple
     return found
 
 
+def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
+    """The uncoupled arena against the scripted floor, if ``results/floor.json`` exists.
+
+    ``floor.json`` is the output of ``ratebound arena floor --json`` (``success`` and its
+    ``ci95``). A condition's gain over the floor is its mean minus the floor, with the two
+    95% half-widths combined in quadrature (the floor is an independent estimate).
+    """
+    import json
+
+    lines = ["## Against the scripted floor on the uncoupled arena (paper `app:floor`)", ""]
+    paper = f"{P.FLOOR[0]:.3f} ± {P.FLOOR[1]:.3f} over {P.FLOOR[2]} episodes"
+    path = None if root is None else Path(root) / "floor.json"
+    if path is None or not path.exists():
+        lines += [
+            f"No floor measurement (`results/floor.json`, from `ratebound arena floor --json`)."
+            f" Paper floor: {paper}.",
+            "",
+        ]
+        return lines, {}
+    data = json.loads(path.read_text(encoding="utf-8"))
+    floor = float(data["success"])
+    lo, hi = (float(v) for v in data["ci95"])
+    fhw = (hi - lo) / 2
+    out: dict[str, Any] = {"floor": (floor, fhw), "gain": {}}
+    rows = []
+    for c in SPECS["main"].conditions:
+        s = _summary(seed_values(records, "main", "uav_ugv", c), n_boot)
+        if _no_records(s):
+            rows.append([c, "0", "no records", "—"])
+            continue
+        hw = math.sqrt((s["hw"] if np.isfinite(s["hw"]) else 0.0) ** 2 + fhw**2)
+        out["gain"][c] = (s["mean"] - floor, hw)
+        rows.append([c, str(s["n"]), _pm(s["mean"], s["hw"]), _pm(s["mean"] - floor, hw, True)])
+    lines.append(f"Our floor: {_pm(floor, fhw)} (paper {paper}).")
+    lines.append("")
+    lines += _table(["condition", "n", "success", "minus floor"], rows)
+    return lines, out
+
+
 def _upper_bounds(tables: Mapping[str, Any]) -> list[str]:
     rows = [
         [
@@ -967,13 +1012,9 @@ def build_report(
         tables["semantics"] = t
     body += _upper_bounds(tables)
     body += _progress(records)
-    body += [
-        "## Scripted floor (paper appendix `app:floor`)",
-        "",
-        f"Paper: {P.FLOOR[0]:.3f} ± {P.FLOOR[1]:.3f} over 512 episodes. The floor is measured "
-        "by `ratebound arena` (not a ledger record) and is not recomputed here.",
-        "",
-    ]
+    lines, t = _floor(records, root, n_boot)
+    body += lines
+    tables["floor"] = t
     figures = {"outcomes": outcomes}
     return Report("\n".join(head + body) + "\n", tables, figures)
 

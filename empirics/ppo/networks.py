@@ -14,6 +14,7 @@ included).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import flax.linen as nn
@@ -24,20 +25,22 @@ from empirics.arenas.base import MESSAGE_SLOTS
 
 
 def _dense(features: int, scale: float) -> nn.Dense:
-    return nn.Dense(
-        features, kernel_init=nn.initializers.orthogonal(scale), bias_init=nn.initializers.zeros
-    )
+    # Scaled fan-in normal initialisation. (Orthogonal initialisation needs a QR
+    # decomposition, whose batched CPU kernel stalls when initialisation is vmapped over
+    # seeds; the scaled normal has the same per-layer gain without it.)
+    init = nn.initializers.variance_scaling(scale**2, "fan_in", "truncated_normal")
+    return nn.Dense(features, kernel_init=init, bias_init=nn.initializers.zeros)
 
 
 class MLP(nn.Module):
-    """``tanh`` MLP trunk with orthogonal initialisation."""
+    """``tanh`` MLP trunk, gain-scaled initialisation."""
 
     hidden: Sequence[int]
 
     @nn.compact
     def __call__(self, x):
         for width in self.hidden:
-            x = jnp.tanh(_dense(width, jnp.sqrt(2.0))(x))
+            x = jnp.tanh(_dense(width, math.sqrt(2.0))(x))
         return x
 
 

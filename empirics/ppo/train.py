@@ -20,6 +20,7 @@ several; with one device nothing changes. See ``shard_state``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -230,6 +231,15 @@ class Trainer:
         )
         self.devices = list(devices) if devices is not None else jax.local_devices()
         self._jit_cache: dict[Any, Callable] = {}
+
+    @classmethod
+    def for_config(cls, config: TrainConfig) -> Trainer:
+        """A shared trainer per configuration (one process compiles each program once)."""
+        try:
+            hash(config)
+        except TypeError:
+            return cls(config)
+        return _cached_trainer(config)
 
     # --------------------------------------------------------------------------- per seed
     def init_params(self, key: jax.Array) -> dict[str, Any]:
@@ -492,6 +502,11 @@ class Trainer:
         """Per-seed greedy evaluation results, each ``[n_seeds]``."""
         fn = self._jitted("eval", jax.vmap(self.evaluate_one))
         return fn(state.params, state.eval_key)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_trainer(config: TrainConfig) -> Trainer:
+    return Trainer(config)
 
 
 def seed_keys(seeds: Any) -> jax.Array:

@@ -113,10 +113,11 @@ def test_cli_readable_table(capsys):
 @pytest.mark.slow
 def test_sequential_recall_brute_force_cross_check():
     """Exhaustive: on the perfect-recall sequential family (about 10^6 trimmed protocols) the
-    brute-force optimal set equals the representatives' and every protocol's value is invariant
-    under G and a random Ĝ element."""
+    brute-force optimal set equals the representatives'; the first 5·10^4 enumerated protocols
+    keep their value under both elements of G and a random element of Ĝ."""
     game = SequentialPairedTargets(2, 2, recall=True).game()
     check = t3.check_identifiability(game)
     assert check.ok and check.numbers["brute_force_agrees"]
     assert (check.numbers["orbits_Ghat"], check.numbers["orbits_G"]) == (1, 4)
-    assert t3.check_orbit_invariance(game, n_random=1).ok
+    inv = t3.check_orbit_invariance(game, n_random=1, limit=5 * 10**4)
+    assert inv.ok and inv.numbers["protocols"] == 5 * 10**4

@@ -122,6 +122,20 @@ def test_solver_equals_enumeration(model, both_talk):
     assert float(sol.exact_value) == pytest.approx(ref.value, abs=1e-9)
 
 
+@settings(max_examples=15)
+@given(
+    decpomdps(max_states=2, max_actions=2, max_observations=2, horizons=(2, 2)).filter(
+        lambda m: m.n_actions[1] == 1
+    )
+)
+def test_solver_equals_enumeration_both_talk(model):
+    """With both agents talking at horizon 2 (agent 1 an informer with one action, so that its
+    policies can be enumerated), the solver attains the enumeration optimum."""
+    model = model.with_channel((2, 2))
+    ref = optimum_by_enumeration(model, agent=1)
+    assert solve(model).value == pytest.approx(ref.value, abs=1e-9)
+
+
 @settings(max_examples=10)
 @given(decpomdps(max_states=2, max_actions=2, max_observations=2, horizons=(3, 3)))
 def test_solver_equals_enumeration_h3(model):
@@ -179,3 +193,11 @@ def test_enumeration_agrees_on_dec_tiger_h3():
     ref = optimum_by_enumeration(m)
     assert ref.stats["policies_enumerated"] == 2187
     assert ref.value == pytest.approx(solve(m).value, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_dec_tiger_h5_matches_published():
+    """Dec-Tiger h=5: the optimum agrees with the value 7.026451 published by Oliehoek et al.
+    (GMAA*-ICE, JAIR 2013) to 1e-6 (a few seconds here)."""
+    sol = solve(dec_tiger(horizon=5, exact=True))
+    assert abs(float(sol.exact_value) - 7.026451) < 1e-6

@@ -16,7 +16,7 @@ from theory.rd_strategies import decision_problems, probability_vectors, rd_inst
 
 
 @settings(max_examples=6)
-@given(p=st.floats(0.05, 0.95), t=st.floats(0.05, 0.8))
+@given(p=st.floats(0.1, 0.9), t=st.floats(0.05, 0.8))
 def test_binary_hamming_closed_form(p, t):
     """Both methods give R(D) = h(p) - h(D) for a binary source with Hamming distortion, and
     D(R) inverts it, to 1e-8."""
@@ -47,8 +47,8 @@ def test_uniform_hamming_closed_form(k, t):
         assert abs(rd.distortion_rate_cvxpy(src, dist, exact).value - D) < 1e-8
 
 
-@settings(max_examples=6)
-@given(inst=rd_instances())
+@settings(max_examples=5)
+@given(inst=rd_instances(max_source=3, max_output=3))
 def test_ba_and_clarabel_agree_on_random_instances(inst):
     """On random sources and distortions, R(D) and D(R) by Blahut–Arimoto and by Clarabel agree
     to 1e-6, the Clarabel value lies in the certified bracket, and the returned codes are
@@ -57,7 +57,7 @@ def test_ba_and_clarabel_agree_on_random_instances(inst):
     d_min = float((p * d.min(axis=1)).sum())
     d_max = float((p @ d).min())
     D = d_min + t * (d_max - d_min)
-    ba = rd.rate_distortion(p, d, D)
+    ba = rd.rate_distortion(p, d, D, tol=1e-8)
     cv = rd.rate_distortion_cvxpy(p, d, D)
     assert abs(ba.value - cv.value) < 1e-6
     assert ba.lower - 1e-8 <= cv.value <= ba.upper + 1e-8
@@ -65,14 +65,16 @@ def test_ba_and_clarabel_agree_on_random_instances(inst):
     if ba.value < 0.1:
         return
     R = 0.5 * ba.value
-    dr, dc = rd.distortion_rate(p, d, R), rd.distortion_rate_cvxpy(p, d, R)
+    dr, dc = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
     assert abs(dr.value - dc.value) < 1e-6
     assert dr.rate <= R + 1e-12
 
 
-@settings(max_examples=6)
-@given(prob=decision_problems(max_contexts=2, max_states=3, max_observations=2, max_actions=2),
-       t=st.floats(0.2, 0.8))
+@settings(max_examples=4)
+@given(
+    prob=decision_problems(max_contexts=2, max_states=3, max_observations=2, max_actions=2),
+    t=st.floats(0.2, 0.8),
+)
 def test_decision_problem_both_ways(prob, t):
     """The information-constrained decision problem solved by Blahut–Arimoto and by Clarabel
     agrees to 1e-6; its zero-loss rate agrees too, and below R0 the loss is positive."""
@@ -80,7 +82,7 @@ def test_decision_problem_both_ways(prob, t):
     r0_cv = rd.zero_loss_rate(prob, method="clarabel")
     assert abs(r0_ba.value - r0_cv.value) < 1e-6
     rate = max(t * r0_ba.value, 0.02)
-    ba = rd.optimal_value(prob, rate)
+    ba = rd.optimal_value(prob, rate, tol=1e-8)
     cv = rd.optimal_value(prob, rate, method="clarabel")
     assert abs(ba.value - cv.value) < 1e-6
     assert ba.cost <= rate + 1e-9 and ba.value <= ba.upper

@@ -193,3 +193,15 @@ def test_every_nonsignificant_contrast_has_an_upper_bound(report):
     assert all(c["p_holm"] >= 0.05 and c["upper"] >= c["mean"] for c in found.values())
     assert "main/matched/bimanual" not in found
     assert "## One-sided 95% upper bounds of every non-significant contrast" in report.markdown
+
+
+def test_floor_section_uses_measured_floor(tmp_path):
+    """With floor.json the uncoupled conditions are reported against it; without, it says so."""
+    import json
+
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    assert "No floor measurement" in rep.markdown
+    (tmp_path / "floor.json").write_text(json.dumps({"success": 0.25, "ci95": [0.21, 0.29]}))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    gain, hw = rep.tables["floor"]["gain"]["vq_k4"]
+    assert gain == pytest.approx(0.90 - 0.25, abs=0.04) and hw > 0.04

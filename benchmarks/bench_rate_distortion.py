@@ -1,0 +1,116 @@
+"""Blahut–Arimoto against Clarabel on the same rate–distortion problems: time and agreement.
+
+Run ``.venv/bin/python benchmarks/bench_rate_distortion.py``; prints a table and writes it to
+``results/benchmarks/rate_distortion.txt`` (atomically; an existing different file is kept and
+the new one written beside it with a numeric suffix). Speed is reported, never asserted.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from enumerate import family_t1
+from theory import rate_distortion as rd
+
+OUT = Path(__file__).resolve().parents[1] / "results" / "benchmarks" / "rate_distortion.txt"
+
+
+def _problems(seed: int = 0, n_random: int = 12):
+    rng = np.random.default_rng(seed)
+    yield (
+        "binary Hamming p=0.3, D=0.1",
+        "R(D)",
+        [0.3, 0.7],
+        rd.hamming_distortion(2),
+        0.1,
+        rd.binary_hamming_rate(0.3, 0.1),
+    )
+    yield (
+        "uniform 4-ary Hamming, D=0.2",
+        "R(D)",
+        np.full(4, 0.25),
+        rd.hamming_distortion(4),
+        0.2,
+        rd.uniform_hamming_rate(4, 0.2),
+    )
+    yield (
+        "uniform 8-ary Hamming, D=0.3",
+        "R(D)",
+        np.full(8, 0.125),
+        rd.hamming_distortion(8),
+        0.3,
+        rd.uniform_hamming_rate(8, 0.3),
+    )
+    for i in range(n_random):
+        n_x, n_y = rng.integers(2, 6), rng.integers(2, 6)
+        p = rng.dirichlet(np.ones(n_x) * 2)
+        d = rng.random((n_x, n_y))
+        d_min, d_max = float((p * d.min(1)).sum()), float((p @ d).min())
+        yield f"random {n_x}x{n_y} #{i}", "R(D)", p, d, d_min + 0.4 * (d_max - d_min), None
+    prob = family_t1.build()
+    w, src, dist = prob.rd_form()
+    yield "T1 family D(R), R=0.9", "D(R)", src[0], dist[0], 0.9, None
+
+
+def _time(fn, repeat: int = 3):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def run() -> str:
+    lines = [
+        "Blahut-Arimoto (certified, tol 1e-10 bits) vs Clarabel (CLARABEL_SETTINGS) via cvxpy",
+        f"machine: {platform.machine()} python {sys.version.split()[0]}, "
+        f"{os.cpu_count()} cpus (shared)",
+        f"{'problem':<32}{'kind':>6}{'BA s':>10}{'Clarabel s':>12}{'|BA-Cl|':>11}"
+        f"{'BA gap':>10}{'|BA-exact|':>12}{'|Cl-exact|':>12}",
+    ]
+    worst = 0.0
+    for name, kind, p, d, target, exact in _problems():
+        if kind == "R(D)":
+            tb, ba = _time(lambda p=p, d=d, t=target: rd.rate_distortion(p, d, t))
+            tc, cv = _time(lambda p=p, d=d, t=target: rd.rate_distortion_cvxpy(p, d, t))
+        else:
+            tb, ba = _time(lambda p=p, d=d, t=target: rd.distortion_rate(p, d, t))
+            tc, cv = _time(lambda p=p, d=d, t=target: rd.distortion_rate_cvxpy(p, d, t))
+        diff = abs(ba.value - cv.value)
+        worst = max(worst, diff)
+        ex_b = "" if exact is None else f"{abs(ba.value - exact):.1e}"
+        ex_c = "" if exact is None else f"{abs(cv.value - exact):.1e}"
+        lines.append(
+            f"{name:<32}{kind:>6}{tb:>10.4f}{tc:>12.4f}{diff:>11.1e}{ba.gap:>10.1e}"
+            f"{ex_b:>12}{ex_c:>12}"
+        )
+    lines.append(f"worst |BA - Clarabel| = {worst:.2e}")
+    return "\n".join(lines) + "\n"
+
+
+def write(text: str, path: Path = OUT) -> Path:
+    """Atomic write that never clobbers a different existing file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    target, k = path, 1
+    while target.exists() and target.read_text() != text:
+        target = path.with_name(f"{path.stem}.{k}{path.suffix}")
+        k += 1
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, target)
+    return target
+
+
+if __name__ == "__main__":
+    text = run()
+    print(text, end="")
+    print(f"written to {write(text)}")
