@@ -121,7 +121,7 @@ def check_optimum_sufficiency(
         "cost": sol.cost,
         "psi_conditional_information": cond,
     }
-    if not sol.multiplier > 0:
+    if not sol.multiplier > 1e-9:
         return Check(
             "optimum_sufficiency",
             False,

@@ -39,7 +39,18 @@ Method 2 — the same programs in cvxpy (:func:`rate_distortion_cvxpy`,
 convex: exponential cone), solved by Clarabel. Clarabel's default tolerances leave errors of
 order :math:`10^{-8}` on these problems, which is not enough to match closed forms to
 :math:`10^{-8}`; :data:`CLARABEL_SETTINGS` tightens the gap and feasibility tolerances to
-:math:`10^{-12}` (measured: errors :math:`\sim 10^{-13}` on the Hamming closed forms).
+:math:`10^{-12}` (measured: errors :math:`\sim 10^{-13}` on the Hamming closed forms). When
+Clarabel reports those as not quite reached (``optimal_inaccurate``, seen on programs whose
+optimum sits on the cone boundary) the solve is repeated once with
+:data:`CLARABEL_FALLBACK` (``1e-10``); any other status raises. Forbidden pairs are left out
+of the variables altogether.
+
+Known limitation of Blahut–Arimoto: it slows down critically where the curve changes
+character — on a linear piece (a slope with a whole face of optimal codes) and where an output
+letter enters or leaves the support. The active-set step in the inner loop removes most of the
+second; the first remains (e.g. the T1 family below its zero-loss rate, where :math:`V^*(R)` is
+linear: a tolerance of 1e-6 takes seconds, 1e-10 minutes). Bounds are valid regardless; only
+the time to close them suffers.
 
 The decision problem (:class:`DecisionProblem`): a sender sees :math:`(u, x)`, the receiver sees
 :math:`(u, y)` and the message and picks :math:`a`; value :math:`v(u,x,y,a)`. Maximising
@@ -102,7 +113,8 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------------------------
-# private information helpers (to be replaced by theory.info once it exists)
+# information helpers: a vectorised I(X; Y | U) for the Blahut-Arimoto inner loop, kept
+# here for speed and checked against theory.info in tests/theory/test_rate_distortion.py
 # --------------------------------------------------------------------------------------------
 
 

@@ -52,6 +52,8 @@ def test_optimum_is_a_function_of_psi(prob, t):
     res = t1.check_optimum_sufficiency(prob, t * r0, tol=1e-9)
     assume(res.numbers["multiplier"] > 1e-6)
     assert res.ok, res.numbers
+    cl = t1.check_optimum_sufficiency(prob, t * r0, method="clarabel", tol=1e-6)
+    assert cl.ok, cl.numbers
 
 
 def test_reconstruction_is_strictly_suboptimal_on_the_family():
