@@ -22,10 +22,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from proofs_checks.result import Check
 from theory.rate_distortion import DecisionProblem, optimal_value
 from theory.sufficiency import (
     garble,
@@ -44,19 +44,6 @@ __all__ = [
     "configure_cli",
     "run_cli",
 ]
-
-
-@dataclass(frozen=True)
-class Check:
-    """A checked claim: whether it holds, its numbers, and a witness when it does not."""
-
-    name: str
-    ok: bool
-    numbers: dict = field(default_factory=dict)
-    witness: object | None = None
-
-    def __bool__(self) -> bool:
-        return self.ok
 
 
 def check_garbling(problem: DecisionProblem, kernel, *, atol: float = 1e-10) -> Check:

@@ -1,6 +1,6 @@
 r"""T2 (horizon-free compression loss): checks of the proof's steps, and ``ratebound theory t2``.
 
-Checks (each returns a :class:`CheckResult` with its numbers and, on failure, a witness):
+Checks (each returns a :class:`Check` with its numbers and, on failure, a witness):
 
 * :func:`check_contraction` — the filter contraction lemma
   :math:`\mathbb E_{o \sim pTZ}\|F(p,o) - F(q,o)\|_{TV} \le \rho\|p - q\|_{TV}` at one pair of
@@ -35,16 +35,16 @@ import argparse
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
+from proofs_checks.result import Check
 from theory.dobrushin import FilterInstance, bayes_filter, composite_rho, error_profile, tv
 
 __all__ = [
-    "CheckResult",
+    "Check",
     "LOWER_CONSTANT",
     "UPPER_CONSTANT",
     "check_contraction",
@@ -63,21 +63,11 @@ LOWER_CONSTANT = (1 - math.exp(-1)) / 8
 UPPER_CONSTANT = 0.5
 
 
-@dataclass(frozen=True)
-class CheckResult:
-    """The outcome of one check: the claim, pass/fail, its numbers, a witness on failure."""
-
-    claim: str
-    passed: bool
-    numbers: dict = field(default_factory=dict)
-    witness: dict | None = None
-
-
 def _slack(exact: bool) -> Any:
     return 0 if exact else FLOAT_SLACK
 
 
-def check_contraction(p: Any, q: Any, T: Any, Z: Any) -> CheckResult:
+def check_contraction(p: Any, q: Any, T: Any, Z: Any) -> Check:
     r"""One step of the filter from ``p`` and ``q`` contracts by ρ in expected TV.
 
     The observation is drawn from the ``p``-side predictive :math:`pTZ`. ``q`` must satisfy
@@ -99,7 +89,7 @@ def check_contraction(p: Any, q: Any, T: Any, Z: Any) -> CheckResult:
     rhs = rho * tv(p, q)
     ok = lhs <= rhs + _slack(exact)
     numbers = {"lhs": lhs, "rho": rho, "tv_pq": tv(p, q), "rhs": rhs}
-    return CheckResult(
+    return Check(
         "E||F(p,o)-F(q,o)|| <= rho ||p-q||",
         bool(ok),
         numbers,
@@ -107,7 +97,7 @@ def check_contraction(p: Any, q: Any, T: Any, Z: Any) -> CheckResult:
     )
 
 
-def check_recursion(instance: FilterInstance, t_max: int = 5, *, rho: Any = None) -> CheckResult:
+def check_recursion(instance: FilterInstance, t_max: int = 5, *, rho: Any = None) -> Check:
     r"""The one-step recursion and its unrolled forms on ``instance`` for :math:`t \le t_{\max}`.
 
     ``rho`` defaults to the instance's composite coefficient; passing a smaller value probes
@@ -116,7 +106,7 @@ def check_recursion(instance: FilterInstance, t_max: int = 5, *, rho: Any = None
     >>> from fractions import Fraction as F
     >>> I = np.array([[F(1), F(0)], [F(0), F(1)]], dtype=object)
     >>> silent = np.array([[F(1)], [F(1)]], dtype=object)
-    >>> check_recursion(FilterInstance([F(1, 2), F(1, 2)], I, I, silent), 3).passed
+    >>> check_recursion(FilterInstance([F(1, 2), F(1, 2)], I, I, silent), 3).ok
     True
     """
     prof = error_profile(instance, t_max)
@@ -149,7 +139,7 @@ def check_recursion(instance: FilterInstance, t_max: int = 5, *, rho: Any = None
             "n_failures": len(failures),
             "instance": _describe(instance),
         }
-    return CheckResult("e_t <= rho e_{t-1} + eps_t (and unrolled)", not failures, numbers, witness)
+    return Check("e_t <= rho e_{t-1} + eps_t (and unrolled)", not failures, numbers, witness)
 
 
 def sensitivity(reward: Any) -> Any:
@@ -168,9 +158,7 @@ def sensitivity(reward: Any) -> Any:
     return float(best) / 2 if r.dtype != object else Fraction(best) / 2
 
 
-def check_discounted_value_bound(
-    instance: FilterInstance, gamma: Any, t_max: int = 5
-) -> CheckResult:
+def check_discounted_value_bound(instance: FilterInstance, gamma: Any, t_max: int = 5) -> Check:
     r""":math:`J^\star - J \le \frac{2\kappa}{1-\gamma\rho}\sum_{k}\gamma^{k-1}\varepsilon_k`.
 
     Decisions at :math:`t = 0, \dots, t_{\max}` with discount :math:`\gamma^t` (step 0 is on the
@@ -234,7 +222,7 @@ def check_discounted_value_bound(
     witness = None
     if failures:
         witness = {"first": failures[0], "instance": _describe(instance)}
-    return CheckResult(
+    return Check(
         "discounted J*-J <= 2 kappa/(1-gamma rho) sum gamma^(k-1) eps_k",
         not failures,
         numbers,
@@ -245,11 +233,11 @@ def check_discounted_value_bound(
 def check_lower_bound(
     eps_values: Sequence[Any] = ("1/10", "1/100", "1/1000"),
     horizons: Sequence[int] = (2, 3, 4, 8, 16, 32, 64, 128, 256),
-) -> CheckResult:
+) -> Check:
     r"""The flag family's exact loss lies between :math:`c` and :math:`C` times
     :math:`\min(\varepsilon H^2, H)` (constants :data:`LOWER_CONSTANT`, :data:`UPPER_CONSTANT`).
 
-    >>> check_lower_bound(["1/10"], [2, 10, 40]).passed
+    >>> check_lower_bound(["1/10"], [2, 10, 40]).ok
     True
     """
     from enumerate import family_t2, sweep_t2
@@ -285,7 +273,7 @@ def check_lower_bound(
         "horizons": tuple(hs),
         "eps": tuple(str(e) for e in eps_values),
     }
-    return CheckResult(
+    return Check(
         "flag: c min(eps H^2, H) <= J*-J <= C min(eps H^2, H)",
         not failures,
         numbers,
@@ -299,7 +287,7 @@ SHAPE_TOLERANCE = 0.15
 SHAPE_MARGIN = 0.5
 
 
-def check_table_shape(rows: Sequence[Any]) -> CheckResult:
+def check_table_shape(rows: Sequence[Any]) -> Check:
     """The tables' shape: ≈1 for ρ<1 and for chain, ≈2 for the flag, healing rising with ρ.
 
     ``rows`` are :class:`enumerate.sweep_t2.T2Row` objects.
@@ -347,7 +335,7 @@ def check_table_shape(rows: Sequence[Any]) -> CheckResult:
         "chain": [(float(r.rho), r.exponent) for r in chain],
         "flag": [(float(r.rho), r.exponent) for r in flag],
     }
-    return CheckResult(
+    return Check(
         "T2 table shape", not failures, numbers, {"failures": failures} if failures else None
     )
 
@@ -410,9 +398,7 @@ def run_cli(args: argparse.Namespace) -> int:
             f"{r.residual:>7.4f} {('yes' if r.exact else 'no'):>5} | {pr:>9} {pe:>9}"
         )
     shape = check_table_shape(rows)
-    print(
-        f"shape (~1 stable/chain, ~2 flag, healing rising): {'holds' if shape.passed else 'FAILS'}"
-    )
-    if not shape.passed:
+    print(f"shape (~1 stable/chain, ~2 flag, healing rising): {'holds' if shape.ok else 'FAILS'}")
+    if not shape.ok:
         print(json.dumps(shape.witness, default=str))
-    return 0 if shape.passed else 1
+    return 0 if shape.ok else 1

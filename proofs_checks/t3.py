@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -43,6 +42,7 @@ from enumerate.protocols import (
     tree_value,
 )
 from enumerate.signalling import protocol_value
+from proofs_checks.result import Check
 from theory.protocol import group_elements, relabel_protocol
 
 __all__ = [
@@ -65,19 +65,6 @@ PAPER_TABLE = {
     4: {"bits": "2.000", "binding": "no (=R0)", "value": "1.0000", "orbits": 1,
         "identifiable": "yes"},
 }  # fmt: skip
-
-
-@dataclass(frozen=True)
-class Check:
-    """A checked claim: whether it holds, its numbers, and a witness when it does not."""
-
-    name: str
-    ok: bool
-    numbers: dict = field(default_factory=dict)
-    witness: object | None = None
-
-    def __bool__(self) -> bool:
-        return self.ok
 
 
 def _one_step_arrays(game: TreeGame):

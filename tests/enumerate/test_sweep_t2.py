@@ -139,7 +139,7 @@ def test_table_rows_and_shape(rows):
     heal = [r.exponent for r in rows[:6]]
     assert heal == sorted(heal) and heal[-1] - heal[0] > 0.5
     shape = check_table_shape(rows)
-    assert shape.passed, shape.witness
+    assert shape.ok, shape.witness
 
 
 @pytest.mark.slow

@@ -26,7 +26,7 @@ def test_recursion_on_random_hmms(inst):
     """e_t <= rho e_{t-1} + eps_t, its triangle/contraction parts and the unrolled geometric
     sum hold on random HMMs with per-step codes under the support condition."""
     res = t2.check_recursion(inst, 4)
-    assert res.passed, res.witness
+    assert res.ok, res.witness
 
 
 @settings(max_examples=10)
@@ -34,7 +34,7 @@ def test_recursion_on_random_hmms(inst):
 def test_recursion_exact(inst):
     """The same inequalities hold with zero slack in exact arithmetic."""
     res = t2.check_recursion(inst, 3)
-    assert res.passed, res.witness
+    assert res.ok, res.witness
 
 
 @settings(max_examples=15)
@@ -46,9 +46,9 @@ def test_stable_instances_unrolled_and_value_bound(inst, gamma):
     most 2 kappa/(1 - gamma rho) sum_k gamma^(k-1) eps_k."""
     assert inst.rho < 1
     rec = t2.check_recursion(inst, 4)
-    assert rec.passed and "e_t <= eps_bar" not in str(rec.witness)
+    assert rec.ok and "e_t <= eps_bar" not in str(rec.witness)
     val = t2.check_discounted_value_bound(inst, gamma, 4)
-    assert val.passed, val.witness
+    assert val.ok, val.witness
     assert val.numbers["gap"] <= val.numbers["sharp_bound"] + 1e-9
 
 
@@ -61,7 +61,7 @@ def test_contraction_lemma(n, m, data):
     p = data.draw(probability_vectors(n, exact=True))
     q = data.draw(probability_vectors(n, exact=True, positive=True))
     res = t2.check_contraction(p, q, T, Z)
-    assert res.passed, res.witness
+    assert res.ok, res.witness
 
 
 def test_check_fails_with_witness_when_rho_is_understated():
@@ -70,9 +70,9 @@ def test_check_fails_with_witness_when_rho_is_understated():
     T = _obj([[F(9, 10), F(1, 10)], [F(1, 10), F(9, 10)]])
     Z = _obj([[F(3, 4), F(1, 4)], [F(1, 4), F(3, 4)]])
     inst = FilterInstance([F(1, 2), F(1, 2)], T, Z, _obj([[1], [1]]))
-    assert t2.check_recursion(inst, 3).passed
+    assert t2.check_recursion(inst, 3).ok
     bad = t2.check_recursion(inst, 3, rho=0)
-    assert not bad.passed
+    assert not bad.ok
     first = bad.witness["first"]
     assert first["t"] == 2 and first["lhs"] == F(3, 20) and first["rhs"] == 0
     assert bad.witness["instance"]["transition"][0] == ["9/10", "1/10"]
@@ -93,7 +93,7 @@ def test_lower_bound_family():
     eps in {1/10, 1/100}: quadratic until eps H ~ 1 (the eps = 1/100 rows), linear after (the
     eps = 1/10 rows past H = 10)."""
     res = t2.check_lower_bound(("1/10", "1/100"), (2, 3, 4, 8, 16, 32, 64))
-    assert res.passed, res.witness
+    assert res.ok, res.witness
     assert res.numbers["min_ratio"] >= t2.LOWER_CONSTANT
 
 
@@ -101,7 +101,7 @@ def test_lower_bound_family():
 def test_lower_bound_family_full_grid():
     """Slow: the same two-sided bound at eps = 1/1000 too and horizons up to 256."""
     res = t2.check_lower_bound()
-    assert res.passed, res.witness
+    assert res.ok, res.witness
 
 
 def test_shape_check_detects_a_flat_flag():
@@ -118,7 +118,7 @@ def test_shape_check_detects_a_flat_flag():
         row("flag", 2, 1.2),
     ]
     res = t2.check_table_shape(rows)
-    assert not res.passed and res.witness["failures"]
+    assert not res.ok and res.witness["failures"]
 
 
 def _run(argv):
@@ -155,4 +155,4 @@ def test_cli_table_shows_paper_column(capsys):
 def test_recursion_many_random_hmms(inst):
     """Slow: the recursion on 300 random HMMs up to t = 5."""
     res = t2.check_recursion(inst, 5)
-    assert res.passed, res.witness
+    assert res.ok, res.witness
