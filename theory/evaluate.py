@@ -545,7 +545,6 @@ class _Solver:
         self.pomdp_memo: dict = {}
         self.expanded = 0
         self.pruned = 0
-        self.succ = {}  # (a0, a1) -> T[:, a0, a1, :] etc. kept implicit
 
     # -- the centralised (POMDP) value: an admissible upper bound
     def pomdp_q(self, steps: int, belief: np.ndarray) -> np.ndarray:
@@ -691,9 +690,9 @@ class _Solver:
     # -- policy extraction: replay the optimal decisions on actual histories
     def extract(self) -> tuple[AgentPolicy, AgentPolicy]:
         P = self.model.as_float().initial.reshape(self.S, 1, 1).copy()
-        hist0: list[tuple] = [((), ())]  # cluster index -> list of histories
-        groups0 = [[hist0[0]]]
-        groups1 = [[((), ())]]
+        # groups_i[k]: the histories (private, record) of agent i in its cluster k
+        groups0: list[list] = [[((), ())]]
+        groups1: list[list] = [[((), ())]]
         acts: list[dict] = [{}, {}]
         msgs: list[dict] = [{}, {}]
         for phase, (_, kind) in enumerate(self.phases):
@@ -792,11 +791,11 @@ def solve(model: DecPOMDP) -> Solution:
       kept by more than that tolerance, so the value returned at the root is the optimum.
 
     Reach (measured on the shared 2-core machine, see ``benchmarks/bench_solver.py``):
-    Dec-Tiger h=4 in well under a second, h=5 in seconds; the broadcast channel to h=5 in
-    under a second. Message phases multiply the types by the alphabet and their rules are not
-    pruned by the centralised bound (a message changes no centralised value), so channels
-    cost more: Dec-Tiger h=3 with a 1-bit sender takes about 0.1 s, with 1 bit each way it is
-    slow.
+    Dec-Tiger h=4 in about 0.1 s, h=5 in about 6 s (h=6 did not finish in 10 minutes); the
+    broadcast channel to h=5 in about 0.1 s. Message phases multiply the types by the
+    alphabet and their rules are not pruned by the centralised bound (a message changes no
+    centralised value), so channels cost more: Dec-Tiger h=3 with a 1-bit sender takes about
+    0.1 s, with 1 bit each way it is slow.
 
     Deterministic policies suffice: the value is linear in each agent's randomisation, so some
     deterministic joint policy attains the optimum over randomised ones.
