@@ -35,10 +35,24 @@ from empirics.ppo.train import (  # noqa: E402
 )
 
 
-def bench(arena: str, condition: str, seeds: int, num_envs: int, rollout_len: int, chunk: int,
-          repeats: int, target_seeds: int, target_steps: int) -> dict:
-    cfg = TrainConfig(arena=arena, condition=condition, num_envs=num_envs,
-                      rollout_len=rollout_len, total_steps=target_steps)
+def bench(
+    arena: str,
+    condition: str,
+    seeds: int,
+    num_envs: int,
+    rollout_len: int,
+    chunk: int,
+    repeats: int,
+    target_seeds: int,
+    target_steps: int,
+) -> dict:
+    cfg = TrainConfig(
+        arena=arena,
+        condition=condition,
+        num_envs=num_envs,
+        rollout_len=rollout_len,
+        total_steps=target_steps,
+    )
     trainer = Trainer(cfg)
     n_envs = seeds * num_envs
     t0 = time.perf_counter()
@@ -104,8 +118,17 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for arena in args.arena:
-        rec = bench(arena, args.condition, args.seeds, args.num_envs, args.rollout_len,
-                    args.chunk, args.repeats, args.target_seeds, args.target_steps)
+        rec = bench(
+            arena,
+            args.condition,
+            args.seeds,
+            args.num_envs,
+            args.rollout_len,
+            args.chunk,
+            args.repeats,
+            args.target_seeds,
+            args.target_steps,
+        )
         print(json.dumps(rec), flush=True)
         dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
         name = f"train_{arena}_{args.condition}_{args.seeds}seeds_{dev}.json"

@@ -1,8 +1,9 @@
 """Pictures of the arenas: a filmstrip of an informed scripted episode per arena.
 
 Needs an OpenGL backend for ``mujoco.Renderer``: ``MUJOCO_GL=egl`` on a GPU machine, or on
-a CPU machine ``apt-get install -y libosmesa6`` and ``MUJOCO_GL=osmesa`` (set here when
-``MUJOCO_GL`` is unset, before MuJoCo first creates a context).
+a CPU machine ``apt-get install -y libosmesa6`` and ``MUJOCO_GL=osmesa``. MuJoCo reads the
+variable when it is first imported; ``ratebound arena render`` sets ``MUJOCO_GL=osmesa``
+itself when the variable is unset, since it imports MuJoCo only afterwards.
 """
 
 from __future__ import annotations

@@ -927,6 +927,30 @@ def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
     return lines, out
 
 
+def _other_records(records) -> list[str]:
+    """Records no table uses (unknown spec, or a step count other than the spec's budget)."""
+    groups: dict[tuple, list[float]] = {}
+    for r in records:
+        spec = SPECS.get(str(r["spec"]))
+        if spec is not None and int(r["steps"]) == spec.steps:
+            continue
+        why = "spec not in the paper's" if spec is None else f"not the {spec.steps:,}-step budget"
+        key = (str(r["spec"]), str(r["arena"]), str(r["condition"]), int(r["steps"]), why)
+        groups.setdefault(key, []).append(float(r["success"]))
+    lines = ["## Records outside the paper's tables", ""]
+    if not groups:
+        return lines + ["None: every record is used above.", ""]
+    rows = []
+    for (spec, arena, cond, steps, why), vals in sorted(groups.items()):
+        m = stats.mean_ci(vals)
+        rows.append([spec, arena, cond, f"{steps:,}", str(m.n), _pm(m.mean, m.half_width), why])
+    lines.append("Listed so that nothing in the ledger is silently ignored; not used in any table.")
+    lines.append("")
+    return lines + _table(
+        ["spec", "arena", "condition", "steps", "n", "success", "why not in a table"], rows
+    )
+
+
 def _upper_bounds(tables: Mapping[str, Any]) -> list[str]:
     rows = [
         [
@@ -1011,6 +1035,7 @@ def build_report(
         body += lines
         tables["semantics"] = t
     body += _upper_bounds(tables)
+    body += _other_records(records)
     body += _progress(records)
     lines, t = _floor(records, root, n_boot)
     body += lines

@@ -2,8 +2,8 @@
 
 The first K head entries are logits. In training the receiver sees the hard one-hot of
 ``argmax(logits + g)``, ``g`` i.i.d. Gumbel(0, 1), with the gradient of the relaxed sample
-``softmax((logits + g) / tau)`` (``m = y_hard + (y_soft - sg(y_soft))``, exactly ``y_hard`` in value); in evaluation the
-one-hot of ``argmax(logits)``. K one-hot messages: ``log2 K`` bits.
+``softmax((logits + g) / tau)`` (``m = y_hard + (y_soft - sg(y_soft))``, exactly ``y_hard``
+in value); in evaluation the one-hot of ``argmax(logits)``. K one-hot messages: ``log2 K`` bits.
 """
 
 from __future__ import annotations

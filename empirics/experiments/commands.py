@@ -55,7 +55,8 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 action="append",
                 default=None,
                 metavar="[ARENA=]RATE",
-                help="aggregate env steps/s of one vmapped program (default 1e5)",
+                help="aggregate env steps/s of one vmapped program (default: the median "
+                "recorded in the ledger per arena, else 1e5)",
             )
             p.add_argument("--overhead-s", type=float, default=90.0)
             p.add_argument("--max-seeds", type=int, default=25)
@@ -136,9 +137,30 @@ def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, st
     return rows
 
 
+def measured_throughput(ledger: Ledger) -> dict[str, float]:
+    """Median recorded ``throughput_steps_per_s`` per arena (records that carry it)."""
+    by: dict[str, list[float]] = {}
+    for r in ledger.records():
+        v = r.get("throughput_steps_per_s")
+        if isinstance(v, int | float) and v > 0:
+            by.setdefault(r["arena"], []).append(float(v))
+    return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
+
+
 def _plan(args) -> list[Chunk]:
     ledger = Ledger(args.ledger)
-    tp = parse_throughput(args.steps_per_s, args.overhead_s, args.max_seeds)
+    values = args.steps_per_s
+    if not values:
+        measured = measured_throughput(ledger)
+        values = [f"{a}={v}" for a, v in measured.items()] + ["1e5"]
+        print(
+            "throughput (steps/s): "
+            + (", ".join(f"{a} {v:,.0f} (measured)" for a, v in measured.items()) or "")
+            + ("; " if measured else "")
+            + "100,000 assumed elsewhere (pass --steps-per-s)",
+            file=sys.stderr,
+        )
+    tp = parse_throughput(values, args.overhead_s, args.max_seeds)
     jobs: list[Job] = []
     for name in _specs(args.spec):
         jobs.extend(pending(SPECS[name].jobs(), ledger))

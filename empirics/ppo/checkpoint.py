@@ -88,7 +88,8 @@ def load(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, An
                 raw = jax.random.key_data(t)
                 want_shape, dtype = tuple(raw.shape), np.dtype(raw.dtype)
             else:
-                want_shape, dtype = tuple(np.shape(t)), np.dtype(np.result_type(t))
+                want_shape = tuple(np.shape(t))
+                dtype = np.dtype(t.dtype if hasattr(t, "dtype") else np.result_type(t))
             if arr.shape != want_shape or arr.dtype != dtype:
                 raise ValueError(
                     f"checkpoint {path} leaf {i}: {arr.dtype}{list(arr.shape)} does not match "

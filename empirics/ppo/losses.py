@@ -163,7 +163,9 @@ def ppo_loss(params: Any, batch: Batch, nets: Any, channel: Channel, cfg: Any):
     rollout's channel noise), so a differentiable channel passes the receiver's loss to the
     sender; a RIAL-style channel rescores the stored symbol instead.
     """
-    ctx = ChannelContext(scripted_symbol=batch.scripted, oracle=batch.oracle, sender_obs=batch.obs_s)
+    ctx = ChannelContext(
+        scripted_symbol=batch.scripted, oracle=batch.oracle, sender_obs=batch.obs_s
+    )
     symbol = batch.symbol if channel.policy_message else None
     pi_s, pi_r, out, obs_r, v_s, v_r = forward(
         nets, channel, params, batch.obs_s, batch.obs_r, ctx, batch.chan_key, True, symbol

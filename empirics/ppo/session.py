@@ -82,6 +82,7 @@ class TrainSession:
         self.history: dict[str, np.ndarray] = {}
         self.train_wall_s = 0.0
         self.compute_s = 0.0
+        self.compute_updates = 0
 
     # ----------------------------------------------------------------------- state
     @property
@@ -113,6 +114,7 @@ class TrainSession:
             "updates_done": self.updates_done,
             "train_wall_s": self.train_wall_s,
             "compute_s": self.compute_s,
+            "compute_updates": self.compute_updates,
         }
 
     def load_or_init(self) -> None:
@@ -126,6 +128,7 @@ class TrainSession:
             self.state, meta = checkpoint.load(path, fresh)
             self.train_wall_s = float(meta.get("train_wall_s", 0.0))
             self.compute_s = float(meta.get("compute_s", 0.0))
+            self.compute_updates = int(meta.get("compute_updates", 0))
             hist = self.run_dir / "history.npz"
             if hist.exists():
                 with np.load(hist, allow_pickle=False) as h:
@@ -168,11 +171,12 @@ class TrainSession:
             self.train_wall_s += last_chunk_s
             if ran:  # the first chunk of a process includes compilation
                 self.compute_s += last_chunk_s
+                self.compute_updates += n
             ran += n
             for k, v in metrics.items():
                 v = np.asarray(v)
-                self.history[k] = v if k not in self.history else np.concatenate(
-                    [self.history[k], v], axis=1
+                self.history[k] = (
+                    v if k not in self.history else np.concatenate([self.history[k], v], axis=1)
                 )
             self.save()
             if progress is not None:
@@ -194,10 +198,11 @@ class TrainSession:
 
     def throughput(self) -> float | None:
         """Training environment steps per second of the program (all seeds), compile excluded."""
-        n_updates = self.updates_done - self.chunk if self.compute_s else 0
-        if self.compute_s <= 0 or n_updates <= 0:
+        if self.compute_s <= 0 or self.compute_updates <= 0:
             return None
-        return len(self.seeds) * n_updates * self.config.steps_per_update / self.compute_s
+        return (
+            len(self.seeds) * self.compute_updates * self.config.steps_per_update / self.compute_s
+        )
 
     # ----------------------------------------------------------------------- the end
     def evaluate(self) -> dict[str, np.ndarray]:

@@ -247,8 +247,12 @@ class Trainer:
         k_as, k_ar, k_cs, k_cr, k_ch = jax.random.split(key, 5)
         obs_s = jnp.zeros(self.obs_size_s)
         obs_r = jnp.zeros(self.obs_size_r)
-        critic_in_s = jnp.zeros(self.obs_size_s + self.obs_size_r) if self.nets.centralised else obs_s
-        critic_in_r = jnp.zeros(self.obs_size_s + self.obs_size_r) if self.nets.centralised else obs_r
+        critic_in_s = (
+            jnp.zeros(self.obs_size_s + self.obs_size_r) if self.nets.centralised else obs_s
+        )
+        critic_in_r = (
+            jnp.zeros(self.obs_size_s + self.obs_size_r) if self.nets.centralised else obs_r
+        )
         return {
             "sender": {
                 "actor": self.nets.actor_s.init(k_as, obs_s),
@@ -400,9 +404,7 @@ class Trainer:
             return jax.lax.scan(minibatch_step, carry, mbs)
 
         perm_keys = jax.random.split(k_perm, cfg.update_epochs)
-        (params, opt_state), parts = jax.lax.scan(
-            epoch, (state.params, state.opt_state), perm_keys
-        )
+        (params, opt_state), parts = jax.lax.scan(epoch, (state.params, state.opt_state), perm_keys)
         metrics = {k: v.mean() for k, v in parts.items()}
         ended = traj.done.astype(jnp.float32)
         metrics["train/episodes"] = ended.sum()
@@ -461,21 +463,44 @@ class Trainer:
         return result
 
     # --------------------------------------------------------------------------- batched
-    def mesh(self, n_seeds: int):
-        """The device mesh for ``n_seeds`` seeds: axis ``seed`` over the largest number of
-        local devices that divides ``n_seeds`` (one device: no mesh)."""
-        n_dev = max(d for d in range(1, len(self.devices) + 1) if n_seeds % d == 0)
-        if n_dev == 1:
+    def mesh(self, n_seeds: int) -> jax.sharding.Mesh | None:
+        """The device mesh ``("seed", "env")`` for ``n_seeds`` seeds (``None``: one device).
+
+        Seeds are spread over ``gcd(n_seeds, n_devices)`` devices; the remaining factor of
+        the devices splits each seed's environments when ``num_envs`` divides evenly
+        (otherwise those devices stay idle). Sharding only the seed axis keeps every seed's
+        computation on one device, so results match the single-device run bit for bit;
+        splitting environments spreads a seed's reductions over devices.
+        """
+        n_dev = len(self.devices)
+        ds = math.gcd(n_seeds, n_dev)
+        de = n_dev // ds
+        if self.config.num_envs % de or self.config.eval_episodes % de:
+            de = 1
+        if ds * de == 1:
             return None
-        return jax.sharding.Mesh(np.array(self.devices[:n_dev]), ("seed",))
+        grid = np.array(self.devices[: ds * de], dtype=object).reshape(ds, de)
+        return jax.sharding.Mesh(grid, ("seed", "env"))
 
     def shard_state(self, tree: Any, n_seeds: int) -> Any:
-        """Place every leaf (leading axis = seeds) sharded over the seed axis of the mesh."""
+        """Place a batched tree on the mesh: the leading (seed) axis over ``seed``; the
+        environment axis of a ``RunnerState``'s ``env_state`` over ``env``."""
         mesh = self.mesh(n_seeds)
         if mesh is None:
             return tree
-        sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("seed"))
-        return jax.device_put(tree, sharding)
+        P = jax.sharding.PartitionSpec
+        by_seed = jax.sharding.NamedSharding(mesh, P("seed"))
+        if isinstance(tree, RunnerState):
+            by_env = jax.sharding.NamedSharding(mesh, P("seed", "env"))
+            return tree.replace(
+                params=jax.device_put(tree.params, by_seed),
+                opt_state=jax.device_put(tree.opt_state, by_seed),
+                env_state=jax.device_put(tree.env_state, by_env),
+                key=jax.device_put(tree.key, by_seed),
+                eval_key=jax.device_put(tree.eval_key, by_seed),
+                update=jax.device_put(tree.update, by_seed),
+            )
+        return jax.device_put(tree, by_seed)
 
     def _jitted(self, name: str, fn: Callable, **kw) -> Callable:
         if name not in self._jit_cache:
@@ -484,19 +509,21 @@ class Trainer:
 
     def init(self, keys: jax.Array, warm_agents: Any = None) -> RunnerState:
         """Initial states of ``len(keys)`` seeds (``warm_agents``: per-seed agent params)."""
-        keys = self.shard_state(keys, keys.shape[0])
+        n = keys.shape[0]
+        keys = self.shard_state(keys, n)
         if warm_agents is None:
-            fn = self._jitted("init", jax.vmap(self.init_one))
-            return fn(keys)
-        warm_agents = self.shard_state(warm_agents, keys.shape[0])
-        fn = self._jitted("init_warm", jax.vmap(self.init_one))
-        return fn(keys, warm_agents)
+            state = self._jitted("init", jax.vmap(self.init_one))(keys)
+        else:
+            warm_agents = self.shard_state(warm_agents, n)
+            state = self._jitted("init_warm", jax.vmap(self.init_one))(keys, warm_agents)
+        return self.shard_state(state, n)
 
     def run(self, state: RunnerState, n_updates: int):
         """``n_updates`` updates of every seed in one program; returns ``(state, metrics)``."""
         name = f"run{n_updates}"
         fn = self._jitted(name, jax.vmap(lambda s: self.run_one(s, n_updates)))
-        return fn(state)
+        state, metrics = fn(state)
+        return self.shard_state(state, state.key.shape[0]), metrics
 
     def evaluate(self, state: RunnerState) -> dict[str, jax.Array]:
         """Per-seed greedy evaluation results, each ``[n_seeds]``."""

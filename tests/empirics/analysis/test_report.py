@@ -205,3 +205,17 @@ def test_floor_section_uses_measured_floor(tmp_path):
     rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
     gain, hw = rep.tables["floor"]["gain"]["vq_k4"]
     assert gain == pytest.approx(0.90 - 0.25, abs=0.04) and hw > 0.04
+
+
+def test_records_outside_the_tables_are_listed(report):
+    """Below-budget readings (and unknown specs) are listed, not silently dropped."""
+    md = report.markdown
+    i = md.index("## Records outside the paper's tables")
+    assert "| main | uav_ugv | vq_k4 | 2,000,000 | 25 |" in md[i:]
+    assert "not the 15,000,000-step budget" in md[i:]
+    other = R.build_report(
+        planted_ledger_records({("gpu_smoke", "uav_ugv", "engineered"): 1.0}, seeds=(0, 1)),
+        n_boot=50,
+    ).markdown
+    assert "| gpu_smoke | uav_ugv | engineered | 15,000,000 | 2 |" in other
+    assert "spec not in the paper's" in other

@@ -1,8 +1,10 @@
 """Dynamics of the arenas: determinism, key discipline, finiteness, termination logic.
 
 Compilation dominates on CPU, so each arena's batched step is compiled once (session
-fixture ``built``); the termination tests drive ``_finish`` (reward, success, drop and
-done of a given physics state) eagerly on constructed states.
+fixture ``built``), traced and called under ``jax.debug_key_reuse(True)``: every test that
+steps an arena checks the key discipline of reset and step, within a call (at trace time)
+and across calls and auto-resets (at call time). The termination tests drive ``_finish``
+(reward, success, drop and done of a given physics state) eagerly on constructed states.
 """
 
 from __future__ import annotations
@@ -25,14 +27,15 @@ def _random_actions(env, rng, batch):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_determinism_and_finite_full_horizon(built, batch, name):
+def test_determinism_finite_and_key_discipline_over_full_horizon(built, batch, name):
     """The same key gives the same episode; a full horizon of random actions (beyond the
     clip range) keeps every observation and reward finite and ends every episode; one more
     step auto-resets, all without reusing a key (the fixture checks under debug_key_reuse)."""
     b = built(name)
     env = b.env
-    keys = jax.random.split(jax.random.key(7), batch)
-    s1, s2 = b.reset(keys), b.reset(keys)
+    # equal keys built twice: reusing one key object would (rightly) trip the checker
+    s1 = b.reset(jax.random.split(jax.random.key(7), batch))
+    s2 = b.reset(jax.random.split(jax.random.key(7), batch))
     for agent in env.agents:
         np.testing.assert_array_equal(np.asarray(s1.obs[agent]), np.asarray(s2.obs[agent]))
     rng = np.random.default_rng(0)
@@ -42,7 +45,7 @@ def test_determinism_and_finite_full_horizon(built, batch, name):
         acts = _random_actions(env, rng, batch)
         state = b.step(state, acts)
         if t == 0:
-            again = b.step(s1, acts)
+            again = b.step(s2, acts)
             for agent in env.agents:
                 np.testing.assert_array_equal(
                     np.asarray(state.obs[agent]), np.asarray(again.obs[agent])
@@ -71,18 +74,6 @@ def test_auto_reset(built, batch, name):
     assert np.all(np.asarray(nxt.info["step"]) == 0)
     assert not np.any(np.asarray(nxt.done))
     assert not np.any(np.asarray(nxt.info["success"]))
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_key_reuse_trace(name):
-    """Under jax.debug_key_reuse(True), tracing reset and step finds no reused key (the
-    cross-call check runs in every test through the ``built`` fixture)."""
-    env = arenas.load(name)
-    with jax.debug_key_reuse(True):
-        state = env.reset(jax.random.key(0))
-        acts = {a: jnp.zeros(env.action_size[a]) for a in env.agents}
-        jax.jit(env.step).trace(state, acts)
-        jax.jit(env.reset).trace(jax.random.key(1))
 
 
 # ----------------------------------------------------------------------------- termination

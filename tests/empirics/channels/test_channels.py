@@ -94,7 +94,7 @@ def test_shapes_alphabet_and_gradient_path(name):
     ev = np.asarray(_encode(ch, params, head, ctx, keys, False).message)
     distinct = {tuple(np.round(r, 6)) for r in ev}
     if ch.rate_bits is not None:
-        assert len(distinct) <= 2 ** ch.rate_bits
+        assert len(distinct) <= 2**ch.rate_bits
         if ch.alphabet and ch.alphabet > 1:
             sym = np.asarray(_encode(ch, params, head, ctx, keys, False).symbol)
             assert sym.min() >= 0 and sym.max() < ch.alphabet

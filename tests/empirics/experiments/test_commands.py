@@ -131,3 +131,19 @@ def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
     assert main(["sweep", "merge", str(bad.path), "--ledger", str(dst)]) == 2
     assert "different values in ['success']" in capsys.readouterr().err
     assert len(Ledger(dst)) == 3
+
+
+def test_plan_uses_measured_throughput(tmp_path, capsys):
+    """Without --steps-per-s the plan uses the ledger's recorded throughput per arena."""
+    from empirics.experiments.commands import measured_throughput
+
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][:3]
+    led.extend([{**_record(j), "throughput_steps_per_s": v} for j, v in zip(jobs, (1e4, 3e4, 2e4))])
+    assert measured_throughput(led) == {"bimanual": 2e4}
+    rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--json"])
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "bimanual 20,000 (measured)" in captured.err
+    chunks = json.loads(captured.out)
+    assert chunks[0]["segments"] > 1

@@ -1,0 +1,223 @@
+"""The trainer on the toy signalling arena: end-to-end runs, determinism, checkpoint-resume
+equality, warm start, the CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from empirics.experiments.ledger import Ledger
+from empirics.ppo import checkpoint
+from empirics.ppo import commands as train_commands
+from empirics.ppo.session import TrainSession
+from empirics.ppo.train import TrainConfig, Trainer, make_train, seed_keys
+
+TINY = dict(
+    arena="toy",
+    num_envs=8,
+    rollout_len=4,
+    update_epochs=1,
+    num_minibatches=2,
+    hidden=(16,),
+    eval_episodes=8,
+    total_steps=8 * 4 * 4,
+)
+
+FAST_CHANNELS = ["vq_k4"]
+SLOW_CHANNELS = [
+    "rial",
+    "engineered",
+    "silence",
+    "oracle",
+    "vq_k2",
+    "vq_k8",
+    "vq_k16",
+    "cat_k4",
+    "dru_b2",
+    "stdru_b2",
+    "eccles",
+    "ae_grounding",
+    "ib_vq",
+]
+
+
+def tiny(condition: str = "vq_k4", **kw) -> TrainConfig:
+    return TrainConfig(condition=condition, **{**TINY, **kw})
+
+
+def leaves_equal(a, b) -> bool:
+    la, lb = jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)
+    return len(la) == len(lb) and all(
+        np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(la, lb)
+    )
+
+
+def _end_to_end(condition: str):
+    cfg = tiny(condition)
+    trainer = Trainer.for_config(cfg)
+    state0 = trainer.init(seed_keys([0, 1]))
+    state, metrics = trainer.run(state0, cfg.num_updates)
+    ev = trainer.evaluate(state)
+    assert int(state.update[0]) == cfg.num_updates
+    for name, value in metrics.items():
+        assert value.shape == (2, cfg.num_updates), name
+        assert bool(jnp.all(jnp.isfinite(value))), name
+    assert ev["success"].shape == (2,)
+    assert bool(jnp.all((ev["success"] >= 0) & (ev["success"] <= 1)))
+    assert float(ev["finished"].min()) == 1.0
+    assert not leaves_equal(state0.params["receiver"], state.params["receiver"])
+    if trainer.channel.alphabet is not None:
+        ppl = metrics["channel/perplexity"]
+        assert bool(jnp.all((ppl >= 1 - 1e-4) & (ppl <= trainer.channel.alphabet + 1e-4)))
+
+
+@pytest.mark.parametrize("condition", FAST_CHANNELS)
+def test_end_to_end_tiny_run(condition):
+    """A tiny run trains, every metric is finite, evaluation finishes every held-out episode
+    and reports success in [0, 1], perplexity lies in [1, K]."""
+    _end_to_end(condition)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("condition", SLOW_CHANNELS)
+def test_end_to_end_tiny_run_other_channels(condition):
+    """As above, for every remaining channel."""
+    _end_to_end(condition)
+
+
+@pytest.mark.slow
+def test_mappo_centralised_critic_runs():
+    """MAPPO: the critics read the joint observation and training runs end to end."""
+    cfg = tiny("vq_k4", critic="mappo")
+    trainer = Trainer.for_config(cfg)
+    state = trainer.init(seed_keys([0]))
+    kernel = jax.tree_util.tree_leaves(state.params["sender"]["critic"])
+    assert any(x.shape[-2:] == (trainer.obs_size_s + trainer.obs_size_r, 16) for x in kernel)
+    state, metrics = trainer.run(state, cfg.num_updates)
+    assert bool(jnp.isfinite(metrics["loss/total"]).all())
+
+
+def test_determinism_by_seed():
+    """The same seed gives bit-identical training; another seed gives a different run."""
+    cfg = tiny()
+    trainer = Trainer.for_config(cfg)
+    a, _ = trainer.run(trainer.init(seed_keys([3, 4])), 2)
+    b, _ = trainer.run(trainer.init(seed_keys([3, 4])), 2)
+    assert leaves_equal(a, b)
+    p0 = jax.tree.map(lambda x: x[0], a.params)
+    p1 = jax.tree.map(lambda x: x[1], a.params)
+    assert not leaves_equal(p0, p1)
+
+
+def test_checkpoint_resume_equals_uninterrupted(tmp_path):
+    """Stopping after one chunk, writing the full state, and resuming in a new session
+    gives exactly (bit for bit) the state, metrics and records of an uninterrupted run."""
+    cfg = tiny()
+    straight = TrainSession(cfg, [0, 1], checkpoint_dir=tmp_path / "a", chunk=2)
+    assert straight.train()
+    first = TrainSession(cfg, [0, 1], checkpoint_dir=tmp_path / "b", chunk=2)
+    assert first.train(max_updates=2) is False
+    assert first.updates_done == 2 and (first.run_dir / "state.npz").exists()
+    resumed = TrainSession(cfg, [0, 1], checkpoint_dir=tmp_path / "b", chunk=2)
+    resumed.load_or_init()
+    assert resumed.updates_done == 2
+    assert resumed.train()
+    assert leaves_equal(straight.state, resumed.state)
+    for k in straight.history:
+        np.testing.assert_array_equal(straight.history[k], resumed.history[k])
+    ra, rb = straight.finish(), resumed.finish()
+    for x, y in zip(ra, rb):
+        assert x["success"] == y["success"] and x["return"] == y["return"]
+        assert x["perplexity_curve"] == y["perplexity_curve"]
+
+
+def test_checkpoint_refuses_a_different_structure(tmp_path):
+    """A checkpoint restored into a template of another shape is refused, naming the leaf."""
+    path = checkpoint.save(tmp_path / "x.npz", {"a": jnp.zeros(3)}, {"n": 1})
+    tree, meta = checkpoint.load(path, {"a": jnp.ones(3)})
+    assert meta == {"n": 1} and np.array_equal(tree["a"], np.zeros(3))
+    with pytest.raises(ValueError, match="leaf 0"):
+        checkpoint.load(path, {"a": jnp.ones(4)})
+    with pytest.raises(ValueError, match="leaves"):
+        checkpoint.load(path, {"a": jnp.ones(3), "b": jnp.ones(1)})
+
+
+def test_warm_start_loads_engineered_agents_and_reinitialises_codebook(tmp_path):
+    """An engineered run's final agent parameters load into a vq_k4 run unchanged: the agent
+    trees are identical by construction (same structure, shapes, dtypes) for every
+    condition, the loaded leaves equal the source's, the codebook is the fresh one of the
+    learned run's key and the optimiser state starts at zero."""
+    eng = Trainer.for_config(tiny("engineered"))
+    vq = Trainer.for_config(tiny("vq_k4"))
+    key = jax.random.PRNGKey(11)
+    pe, pv = eng.init_params(key), vq.init_params(key)
+    agents_e = {"sender": pe["sender"], "receiver": pe["receiver"]}
+    agents_v = {"sender": pv["sender"], "receiver": pv["receiver"]}
+    assert jax.tree_util.tree_structure(agents_e) == jax.tree_util.tree_structure(agents_v)
+    assert jax.tree.map(lambda x: (x.shape, x.dtype), agents_e) == jax.tree.map(
+        lambda x: (x.shape, x.dtype), agents_v
+    )
+    src = tmp_path / "engineered_run"
+    trained = jax.tree.map(lambda x: x + 0.5, agents_e)  # stands for trained parameters
+    for seed in (0, 1):
+        checkpoint.save(src / f"final_seed{seed}.npz", trained, {"seed": seed})
+    warm = TrainSession(tiny("vq_k4"), [0, 1], checkpoint_dir=tmp_path / "w", warm_start=src)
+    cold = TrainSession(tiny("vq_k4"), [0, 1], checkpoint_dir=tmp_path / "c")
+    warm.load_or_init()
+    cold.load_or_init()
+    for i in (0, 1):
+        got = jax.tree.map(lambda x, i=i: x[i], warm.state.params)
+        assert leaves_equal({"sender": got["sender"], "receiver": got["receiver"]}, trained)
+    assert leaves_equal(warm.state.params["channel"], cold.state.params["channel"])
+    assert jax.tree_util.tree_structure(warm.state) == jax.tree_util.tree_structure(cold.state)
+    assert all(
+        float(jnp.abs(x).sum()) == 0.0
+        for x in jax.tree_util.tree_leaves(warm.state.opt_state)
+        if jnp.issubdtype(x.dtype, jnp.floating)
+    )
+    assert warm.config_hash != cold.config_hash
+
+
+@pytest.mark.slow
+def test_make_train_equals_the_chunked_trainer():
+    """``make_train(cfg)`` vmapped over seeds gives the same final state as the chunked
+    trainer run for all updates."""
+    cfg = tiny()
+    keys = seed_keys([0, 1])
+    out = jax.jit(jax.vmap(make_train(cfg)))(keys)
+    trainer = Trainer.for_config(cfg)
+    state, _ = trainer.run(trainer.init(keys), cfg.num_updates)
+    for x, y in zip(jax.tree_util.tree_leaves(out["state"]), jax.tree_util.tree_leaves(state)):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-5, atol=1e-6)
+
+
+def test_train_cli_appends_records_and_skips_recorded_seeds(tmp_path, capsys):
+    """`ratebound train` on the toy arena appends one valid record per seed, writes final
+    parameters, and a re-run skips the recorded seeds."""
+    parser = argparse.ArgumentParser()
+    train_commands.configure_cli(parser)
+    ledger = tmp_path / "ledger.jsonl"
+    argv = [
+        "--arena", "toy", "--condition", "vq_k4", "--seeds", "2", "--steps", "128",
+        "--num-envs", "8", "--rollout-len", "4", "--epochs", "1", "--minibatches", "2",
+        "--hidden", "16", "--eval-episodes", "8", "--checkpoint-every", "2",
+        "--checkpoint-dir", str(tmp_path / "ck"), "--ledger", str(ledger), "--spec", "test",
+    ]  # fmt: skip
+    assert train_commands.run_cli(parser.parse_args(argv)) == 0
+    records = Ledger(ledger).records()
+    assert [r["seed"] for r in records] == [0, 1]
+    rec = records[0]
+    assert rec["arena"] == "toy" and rec["condition"] == "vq_k4" and rec["steps"] == 128
+    assert rec["rate_bits"] == 2.0 and 0.0 <= rec["success"] <= 1.0
+    assert len(rec["perplexity_curve"]) >= 2
+    assert (tmp_path / "ck").is_dir() and list((tmp_path / "ck").glob("*/final_seed1.npz"))
+    out = capsys.readouterr().out
+    assert "update 4/4" in out and json.loads(out.strip().splitlines()[-3])["seed"] == 0
+    assert train_commands.run_cli(parser.parse_args(argv)) == 0
+    assert "nothing to do" in capsys.readouterr().out
+    assert len(Ledger(ledger).records()) == 2
