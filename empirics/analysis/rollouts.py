@@ -252,6 +252,7 @@ def _write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
