@@ -135,6 +135,7 @@ class MultiAgentArena(abc.ABC):
             "sense_radius",
             "ugv_speed",
             "drop_tilt",
+            "uav_visible",
             "preload",
             "settle_steps",
         ):

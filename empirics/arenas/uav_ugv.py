@@ -23,6 +23,14 @@ Observations (message slots last, zeroed by the arena)::
     receiver (19): ugv pos 2, ugv vel 2, uav pos 3, goal sensed 1, goal offset 2, clock 1, msg 8
 
 The goal offset is ``goal - ugv`` while ``d <= sense_radius`` and zero otherwise.
+
+The receiver's three UAV slots are zero unless ``uav_visible`` is set. The sender's action
+moves the UAV, so a UGV that sees the UAV can simply follow it: a physical side channel
+outside the rate accounting, which PPO finds (silence reached about 1.0 training success by
+12 M steps on an H100 with it open). With the default ``uav_visible=False`` the receiver's
+observation does not depend on the sender's actions at all, which is what makes the message
+the only information path; ``uav_visible=True`` is the open side channel, kept as a
+configuration. The slots stay, so widths and network shapes do not change.
 """
 
 from __future__ import annotations
@@ -78,6 +86,8 @@ class UavUgvConfig:
     step_cost: float = 0.004
     iterations: int = 1
     ls_iterations: int = 1
+    #: whether the UGV observes the UAV's position (an open side channel; see the module doc)
+    uav_visible: bool = False
 
     def __post_init__(self):
         if self.n_targets != 4:
@@ -160,7 +170,7 @@ class UavUgv(MultiAgentArena):
             [
                 ugv,
                 ugv_v,
-                uav,
+                uav if cfg.uav_visible else jnp.zeros_like(uav),
                 sensed[None].astype(jnp.float32),
                 jnp.where(sensed, offset, 0.0),
                 clock,

@@ -189,3 +189,17 @@ def test_bihumanoid_success_drop_and_horizon():
             assert bool(s.done) == drop
     last = state.replace(info={**state.info, "step": jnp.array(cfg.horizon - 1)})
     assert bool(env._finish(last, state.pipeline_state).done)
+
+
+@pytest.mark.parametrize("visible", [False, True])
+def test_uav_ugv_receiver_sees_nothing_the_sender_moves(visible):
+    """With ``uav_visible`` off (the default) the receiver's observation is the same wherever
+    the sender's UAV is, so the message is the only path from the sector to the UGV; with it
+    on, the UAV's position shows up in the receiver's observation (the open side channel)."""
+    env = arenas.load("uav_ugv", uav_visible=visible)
+    state = env.reset(jax.random.key(3))
+    here = env._finish(state, _with_qpos(state, uav=(slice(2, 5), [1.0, -1.0, 0.0])))
+    there = env._finish(state, _with_qpos(state, uav=(slice(2, 5), [-1.0, 1.0, 0.2])))
+    same = np.array_equal(np.asarray(here.obs["ugv"]), np.asarray(there.obs["ugv"]))
+    assert same is not visible
+    assert not np.array_equal(np.asarray(here.obs["uav"]), np.asarray(there.obs["uav"]))
