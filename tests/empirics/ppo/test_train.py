@@ -28,9 +28,8 @@ TINY = dict(
     total_steps=8 * 4 * 4,
 )
 
-FAST_CHANNELS = ["vq_k4"]
+FAST_CHANNELS = ["vq_k4", "rial"]
 SLOW_CHANNELS = [
-    "rial",
     "engineered",
     "silence",
     "oracle",
