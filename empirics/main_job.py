@@ -61,7 +61,12 @@ def run_cli(args: argparse.Namespace) -> int:
         status |= dispatch(COMMANDS, ["theory", theorem], "ratebound", "")
     if not args.skip_arena:
         _heading("Scripted run of the uncoupled arena (CPU)")
+        episodes = str(args.episodes)
+        status |= dispatch(COMMANDS, ["arena", "floor", "--episodes", episodes], "ratebound", "")
         status |= dispatch(
-            COMMANDS, ["arena", "floor", "--episodes", str(args.episodes)], "ratebound", ""
+            COMMANDS,
+            ["arena", "informed", "--arena", "uav_ugv", "--episodes", episodes],
+            "ratebound",
+            "",
         )
     return status
