@@ -44,8 +44,8 @@ import mujoco
 import numpy as np
 
 from empirics.arenas import _mjx
-from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State
-from empirics.arenas.bimanual import blind_indices
+from empirics.arenas._carry import CarryArena, blind_indices, carry_metrics
+from empirics.arenas.base import MESSAGE_SLOTS, State
 
 XML_PATH = _mjx.XML_DIR / "bihumanoid.xml"
 
@@ -115,7 +115,7 @@ def default_config() -> BiHumanoidConfig:
     return BiHumanoidConfig()
 
 
-class BiHumanoid(MultiAgentArena):
+class BiHumanoid(CarryArena):
     """The rigidly coupled bi-humanoid arena (see the module docstring)."""
 
     agents = ("a", "b")
@@ -253,7 +253,7 @@ class BiHumanoid(MultiAgentArena):
             obs=self._observe(data, info),
             reward={a: zero for a in self.agents},
             done=jnp.zeros((), bool),
-            metrics=_metrics(info["success"], jnp.zeros((), bool), terms, distance),
+            metrics=carry_metrics(info["success"], jnp.zeros((), bool), terms, distance),
             info=info,
         )
 
@@ -269,41 +269,6 @@ class BiHumanoid(MultiAgentArena):
         vel = cfg.base_speed * jnp.concatenate([a[:2], b[:2]])
         return jnp.concatenate([vel[:2], pos[:2], vel[2:], pos[2:]])
 
-    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
-        cfg = self.config
-        prev = state.pipeline_state
-        data = _mjx.control_step(self.mx, prev, self.control(prev.ctrl, actions), cfg.substeps)
-        return self._finish(state, data)
-
-    def _finish(self, state: State, data) -> State:
-        """Reward, termination and observation of a new physics state (after a step)."""
-        cfg = self.config
-        info = dict(state.info)
-        info["step"] = state.info["step"] + 1
-        distance, height = self._progress(data, info)
-        reached, dropped = self.outcome(data, info)
-        dropped = dropped & ~reached
-        first = reached & ~state.info["success"]
-        success = state.info["success"] | reached
-        terms = {
-            "progress": cfg.progress_reward * (state.info["distance"] - distance),
-            "lift": cfg.lift_reward * (height - state.info["height"]),
-            "step_cost": jnp.asarray(-cfg.step_cost, jnp.float32),
-            "success": cfg.success_reward * first.astype(jnp.float32),
-            "drop": -cfg.drop_penalty * dropped.astype(jnp.float32),
-        }
-        reward = sum(terms.values()).astype(jnp.float32)
-        info.update(success=success, distance=distance, height=height)
-        done = success | dropped | (info["step"] >= cfg.horizon)
-        return State(
-            pipeline_state=data,
-            obs=self._observe(data, info),
-            reward={a: reward for a in self.agents},
-            done=done,
-            metrics=_metrics(success, dropped, terms, distance),
-            info=info,
-        )
-
     # ----------------------------------------------------------------------------- channel hooks
     def scripted_symbol(self, state: State) -> jax.Array:
         return state.info["hidden"].astype(jnp.int32)
@@ -312,10 +277,3 @@ class BiHumanoid(MultiAgentArena):
         """The target zone's xy coordinates, padded with zeros to ``MESSAGE_SLOTS``."""
         t = state.info["target"].astype(jnp.float32)
         return jnp.zeros(MESSAGE_SLOTS, jnp.float32).at[: t.shape[-1]].set(t)
-
-
-def _metrics(success, dropped, terms, distance) -> dict[str, jax.Array]:
-    f = jnp.float32
-    out = {"success": success.astype(f), "drop": dropped.astype(f), "distance": distance}
-    out.update({f"reward/{k}": v.astype(f) for k, v in terms.items()})
-    return out

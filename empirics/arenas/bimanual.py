@@ -43,7 +43,8 @@ import mujoco
 import numpy as np
 
 from empirics.arenas import _mjx
-from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State
+from empirics.arenas._carry import CarryArena, blind_indices, carry_metrics
+from empirics.arenas.base import MESSAGE_SLOTS, State
 
 XML_PATH = _mjx.XML_DIR / "bimanual.xml"
 
@@ -59,12 +60,6 @@ SENDER_LAYOUT = _SHARED + (("target", 4), ("clock", 1), ("message", MESSAGE_SLOT
 RECEIVER_LAYOUT = _SHARED + (("clock", 1), ("message", MESSAGE_SLOTS))
 #: receiver segments zeroed by ``partner_blind``
 BLIND_SEGMENTS = ("bar_pos", "bar_vel", "tilt", "partner_hand")
-
-
-def blind_indices(layout, segments) -> tuple[int, ...]:
-    """Observation indices covered by the named segments of a layout."""
-    slices = _mjx.layout_slices(layout)
-    return tuple(i for name in segments for i in range(slices[name].start, slices[name].stop))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,7 +104,7 @@ def default_config() -> BimanualConfig:
     return BimanualConfig()
 
 
-class Bimanual(MultiAgentArena):
+class Bimanual(CarryArena):
     """The partially coupled bimanual arena (see the module docstring)."""
 
     agents = ("left", "right")
@@ -221,13 +216,6 @@ class Bimanual(MultiAgentArena):
         dropped = slip > cfg.drop_slip
         return reached, dropped
 
-    @staticmethod
-    def _metrics(success, dropped, terms, distance) -> dict[str, jax.Array]:
-        f = jnp.float32
-        out = {"success": success.astype(f), "drop": dropped.astype(f), "distance": distance}
-        out.update({f"reward/{k}": v.astype(f) for k, v in terms.items()})
-        return out
-
     # ----------------------------------------------------------------------------- dynamics
     def _reset(self, key: jax.Array) -> State:
         cfg = self.config
@@ -255,7 +243,7 @@ class Bimanual(MultiAgentArena):
             obs=self._observe(data, info),
             reward={a: zero for a in self.agents},
             done=jnp.zeros((), bool),
-            metrics=self._metrics(info["success"], jnp.zeros((), bool), terms, distance),
+            metrics=carry_metrics(info["success"], jnp.zeros((), bool), terms, distance),
             info=info,
         )
 
@@ -267,41 +255,6 @@ class Bimanual(MultiAgentArena):
         )
         delta = cfg.hand_speed * cfg.substeps * cfg.timestep * a
         return jnp.clip(ctrl + delta, self._ctrl_lo, self._ctrl_hi)
-
-    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
-        cfg = self.config
-        prev = state.pipeline_state
-        data = _mjx.control_step(self.mx, prev, self.control(prev.ctrl, actions), cfg.substeps)
-        return self._finish(state, data)
-
-    def _finish(self, state: State, data) -> State:
-        """Reward, termination and observation of a new physics state (after a step)."""
-        cfg = self.config
-        info = dict(state.info)
-        info["step"] = state.info["step"] + 1
-        distance, height = self._progress(data, info)
-        reached, dropped = self.outcome(data, info)
-        dropped = dropped & ~reached
-        first = reached & ~state.info["success"]
-        success = state.info["success"] | reached
-        terms = {
-            "progress": cfg.progress_reward * (state.info["distance"] - distance),
-            "lift": cfg.lift_reward * (height - state.info["height"]),
-            "step_cost": jnp.asarray(-cfg.step_cost, jnp.float32),
-            "success": cfg.success_reward * first.astype(jnp.float32),
-            "drop": -cfg.drop_penalty * dropped.astype(jnp.float32),
-        }
-        reward = sum(terms.values()).astype(jnp.float32)
-        info.update(success=success, distance=distance, height=height)
-        done = success | dropped | (info["step"] >= cfg.horizon)
-        return State(
-            pipeline_state=data,
-            obs=self._observe(data, info),
-            reward={a: reward for a in self.agents},
-            done=done,
-            metrics=self._metrics(success, dropped, terms, distance),
-            info=info,
-        )
 
     # ----------------------------------------------------------------------------- channel hooks
     def scripted_symbol(self, state: State) -> jax.Array:
