@@ -16,6 +16,18 @@ from mujoco import mjx
 XML_DIR = Path(__file__).resolve().parent / "xmls"
 
 
+def check_config(cfg, positive: tuple[str, ...]) -> None:
+    """The checks every arena configuration shares: four hidden values, the named fields
+    strictly positive, at least one substep and one control step."""
+    if cfg.n_targets != 4:
+        raise ValueError(f"the hidden variable has four values; got n_targets={cfg.n_targets}")
+    for name in positive:
+        if getattr(cfg, name) <= 0:
+            raise ValueError(f"{name} must be positive, got {getattr(cfg, name)}")
+    if cfg.substeps < 1 or cfg.horizon < 1:
+        raise ValueError("substeps and horizon must be >= 1")
+
+
 def load_model(
     xml_path: Path | str, *, timestep: float, iterations: int, ls_iterations: int
 ) -> mujoco.MjModel:

@@ -98,17 +98,15 @@ class BiHumanoidConfig:
     ls_iterations: int = 4
 
     def __post_init__(self):
-        if self.n_targets != 4:
-            raise ValueError(f"the hidden variable has four values; got n_targets={self.n_targets}")
-        for name in ("timestep", "ring_radius", "tolerance", "lift", "drop_tilt", "base_speed"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        _mjx.check_config(
+            self, ("timestep", "ring_radius", "tolerance", "lift", "drop_tilt", "base_speed")
+        )
         for name in ("legs_range", "shoulder_range"):
             lo, hi = getattr(self, name)
             if not lo < hi:
                 raise ValueError(f"{name} must be (low, high) with low < high, got {(lo, hi)}")
-        if self.substeps < 1 or self.horizon < 1 or self.settle_steps < 0:
-            raise ValueError("substeps and horizon must be >= 1, settle_steps >= 0")
+        if self.settle_steps < 0:
+            raise ValueError("settle_steps must be >= 0")
 
 
 def default_config() -> BiHumanoidConfig:

@@ -89,15 +89,9 @@ class BimanualConfig:
     ls_iterations: int = 4
 
     def __post_init__(self):
-        if self.n_targets != 4:
-            raise ValueError(f"the hidden variable has four values; got n_targets={self.n_targets}")
-        for name in ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        _mjx.check_config(self, ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"))
         if self.preload < 0 or self.settle_steps < 0:
             raise ValueError("preload and settle_steps must be >= 0")
-        if self.substeps < 1 or self.horizon < 1:
-            raise ValueError("substeps and horizon must be >= 1")
 
 
 def default_config() -> BimanualConfig:

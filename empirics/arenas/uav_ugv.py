@@ -90,13 +90,9 @@ class UavUgvConfig:
     uav_visible: bool = False
 
     def __post_init__(self):
-        if self.n_targets != 4:
-            raise ValueError(f"the hidden variable has four values; got n_targets={self.n_targets}")
-        for name in ("timestep", "ring_radius", "sense_radius", "tolerance", "ugv_speed"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.substeps < 1 or self.horizon < 1:
-            raise ValueError("substeps and horizon must be >= 1")
+        _mjx.check_config(
+            self, ("timestep", "ring_radius", "sense_radius", "tolerance", "ugv_speed")
+        )
 
 
 def default_config() -> UavUgvConfig:
