@@ -159,6 +159,23 @@ class Channel:
         """
         raise NotImplementedError
 
+    def refresh(
+        self,
+        params: Params,
+        heads: jax.Array,
+        symbols: jax.Array,
+        valid: jax.Array,
+        key: jax.Array,
+    ) -> Params:
+        """Channel parameters after one rollout, outside the gradient step (default: as is).
+
+        ``heads`` (``[N, MESSAGE_SLOTS]``), ``symbols`` and ``valid`` (``[N]``) are the
+        rollout's sender heads, the symbols they were sent as, and which transitions were
+        real decisions. A codebook channel uses this to restart unused codewords.
+        """
+        del heads, symbols, valid, key
+        return params
+
     def batch_aux(self, out: ChannelOutput) -> jax.Array:
         """Auxiliary loss of a batch of outputs (leading axes arbitrary); default the mean."""
         return jnp.mean(out.aux)

@@ -9,6 +9,16 @@ al., 2016). The codebook is trained by the VQ-VAE auxiliary loss
 ``||sg(h) - e_k||^2 + beta ||h - sg(e_k)||^2``. The alphabet is the ``K`` codewords, so the
 fixed-length charge is ``log2 K`` bits whatever the realised usage; codebook perplexity
 ``exp H(k)`` is logged separately.
+
+Dead-code restarts
+------------------
+Nearest-codeword assignment has a degenerate fixed point: when every head falls in one
+Voronoi cell, only that codeword is ever trained, the commitment term pulls every head
+towards it, and the receiver sees a constant (perplexity 1). After each rollout, a codeword
+chosen by fewer than ``restart_below`` of the rollout's decisions is moved onto a head drawn
+uniformly from that rollout (the random restarts of Dhariwal et al., 2020, "Jukebox"), so
+the cells always split the heads the sender actually produces. The alphabet, and the
+charge, are unchanged; ``restart_below = 0`` switches restarts off.
 """
 
 from __future__ import annotations
@@ -38,6 +48,8 @@ class VQ(Channel):
     beta : commitment weight of the VQ-VAE loss.
     aux_coef : weight of the whole VQ loss in the training objective.
     init_scale : codewords start as ``init_scale * N(0, I)``.
+    restart_below : a codeword used by fewer than this many of a rollout's decisions is
+        restarted on one of that rollout's heads (0: never restart).
     """
 
     name: str = "vq_k4"
@@ -45,6 +57,7 @@ class VQ(Channel):
     beta: float = 0.25
     aux_coef: float = 1.0
     init_scale: float = 1.0
+    restart_below: float = 1.0
 
     differentiable = True
 
@@ -76,3 +89,44 @@ class VQ(Channel):
         del context, key, training, symbol
         msg, k, _, aux = self.quantise(params, head)
         return self.output(msg, symbol=k, aux=aux)
+
+    def refresh(self, params, heads, symbols, valid, key):
+        """Restart every codeword used fewer than ``restart_below`` times in the rollout.
+
+        ``count_k = sum_n valid_n [symbol_n = k]``; codeword ``k`` with
+        ``count_k < restart_below`` becomes ``heads[n_k]`` for ``n_k`` drawn uniformly from
+        the valid transitions, independently per codeword.
+        """
+        if self.restart_below <= 0:
+            return params
+        return {**params, "codebook": restart_dead_codes(
+            params["codebook"], heads, symbols, valid, key, self.restart_below
+        )}
+
+
+def restart_dead_codes(
+    codebook: jax.Array,
+    heads: jax.Array,
+    symbols: jax.Array,
+    valid: jax.Array,
+    key: jax.Array,
+    below: float,
+) -> jax.Array:
+    """``codebook`` (``K x D``) with its rarely used rows moved onto random valid ``heads``.
+
+    >>> import jax, jax.numpy as jnp
+    >>> book = jnp.zeros((3, 2))
+    >>> heads = jnp.array([[1.0, 1.0], [1.0, 1.0]])
+    >>> new = restart_dead_codes(book, heads, jnp.array([0, 0]), jnp.ones(2),
+    ...                          jax.random.key(0), 1.0)
+    >>> new.tolist()
+    [[0.0, 0.0], [1.0, 1.0], [1.0, 1.0]]
+    """
+    k = codebook.shape[0]
+    w = valid.reshape(-1).astype(jnp.float32)
+    counts = (jax.nn.one_hot(symbols.reshape(-1), k) * w[:, None]).sum(0)
+    dead = counts < below
+    p = w / jnp.maximum(w.sum(), 1.0)
+    picks = jax.random.choice(key, w.shape[0], (k,), p=p)
+    fresh = heads.reshape(-1, codebook.shape[1])[picks].astype(codebook.dtype)
+    return jnp.where(dead[:, None] & (w.sum() > 0), jax.lax.stop_gradient(fresh), codebook)

@@ -405,6 +405,7 @@ class Trainer:
 
         perm_keys = jax.random.split(k_perm, cfg.update_epochs)
         (params, opt_state), parts = jax.lax.scan(epoch, (state.params, state.opt_state), perm_keys)
+        params = self._refresh_channel(state.params, params, traj, k_perm)
         metrics = {k: v.mean() for k, v in parts.items()}
         ended = traj.done.astype(jnp.float32)
         metrics["train/episodes"] = ended.sum()
@@ -423,6 +424,27 @@ class Trainer:
             update=state.update + 1,
         )
         return new_state, metrics
+
+    def _refresh_channel(self, rollout_params, params, traj: Transition, key):
+        """``params`` with the channel's post-rollout refresh applied (codeword restarts).
+
+        Heads are recomputed under the parameters that produced the rollout, so they are
+        the heads its symbols were quantised from. The key is folded off ``key`` rather than
+        split from the run's stream, so channels without a refresh draw the same numbers
+        as before.
+        """
+        if type(self.channel).refresh is Channel.refresh:
+            return params
+        obs = traj.obs_s.reshape((-1,) + traj.obs_s.shape[2:])
+        _, _, heads = self.nets.actor_s.apply(rollout_params["sender"]["actor"], obs)
+        chan = self.channel.refresh(
+            params["channel"],
+            heads,
+            traj.symbol.reshape(-1),
+            traj.valid.reshape(-1),
+            jax.random.fold_in(key, 0x5EED),
+        )
+        return {**params, "channel": chan}
 
     def run_one(self, state: RunnerState, n_updates: int):
         """``n_updates`` updates of one seed as a ``lax.scan``; metrics stacked ``[n]``."""
