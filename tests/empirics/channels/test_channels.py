@@ -140,6 +140,37 @@ def test_vq_quantises_to_nearest_codeword_and_reinitialises():
     assert not np.allclose(fresh["codebook"], book)
 
 
+def test_vq_restart_moves_only_unused_codewords_onto_rollout_heads():
+    """After a collapsed rollout (every symbol 0), codewords 1..K-1 land on valid heads.
+
+    The used codeword is untouched, invalid transitions are never drawn, and
+    ``restart_below=0`` leaves the codebook exactly as it was.
+    """
+    ch = load("vq_k4")
+    params = ch.init(jax.random.PRNGKey(0), OBS)
+    book = params["codebook"]
+    heads = jnp.stack([jnp.full(MESSAGE_SLOTS, 5.0), jnp.full(MESSAGE_SLOTS, -9.0)])
+    symbols = jnp.array([0, 0])
+    valid = jnp.array([1.0, 0.0])  # the second head is not a real decision
+    new = ch.refresh(params, heads, symbols, valid, jax.random.PRNGKey(3))["codebook"]
+    np.testing.assert_array_equal(new[0], book[0])
+    np.testing.assert_array_equal(new[1:], jnp.broadcast_to(heads[0], (3, MESSAGE_SLOTS)))
+    used = jnp.array([0, 1, 2, 3])
+    kept = ch.refresh(params, jnp.ones((4, MESSAGE_SLOTS)), used, jnp.ones(4), jax.random.PRNGKey(3))
+    np.testing.assert_array_equal(kept["codebook"], book)
+    off = load("vq_k4", restart_below=0.0)
+    same = off.refresh(params, heads, symbols, valid, jax.random.PRNGKey(3))
+    np.testing.assert_array_equal(same["codebook"], book)
+
+
+def test_channels_without_codebooks_are_not_refreshed():
+    """The default refresh returns the parameters unchanged (the same object)."""
+    for name in ("silence", "engineered", "rial", "cat_k4"):
+        ch = load(name)
+        params = ch.init(jax.random.PRNGKey(0), OBS)
+        assert ch.refresh(params, None, None, None, None) is params
+
+
 def test_rial_scores_a_given_symbol_and_samples_from_its_policy():
     """RIAL's logp is log softmax(logits)[symbol], for a sampled and for a stored symbol."""
     ch = load("rial")
