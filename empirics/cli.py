@@ -22,6 +22,7 @@ COMMANDS: Mapping[str, tuple[str, str]] = {
     "channels": ("empirics.channels.commands", "every channel condition and its rate in bits"),
     "train": ("empirics.ppo.commands", "train one condition on one arena over seeds"),
     "sweep": ("empirics.experiments.commands", "run or plan the paper's experiment specs"),
+    "crossplay": ("empirics.analysis.crossplay_commands", "cross-play of a finished run's seeds"),
     "report": ("empirics.analysis.commands", "regenerate results/REPORT.md from the ledger"),
 }
 

@@ -263,25 +263,37 @@ def run_crossplay(
     eval_episodes: int,
     maps: Sequence[str] = MAPS,
     seed: int = 0,
+    pair_chunk: int = 64,
 ) -> tuple[list[SelfPlayRollouts], AlignmentPlan, CrossPlayOutcomes]:
     """The whole experiment against a :class:`~empirics.analysis.rollouts.RolloutProducer`.
 
     Self-play rollouts (``fit_episodes`` per seed) estimate each seed's protocol; the maps
     are planned from them; then every ordered pair is evaluated under every map on
     ``eval_episodes`` fresh episodes (self-play too, under ``none``), so alignment is fitted
-    and scored on different episodes.
+    and scored on different episodes. A producer with ``crossplay_pairs`` evaluates a map's
+    pairs in batches of ``pair_chunk``; the outcomes equal the pair-by-pair loop's.
     """
     rollouts = [producer.selfplay(int(s), fit_episodes) for s in seeds]
     plan = plan_alignments(estimate_protocols(rollouts), maps=maps, seed=seed)
     n = len(plan.seeds)
     success = np.full((len(plan.maps), n, n), np.nan)
     count = np.zeros((len(plan.maps), n, n), dtype=np.int64)
+    batched = getattr(producer, "crossplay_pairs", None)
     for m, name in enumerate(plan.maps):
-        for a, i in enumerate(plan.seeds):
-            for b, j in enumerate(plan.seeds):
-                if a == b and name != "none":
-                    continue
-                out = np.asarray(producer.crossplay(i, j, plan.perms[m, a, b], eval_episodes))
-                success[m, a, b] = float(out.mean())
-                count[m, a, b] = int(out.size)
+        # self-play cells are scored under "none" only
+        cells = [(a, b) for a in range(n) for b in range(n) if a != b or name == "none"]
+        perms = np.stack([plan.perms[m, a, b] for a, b in cells])
+        if batched is not None:
+            # one compiled program serves every pair of this map (chunks of one shape)
+            pairs = [(plan.seeds[a], plan.seeds[b]) for a, b in cells]
+            outs = list(batched(pairs, perms, eval_episodes, chunk=min(pair_chunk, len(pairs))))
+        else:
+            outs = [
+                producer.crossplay(plan.seeds[a], plan.seeds[b], q, eval_episodes)
+                for (a, b), q in zip(cells, perms)
+            ]
+        for (a, b), out in zip(cells, outs):
+            out = np.asarray(out)
+            success[m, a, b] = float(out.mean())
+            count[m, a, b] = int(out.size)
     return rollouts, plan, CrossPlayOutcomes(plan.seeds, plan.maps, success, count)

@@ -640,6 +640,7 @@ def run_and_save(
     eval_episodes: int,
     root: Path | None = None,
     seed: int = 0,
+    pair_chunk: int = 64,
 ) -> tuple[list[Path], Path]:
     """:func:`empirics.analysis.crossplay.run_crossplay` against ``producer``, then the
     self-play rollouts (which semantics reads too) under :func:`rollouts.selfplay_dir` and
@@ -651,7 +652,12 @@ def run_and_save(
 
     arena = producer.config.arena
     rolls, _, outcomes = run_crossplay(
-        producer, seeds, fit_episodes=fit_episodes, eval_episodes=eval_episodes, seed=seed
+        producer,
+        seeds,
+        fit_episodes=fit_episodes,
+        eval_episodes=eval_episodes,
+        seed=seed,
+        pair_chunk=pair_chunk,
     )
     directory = selfplay_dir(spec, arena, condition, root)
     paths = [save_selfplay(r, directory) for r in rolls]

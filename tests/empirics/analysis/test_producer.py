@@ -31,7 +31,7 @@ from empirics.analysis.producer import (
     symbol_message,
     validate_perms,
 )
-from empirics.analysis.rollouts import load_crossplay, load_selfplay, selfplay_dir
+from empirics.analysis.rollouts import crossplay_path, load_crossplay, load_selfplay, selfplay_dir
 from empirics.analysis.semantics import CANDIDATES, decoders, semantics_table
 from empirics.arenas.base import MESSAGE_SLOTS
 from empirics.channels import registry
@@ -400,3 +400,63 @@ def test_from_state_reproduces_trainer_evaluate():
         assert r.success.mean() == pytest.approx(float(ev["success"][i]))
     with pytest.raises(ValueError, match="seeds"):
         CheckpointProducer.from_state(CFG, state, [3])
+
+
+class _PairByPair:
+    """The producer without ``crossplay_pairs``: run_crossplay must fall back to the loop."""
+
+    def __init__(self, producer):
+        self._p = producer
+
+    def selfplay(self, seed, episodes):
+        return self._p.selfplay(seed, episodes)
+
+    def crossplay(self, i, j, perms, episodes):
+        return self._p.crossplay(i, j, perms, episodes)
+
+
+def test_batched_crossplay_equals_the_pair_by_pair_loop(setup):
+    """run_crossplay's batched path (pairs in chunks of 2, the last one padded) gives the
+    very outcomes of one crossplay call per pair, under every map."""
+    from empirics.analysis.crossplay import run_crossplay
+
+    _, _, prod = setup
+    seeds = [2, 0, PLANTED]
+    _, _, batched = run_crossplay(prod, seeds, fit_episodes=E, eval_episodes=E, pair_chunk=4)
+    _, _, looped = run_crossplay(_PairByPair(prod), seeds, fit_episodes=E, eval_episodes=E)
+    np.testing.assert_array_equal(batched.episodes, looped.episodes)
+    np.testing.assert_array_equal(batched.success, looped.success)
+    assert np.isfinite(batched.success[0]).all() and np.isnan(batched.success[1, 0, 0])
+
+
+def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys):
+    """`ratebound crossplay --run-dir` on a finished toy run reads the configuration from the
+    checkpoints and writes one self-play file per seed and the cross-play outcomes; a run
+    directory without final checkpoints is a clear error."""
+    import argparse
+
+    from empirics.analysis import crossplay_commands
+    from empirics.ppo import commands as train_commands
+
+    parser = argparse.ArgumentParser()
+    train_commands.configure_cli(parser)
+    argv = [
+        "--arena", "toy", "--condition", "vq_k4", "--seeds", "2", "--steps", "128",
+        "--num-envs", "8", "--rollout-len", "4", "--epochs", "1", "--minibatches", "2",
+        "--hidden", "16", "--eval-episodes", "8", "--checkpoint-every", "4",
+        "--checkpoint-dir", str(tmp_path / "ck"), "--no-ledger", "--spec", "cli",
+    ]  # fmt: skip
+    assert train_commands.run_cli(parser.parse_args(argv)) == 0
+    (run_dir,) = list((tmp_path / "ck").iterdir())
+    xp = argparse.ArgumentParser()
+    crossplay_commands.configure_cli(xp)
+    results = tmp_path / "results"
+    args = ["--run-dir", str(run_dir), "--fit-episodes", "8", "--eval-episodes", "8"]
+    assert crossplay_commands.run_cli(xp.parse_args(args + ["--results", str(results)])) == 0
+    rollouts = load_selfplay(selfplay_dir("cli", "toy", "vq_k4", results))
+    out = load_crossplay(crossplay_path("cli", "toy", "vq_k4", results))
+    assert [r.seed for r in rollouts] == [0, 1] and out.seeds == (0, 1)
+    assert np.all(out.episodes[:, 0, 1] == 8)
+    (tmp_path / "empty").mkdir()
+    assert crossplay_commands.run_cli(xp.parse_args(["--run-dir", str(tmp_path / "empty")])) == 2
+    assert "final_seed" in capsys.readouterr().err
