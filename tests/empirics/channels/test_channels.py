@@ -156,7 +156,9 @@ def test_vq_restart_moves_only_unused_codewords_onto_rollout_heads():
     np.testing.assert_array_equal(new[0], book[0])
     np.testing.assert_array_equal(new[1:], jnp.broadcast_to(heads[0], (3, MESSAGE_SLOTS)))
     used = jnp.array([0, 1, 2, 3])
-    kept = ch.refresh(params, jnp.ones((4, MESSAGE_SLOTS)), used, jnp.ones(4), jax.random.PRNGKey(3))
+    kept = ch.refresh(
+        params, jnp.ones((4, MESSAGE_SLOTS)), used, jnp.ones(4), jax.random.PRNGKey(3)
+    )
     np.testing.assert_array_equal(kept["codebook"], book)
     off = load("vq_k4", restart_below=0.0)
     same = off.refresh(params, heads, symbols, valid, jax.random.PRNGKey(3))
