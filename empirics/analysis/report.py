@@ -951,6 +951,62 @@ def _other_records(records) -> list[str]:
     )
 
 
+#: environment steps at which the learning-curve table reads each record's curves
+CURVE_READINGS: tuple[int, ...] = (1_000_000, 2_000_000, 5_000_000, 10_000_000, 15_000_000)
+
+
+def curve_at(curve: Sequence[Sequence[float]], steps: int) -> float | None:
+    """The last reading of ``[[steps, value], ...]`` taken at or before ``steps``.
+
+    >>> curve_at([[100, 0.1], [200, 0.5]], 150), curve_at([[100, 0.1]], 50)
+    (0.1, None)
+    """
+    got = [float(v) for s, v in curve if int(s) <= steps]
+    return got[-1] if got else None
+
+
+def _learning_curves(records) -> tuple[list[str], dict]:
+    """Mean training success and codebook perplexity over training, per condition.
+
+    Training success is the stochastic policy's, with the channel in training mode, over
+    the episodes that ended in each update: a progress signal, not the held-out score.
+    """
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        if r.get("train_success_curve"):
+            groups.setdefault((str(r["spec"]), str(r["arena"]), str(r["condition"])), []).append(r)
+    lines = ["## Learning curves", ""]
+    out: dict[str, Any] = {}
+    if not groups:
+        return lines + ["No record carries a training curve yet.", ""], out
+    lines += [
+        "Mean over seeds of the training success (stochastic policy, channel in training "
+        "mode) and, for codebook channels, the perplexity exp H(k) of the symbols sent, each "
+        "read at the last update at or before the step count; `—` where no seed has a "
+        "reading yet. The held-out greedy score is in the tables above.",
+        "",
+    ]
+    rows = []
+    for (spec, arena, cond), rs in sorted(groups.items()):
+        for name, field in (
+            ("train success", "train_success_curve"),
+            ("perplexity", "perplexity_curve"),
+        ):
+            if not any(r.get(field) for r in rs):
+                continue
+            cells = []
+            for steps in CURVE_READINGS:
+                vals = [v for r in rs if (v := curve_at(r.get(field) or [], steps)) is not None]
+                cells.append(_f(float(np.mean(vals)), 2) if vals else "—")
+                out.setdefault(f"{spec}/{arena}/{cond}", {}).setdefault(name, {})[steps] = (
+                    float(np.mean(vals)) if vals else None
+                )
+            rows.append([spec, arena, cond, str(len(rs)), name, *cells])
+    header = ["spec", "arena", "condition", "n", "reading"]
+    header += [f"{s / 1e6:g}M" for s in CURVE_READINGS]
+    return lines + _table(header, rows), out
+
+
 def _upper_bounds(tables: Mapping[str, Any]) -> list[str]:
     rows = [
         [
@@ -1035,6 +1091,9 @@ def build_report(
         body += lines
         tables["semantics"] = t
     body += _upper_bounds(tables)
+    lines, t = _learning_curves(records)
+    body += lines
+    tables["learning_curves"] = t
     body += _other_records(records)
     body += _progress(records)
     lines, t = _floor(records, root, n_boot)

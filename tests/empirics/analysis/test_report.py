@@ -219,3 +219,20 @@ def test_records_outside_the_tables_are_listed(report):
     ).markdown
     assert "| gpu_smoke | uav_ugv | engineered | 15,000,000 | 2 |" in other
     assert "spec not in the paper's" in other
+
+
+def test_learning_curves_read_each_seed_at_or_before_the_step():
+    """The learning-curve table averages, over seeds, each record's last reading at or
+    before every step count; a curve that starts later reads '—' there."""
+    recs = planted_ledger_records({("main", "uav_ugv", "vq_k4"): 1.0}, seeds=(0, 1))
+    recs[0] = {**recs[0], "train_success_curve": [[500_000, 0.2], [2_000_000, 0.6]],
+               "perplexity_curve": [[500_000, 1.0], [2_000_000, 3.0]]}  # fmt: skip
+    recs[1] = {**recs[1], "train_success_curve": [[1_500_000, 0.4]],
+               "perplexity_curve": [[1_500_000, 2.0]]}  # fmt: skip
+    rep = R.build_report(recs, n_boot=50)
+    t = rep.tables["learning_curves"]["main/uav_ugv/vq_k4"]
+    assert t["train success"][1_000_000] == pytest.approx(0.2)
+    assert t["train success"][2_000_000] == pytest.approx(0.5)
+    assert t["perplexity"][15_000_000] == pytest.approx(2.5)
+    assert "| main | uav_ugv | vq_k4 | 2 | perplexity | 1.00 | 2.50 |" in rep.markdown
+    assert "No record carries a training curve" in R.build_report([], n_boot=10).markdown
