@@ -99,9 +99,12 @@ class VQ(Channel):
         """
         if self.restart_below <= 0:
             return params
-        return {**params, "codebook": restart_dead_codes(
-            params["codebook"], heads, symbols, valid, key, self.restart_below
-        )}
+        return {
+            **params,
+            "codebook": restart_dead_codes(
+                params["codebook"], heads, symbols, valid, key, self.restart_below
+            ),
+        }
 
 
 def restart_dead_codes(
