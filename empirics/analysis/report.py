@@ -713,6 +713,52 @@ def _open_channel(records, n_boot) -> tuple[list[str], dict]:
 
 
 def _crossplay(results_root: Path, n_boot: int) -> tuple[list[str], dict, Any]:
+    from empirics.analysis.rollouts import (
+        crossplay_path,
+        load_crossplay,
+    )
+
+    ev = EVAL_SPECS["crossplay"]
+    lines = [f"## Cross-play on the {ARENA_LABELS[ev.arena]} arena (paper §4.5, Figure 3)", ""]
+    body, out, outcomes = _crossplay_run(
+        results_root, ev.source_spec, ev.arena, ev.condition, n_boot
+    )
+    lines += body
+    # cross-play of any other run on disk (other specs, arenas, conditions): no paper column
+    main_path = crossplay_path(ev.source_spec, ev.arena, ev.condition, results_root)
+    for path in sorted(main_path.parent.glob("*.npz")) if main_path.parent.is_dir() else []:
+        if path == main_path:
+            continue
+        got = load_crossplay(path)
+        if got is None:
+            continue
+        spec, arena, condition = _split_run_name(path.stem)
+        lines += [f"### Cross-play of another run: {spec} / {arena} / {condition}", ""]
+        lines += ["Not a paper configuration; the paper column repeats its main-run values.", ""]
+        body, other, _ = _crossplay_run(results_root, spec, arena, condition, n_boot)
+        lines += body
+        out.setdefault("other", {})[path.stem] = other
+    return lines, out, outcomes
+
+
+def _split_run_name(stem: str) -> tuple[str, str, str]:
+    """``<spec>_<arena>_<condition>`` back into its parts, using the arena registry names.
+
+    >>> _split_run_name("cpu_3M_uav_ugv_vq_k4")
+    ('cpu_3M', 'uav_ugv', 'vq_k4')
+    """
+    for arena in sorted(ARENA_LABELS, key=len, reverse=True):
+        marker = f"_{arena}_"
+        if marker in stem:
+            spec, condition = stem.split(marker, 1)
+            return spec, arena, condition
+    raise ValueError(f"cannot split {stem!r} into <spec>_<arena>_<condition>")
+
+
+def _crossplay_run(
+    results_root: Path, spec: str, arena: str, condition: str, n_boot: int
+) -> tuple[list[str], dict, Any]:
+    """The cross-play table and occupancy line of one run's files."""
     from empirics.analysis import crossplay as X
     from empirics.analysis.rollouts import (
         crossplay_path,
@@ -721,10 +767,9 @@ def _crossplay(results_root: Path, n_boot: int) -> tuple[list[str], dict, Any]:
         selfplay_dir,
     )
 
-    ev = EVAL_SPECS["crossplay"]
-    lines = [f"## Cross-play on the {ARENA_LABELS[ev.arena]} arena (paper §4.5, Figure 3)", ""]
-    outcomes = load_crossplay(crossplay_path(ev.source_spec, ev.arena, ev.condition, results_root))
-    rollouts = load_selfplay(selfplay_dir(ev.source_spec, ev.arena, ev.condition, results_root))
+    lines: list[str] = []
+    outcomes = load_crossplay(crossplay_path(spec, arena, condition, results_root))
+    rollouts = load_selfplay(selfplay_dir(spec, arena, condition, results_root))
     out: dict[str, Any] = {}
     if outcomes is None:
         lines += ["No cross-play records (`results/crossplay/`): nothing to report.", ""]

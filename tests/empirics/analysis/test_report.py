@@ -236,3 +236,19 @@ def test_learning_curves_read_each_seed_at_or_before_the_step():
     assert t["perplexity"][15_000_000] == pytest.approx(2.5)
     assert "| main | uav_ugv | vq_k4 | 2 | perplexity | 1.00 | 2.50 |" in rep.markdown
     assert "No record carries a training curve" in R.build_report([], n_boot=10).markdown
+
+
+def test_crossplay_of_other_runs_is_reported_beside_the_main_one(tmp_path):
+    """A cross-play file of a run outside the paper's spec gets its own subsection (its
+    planted global relabeling recovered in full); the main section still says it has none."""
+    code = PlantedCode(n_seeds=4, group="G", seed=3)
+    rollouts = [code.selfplay(s, 40) for s in range(4)]
+    plan = X.plan_alignments(X.estimate_protocols(rollouts), seed=0)
+    save_crossplay(
+        planted_crossplay(code, plan), crossplay_path("cpu_3M", "uav_ugv", "vq_k4", tmp_path)
+    )
+    rep = R.build_report([], results_root=tmp_path, n_boot=200)
+    assert "### Cross-play of another run: cpu_3M / uav_ugv / vq_k4" in rep.markdown
+    assert "No cross-play records" in rep.markdown
+    other = rep.tables["crossplay"]["other"]["cpu_3M_uav_ugv_vq_k4"]["analysis"]
+    assert other.recovered["global"].estimate == pytest.approx(1.0)
