@@ -1,6 +1,7 @@
 """Benchmark the arenas' throughput and write one JSON record per (arena, envs).
 
     python benchmarks/bench_arenas.py --envs 4096 16384 65536 --out results/arena_bench
+    python benchmarks/bench_arenas.py --summary --out results/arena_bench   # the table
 
 Prints physics-only and full-step control steps per second (see empirics/arenas/bench.py)
 and writes ``<out>/<arena>_<envs>_<device>_<date>.json`` atomically, refusing to overwrite an
@@ -68,6 +69,39 @@ def scripted_record(episodes: int, seed: int = 0) -> dict:
     return out
 
 
+#: the issue's throughput goals on one H100/H200, full-step control steps per second
+GOALS = {"uav_ugv": 5e6, "bimanual": 0.5e6, "bihumanoid": 0.25e6}
+
+
+def summarise(out_dir: Path) -> str:
+    """A table of every timing record under ``out_dir``: full-step and physics-only rates,
+    their ratio (measured in the same run), and the goal for the arena."""
+    rows = []
+    for path in sorted(out_dir.glob("*.json")):
+        rec = json.loads(path.read_text())
+        if "full_ctrl_steps_per_s" not in rec:
+            continue  # the scripted-controller records
+        full, phys = rec["full_ctrl_steps_per_s"], rec["physics_ctrl_steps_per_s"]
+        goal = GOALS.get(rec["arena"])
+        rows.append(
+            (rec["arena"], rec["envs"], rec["device"], phys, full, full / phys, goal,
+             rec.get("code_version", "?"))
+        )  # fmt: skip
+    head = (
+        f"{'arena':<11} {'envs':>6}  {'physics ctrl/s':>14} {'full ctrl/s':>12} "
+        f"{'full/phys':>9} {'goal':>8} {'met':>4}  device, code"
+    )
+    lines = [head]
+    for arena, envs, dev, phys, full, ratio, goal, ver in sorted(rows):
+        met = "-" if goal is None else ("yes" if full >= goal else "no")
+        goal_txt = "-" if goal is None else f"{goal:.2e}"
+        lines.append(
+            f"{arena:<11} {envs:>6}  {phys:>14.3e} {full:>12.3e} {ratio:>9.3f} {goal_txt:>8} "
+            f"{met:>4}  {dev}, {ver}"
+        )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--envs", type=int, nargs="+", default=[4096, 16384, 65536])
@@ -81,7 +115,13 @@ def main(argv=None) -> int:
         metavar="EPISODES",
         help="instead of timing, record the scripted floor and informed teams over EPISODES",
     )
+    p.add_argument(
+        "--summary", action="store_true", help="print a table of the records in --out and stop"
+    )
     args = p.parse_args(argv)
+    if args.summary:
+        print(summarise(args.out))
+        return 0
     if args.scripted:
         rec = scripted_record(args.scripted)
         rec["code_version"] = os.environ.get("CODE_VERSION", "unknown")
