@@ -847,12 +847,36 @@ def _crossplay_run(
 
 
 def _semantics(results_root: Path, n_boot: int) -> tuple[list[str], dict]:
-    from empirics.analysis import semantics as M
     from empirics.analysis.rollouts import load_selfplay, selfplay_dir
 
     ev = EVAL_SPECS["semantics"]
     lines = ["## What the learned code carries (paper appendix `app:semantics`)", ""]
-    rollouts = load_selfplay(selfplay_dir(ev.source_spec, ev.arena, ev.condition, results_root))
+    main_dir = selfplay_dir(ev.source_spec, ev.arena, ev.condition, results_root)
+    body, out = _semantics_run(load_selfplay(main_dir), n_boot)
+    lines += body
+    # every other run's self-play rollouts on disk: <rollouts>/<spec>/<arena>/<condition>/
+    base = main_dir.parents[2]
+    others = sorted(d for d in base.glob("*/*/*") if d.is_dir() and d != main_dir)
+    for d in others if base.is_dir() else []:
+        if ev.arena != d.parent.name:
+            continue  # the candidate meanings are the uncoupled arena's
+        rollouts = load_selfplay(d)
+        if not rollouts:
+            continue
+        spec, arena, condition = d.parent.parent.name, d.parent.name, d.name
+        lines += [f"### What another run's code carries: {spec} / {arena} / {condition}", ""]
+        lines += ["Not a paper configuration; the paper columns repeat its main-run values.", ""]
+        body, other = _semantics_run(rollouts, n_boot)
+        lines += body
+        out.setdefault("other", {})[f"{spec}/{arena}/{condition}"] = other
+    return lines, out
+
+
+def _semantics_run(rollouts, n_boot: int) -> tuple[list[str], dict]:
+    """The semantics and decoder tables of one run's self-play rollouts."""
+    from empirics.analysis import semantics as M
+
+    lines: list[str] = []
     if not rollouts:
         return lines + ["No self-play rollouts (`results/rollouts/`): nothing to report.", ""], {}
     rows_ = M.semantics_table(rollouts, n_boot=n_boot)
@@ -1027,8 +1051,8 @@ def _learning_curves(records) -> tuple[list[str], dict]:
     lines += [
         "Mean over seeds of the training success (stochastic policy, channel in training "
         "mode) and, for codebook channels, the perplexity exp H(k) of the symbols sent, each "
-        "read at the last update at or before the step count; `—` where no seed has a "
-        "reading yet. The held-out greedy score is in the tables above.",
+        "read at the last update at or before the step count, for runs whose budget reaches "
+        "it; `—` where none does. The held-out greedy score is in the tables above.",
         "",
     ]
     rows = []
@@ -1041,7 +1065,13 @@ def _learning_curves(records) -> tuple[list[str], dict]:
                 continue
             cells = []
             for steps in CURVE_READINGS:
-                vals = [v for r in rs if (v := curve_at(r.get(field) or [], steps)) is not None]
+                # a run is read only within the steps it trained
+                vals = [
+                    v
+                    for r in rs
+                    if steps <= int(r["steps"])
+                    if (v := curve_at(r.get(field) or [], steps)) is not None
+                ]
                 cells.append(_f(float(np.mean(vals)), 2) if vals else "—")
                 out.setdefault(f"{spec}/{arena}/{cond}", {}).setdefault(name, {})[steps] = (
                     float(np.mean(vals)) if vals else None

@@ -57,8 +57,11 @@ class TrainSession:
         device_name: str | None = None,
         devices: list | None = None,
     ):
-        from empirics.experiments.ledger import config_hash
+        from empirics.experiments.ledger import code_version, config_hash
 
+        # the tree this process imported its code from: read now, not when training ends,
+        # since a long run may outlive several commits
+        self.code_version = code_version()
         self.config = config
         self.seeds = [int(s) for s in seeds]
         self.spec = spec
@@ -210,15 +213,13 @@ class TrainSession:
 
     def finish(self) -> list[dict[str, Any]]:
         """Evaluate, write per-seed final parameters, and return one record per seed."""
-        from empirics.experiments.ledger import code_version
-
         if self.state is None or self.updates_done < self.config.num_updates:
             raise RuntimeError("finish() before training is complete")
         ev = self.evaluate()
         params = jax.device_get(self.state.params)
         curve_idx = np.unique(np.linspace(0, self.config.num_updates - 1, 16).astype(int))
         spu = self.config.steps_per_update
-        version = code_version()
+        version = self.code_version
         records = []
         rate = self.trainer.channel.rate_bits
         for i, seed in enumerate(self.seeds):

@@ -235,6 +235,10 @@ def test_learning_curves_read_each_seed_at_or_before_the_step():
     assert t["train success"][2_000_000] == pytest.approx(0.5)
     assert t["perplexity"][15_000_000] == pytest.approx(2.5)
     assert "| main | uav_ugv | vq_k4 | 2 | perplexity | 1.00 | 2.50 |" in rep.markdown
+    short = [{**r, "steps": 3_000_000} for r in recs]  # a 3M budget is not read at 5M+
+    t = R.build_report(short, n_boot=50).tables["learning_curves"]["main/uav_ugv/vq_k4"]
+    assert t["perplexity"][2_000_000] == pytest.approx(2.5)
+    assert t["perplexity"][5_000_000] is None and t["train success"][15_000_000] is None
     assert "No record carries a training curve" in R.build_report([], n_boot=10).markdown
 
 
@@ -252,3 +256,16 @@ def test_crossplay_of_other_runs_is_reported_beside_the_main_one(tmp_path):
     assert "No cross-play records" in rep.markdown
     other = rep.tables["crossplay"]["other"]["cpu_3M_uav_ugv_vq_k4"]["analysis"]
     assert other.recovered["global"].estimate == pytest.approx(1.0)
+
+
+def test_semantics_of_other_runs_is_reported_beside_the_main_one(tmp_path):
+    """Self-play rollouts of a run outside the paper's spec get their own semantics
+    subsection, where the planted sector code is significant; the main section says it has
+    no rollouts."""
+    for r in planted_semantics(seeds=tuple(range(4)), episodes=20, seed=5):
+        save_selfplay(r, selfplay_dir("cpu_3M", "uav_ugv", "vq_k4", tmp_path))
+    rep = R.build_report([], results_root=tmp_path, n_boot=200)
+    assert "### What another run's code carries: cpu_3M / uav_ugv / vq_k4" in rep.markdown
+    assert "No self-play rollouts" in rep.markdown
+    other = rep.tables["semantics"]["other"]["cpu_3M/uav_ugv/vq_k4"]["table"]
+    assert other["sector"].p_holm < 0.05
