@@ -713,46 +713,37 @@ def _open_channel(records, n_boot) -> tuple[list[str], dict]:
 
 
 def _crossplay(results_root: Path, n_boot: int) -> tuple[list[str], dict, Any]:
-    from empirics.analysis.rollouts import (
-        crossplay_path,
-        load_crossplay,
-    )
+    from empirics.analysis.rollouts import crossplay_path
 
     ev = EVAL_SPECS["crossplay"]
+    main = (ev.source_spec, ev.arena, ev.condition)
     lines = [f"## Cross-play on the {ARENA_LABELS[ev.arena]} arena (paper §4.5, Figure 3)", ""]
-    body, out, outcomes = _crossplay_run(
-        results_root, ev.source_spec, ev.arena, ev.condition, n_boot
-    )
+    body, out, outcomes = _crossplay_run(results_root, *main, n_boot)
     lines += body
-    # cross-play of any other run on disk (other specs, arenas, conditions): no paper column
-    main_path = crossplay_path(ev.source_spec, ev.arena, ev.condition, results_root)
-    for path in sorted(main_path.parent.glob("*.npz")) if main_path.parent.is_dir() else []:
-        if path == main_path:
+    for run in _other_runs(results_root, main):
+        if not crossplay_path(*run, results_root).exists():
             continue
-        got = load_crossplay(path)
-        if got is None:
-            continue
-        spec, arena, condition = _split_run_name(path.stem)
-        lines += [f"### Cross-play of another run: {spec} / {arena} / {condition}", ""]
-        lines += ["Not a paper configuration; the paper column repeats its main-run values.", ""]
-        body, other, _ = _crossplay_run(results_root, spec, arena, condition, n_boot)
+        lines += _other_run_heading("Cross-play of another run", run, "column repeats")
+        body, other, _ = _crossplay_run(results_root, *run, n_boot)
         lines += body
-        out.setdefault("other", {})[path.stem] = other
+        out.setdefault("other", {})["_".join(run)] = other
     return lines, out, outcomes
 
 
-def _split_run_name(stem: str) -> tuple[str, str, str]:
-    """``<spec>_<arena>_<condition>`` back into its parts, using the arena registry names.
+def _other_runs(results_root: Path, main: tuple[str, str, str]) -> list[tuple[str, str, str]]:
+    """Runs with rollout files on disk besides the paper's ``main`` one."""
+    from empirics.analysis.rollouts import saved_runs
 
-    >>> _split_run_name("cpu_3M_uav_ugv_vq_k4")
-    ('cpu_3M', 'uav_ugv', 'vq_k4')
-    """
-    for arena in sorted(ARENA_LABELS, key=len, reverse=True):
-        marker = f"_{arena}_"
-        if marker in stem:
-            spec, condition = stem.split(marker, 1)
-            return spec, arena, condition
-    raise ValueError(f"cannot split {stem!r} into <spec>_<arena>_<condition>")
+    return [run for run in saved_runs(list(ARENA_LABELS), results_root) if run != main]
+
+
+def _other_run_heading(title: str, run: tuple[str, str, str], paper: str) -> list[str]:
+    return [
+        f"### {title}: {' / '.join(run)}",
+        "",
+        f"Not a paper configuration; the paper {paper} its main-run values.",
+        "",
+    ]
 
 
 def _crossplay_run(
@@ -850,25 +841,19 @@ def _semantics(results_root: Path, n_boot: int) -> tuple[list[str], dict]:
     from empirics.analysis.rollouts import load_selfplay, selfplay_dir
 
     ev = EVAL_SPECS["semantics"]
+    main = (ev.source_spec, ev.arena, ev.condition)
     lines = ["## What the learned code carries (paper appendix `app:semantics`)", ""]
-    main_dir = selfplay_dir(ev.source_spec, ev.arena, ev.condition, results_root)
-    body, out = _semantics_run(load_selfplay(main_dir), n_boot)
+    body, out = _semantics_run(load_selfplay(selfplay_dir(*main, results_root)), n_boot)
     lines += body
-    # every other run's self-play rollouts on disk: <rollouts>/<spec>/<arena>/<condition>/
-    base = main_dir.parents[2]
-    others = sorted(d for d in base.glob("*/*/*") if d.is_dir() and d != main_dir)
-    for d in others if base.is_dir() else []:
-        if ev.arena != d.parent.name:
-            continue  # the candidate meanings are the uncoupled arena's
-        rollouts = load_selfplay(d)
-        if not rollouts:
+    for run in _other_runs(results_root, main):
+        rollouts = load_selfplay(selfplay_dir(*run, results_root))
+        # the candidate meanings are those of the paper's semantics arena
+        if run[1] != ev.arena or not rollouts:
             continue
-        spec, arena, condition = d.parent.parent.name, d.parent.name, d.name
-        lines += [f"### What another run's code carries: {spec} / {arena} / {condition}", ""]
-        lines += ["Not a paper configuration; the paper columns repeat its main-run values.", ""]
+        lines += _other_run_heading("What another run's code carries", run, "columns repeat")
         body, other = _semantics_run(rollouts, n_boot)
         lines += body
-        out.setdefault("other", {})[f"{spec}/{arena}/{condition}"] = other
+        out.setdefault("other", {})["/".join(run)] = other
     return lines, out
 
 
@@ -1063,19 +1048,14 @@ def _learning_curves(records) -> tuple[list[str], dict]:
         ):
             if not any(r.get(field) for r in rs):
                 continue
-            cells = []
+            means = {}
             for steps in CURVE_READINGS:
-                # a run is read only within the steps it trained
-                vals = [
-                    v
-                    for r in rs
-                    if steps <= int(r["steps"])
-                    if (v := curve_at(r.get(field) or [], steps)) is not None
-                ]
-                cells.append(_f(float(np.mean(vals)), 2) if vals else "—")
-                out.setdefault(f"{spec}/{arena}/{cond}", {}).setdefault(name, {})[steps] = (
-                    float(np.mean(vals)) if vals else None
-                )
+                # a run is read only within its step budget
+                got = [curve_at(r.get(field) or [], steps) for r in rs if steps <= int(r["steps"])]
+                vals = [v for v in got if v is not None]
+                means[steps] = float(np.mean(vals)) if vals else None
+            out.setdefault(f"{spec}/{arena}/{cond}", {})[name] = means
+            cells = ["—" if m is None else _f(m, 2) for m in means.values()]
             rows.append([spec, arena, cond, str(len(rs)), name, *cells])
     header = ["spec", "arena", "condition", "n", "reading"]
     header += [f"{s / 1e6:g}M" for s in CURVE_READINGS]

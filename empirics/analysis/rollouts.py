@@ -237,6 +237,28 @@ def crossplay_path(spec: str, arena: str, condition: str, root: Path | None = No
     return (root or _REPO / "results") / "crossplay" / f"{spec}_{arena}_{condition}.npz"
 
 
+def saved_runs(arenas: Sequence[str], root: Path | None = None) -> list[tuple[str, str, str]]:
+    """Every ``(spec, arena, condition)`` with self-play rollouts or cross-play outcomes on
+    disk, sorted: the inverse of :func:`selfplay_dir` and :func:`crossplay_path`.
+
+    A cross-play file's stem ``<spec>_<arena>_<condition>`` is split at the longest of
+    ``arenas`` it contains (specs and conditions may hold underscores, arena names are known).
+    """
+    base = root or _REPO / "results"
+    runs = {
+        (d.parent.parent.name, d.parent.name, d.name)
+        for d in (base / "rollouts").glob("*/*/*")
+        if d.is_dir() and any(d.glob("seed*.npz"))
+    }
+    for path in (base / "crossplay").glob("*.npz"):
+        for arena in sorted(arenas, key=len, reverse=True):
+            spec, sep, condition = path.stem.partition(f"_{arena}_")
+            if sep:
+                runs.add((spec, arena, condition))
+                break
+    return sorted(runs)
+
+
 def _write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
     buf = io.BytesIO()
     np.savez(buf, **arrays)

@@ -132,4 +132,4 @@ def restart_dead_codes(
     p = w / jnp.maximum(w.sum(), 1.0)
     picks = jax.random.choice(key, w.shape[0], (k,), p=p)
     fresh = heads.reshape(-1, codebook.shape[1])[picks].astype(codebook.dtype)
-    return jnp.where(dead[:, None] & (w.sum() > 0), jax.lax.stop_gradient(fresh), codebook)
+    return jnp.where(dead[:, None] & (w.sum() > 0), fresh, codebook)
