@@ -36,7 +36,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -264,6 +265,7 @@ def run_crossplay(
     maps: Sequence[str] = MAPS,
     seed: int = 0,
     pair_chunk: int = 64,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[list[SelfPlayRollouts], AlignmentPlan, CrossPlayOutcomes]:
     """The whole experiment against a :class:`~empirics.analysis.rollouts.RolloutProducer`.
 
@@ -272,8 +274,12 @@ def run_crossplay(
     ``eval_episodes`` fresh episodes (self-play too, under ``none``), so alignment is fitted
     and scored on different episodes. A producer with ``crossplay_pairs`` evaluates a map's
     pairs in batches of ``pair_chunk``; the outcomes equal the pair-by-pair loop's.
+    ``progress`` (if given) receives a line after the self-play and after every batch.
     """
+    report = progress or (lambda _line: None)
+    t0 = time.perf_counter()
     rollouts = [producer.selfplay(int(s), fit_episodes) for s in seeds]
+    report(f"self-play: {len(rollouts)} seeds x {fit_episodes} episodes ({_since(t0)})")
     plan = plan_alignments(estimate_protocols(rollouts), maps=maps, seed=seed)
     n = len(plan.seeds)
     success = np.full((len(plan.maps), n, n), np.nan)
@@ -286,14 +292,24 @@ def run_crossplay(
         if batched is not None:
             # one compiled program serves every pair of this map (chunks of one shape)
             pairs = [(plan.seeds[a], plan.seeds[b]) for a, b in cells]
-            outs = list(batched(pairs, perms, eval_episodes, chunk=min(pair_chunk, len(pairs))))
+            size = min(pair_chunk, len(pairs))
+            outs = []
+            for start in range(0, len(pairs), size):
+                # per-pair streams: batching (and so chunking here) never changes an outcome
+                part = slice(start, start + size)
+                outs.extend(batched(pairs[part], perms[part], eval_episodes, chunk=size))
+                report(f"map {name}: {len(outs)}/{len(pairs)} pairs ({_since(t0)})")
         else:
-            outs = [
-                producer.crossplay(plan.seeds[a], plan.seeds[b], q, eval_episodes)
-                for (a, b), q in zip(cells, perms)
-            ]
+            outs = []
+            for (a, b), q in zip(cells, perms):
+                outs.append(producer.crossplay(plan.seeds[a], plan.seeds[b], q, eval_episodes))
+            report(f"map {name}: {len(outs)}/{len(cells)} pairs ({_since(t0)})")
         for (a, b), out in zip(cells, outs):
             out = np.asarray(out)
             success[m, a, b] = float(out.mean())
             count[m, a, b] = int(out.size)
     return rollouts, plan, CrossPlayOutcomes(plan.seeds, plan.maps, success, count)
+
+
+def _since(t0: float) -> str:
+    return f"{time.perf_counter() - t0:.0f} s"

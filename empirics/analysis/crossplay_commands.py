@@ -72,6 +72,7 @@ def run_cli(args: argparse.Namespace) -> int:
             root=None if args.results is None else Path(args.results),
             seed=args.seed,
             pair_chunk=args.pair_chunk,
+            progress=lambda line: print(line, flush=True),
         )
     except (FileNotFoundError, FileExistsError, ValueError, KeyError) as err:
         print(f"ratebound crossplay: error: {err}", file=sys.stderr)

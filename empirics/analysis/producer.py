@@ -641,6 +641,7 @@ def run_and_save(
     root: Path | None = None,
     seed: int = 0,
     pair_chunk: int = 64,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[list[Path], Path]:
     """:func:`empirics.analysis.crossplay.run_crossplay` against ``producer``, then the
     self-play rollouts (which semantics reads too) under :func:`rollouts.selfplay_dir` and
@@ -658,6 +659,7 @@ def run_and_save(
         eval_episodes=eval_episodes,
         seed=seed,
         pair_chunk=pair_chunk,
+        progress=progress,
     )
     directory = selfplay_dir(spec, arena, condition, root)
     paths = [save_selfplay(r, directory) for r in rolls]

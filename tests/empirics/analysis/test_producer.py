@@ -417,12 +417,20 @@ class _PairByPair:
 
 def test_batched_crossplay_equals_the_pair_by_pair_loop(setup):
     """run_crossplay's batched path (pairs in chunks of 2, the last one padded) gives the
-    very outcomes of one crossplay call per pair, under every map."""
-    from empirics.analysis.crossplay import run_crossplay
+    very outcomes of one crossplay call per pair, under every map; progress is reported after
+    the self-play and after every batch."""
+    from empirics.analysis.crossplay import MAPS, run_crossplay
 
     _, _, prod = setup
     seeds = [2, 0, PLANTED]
-    _, _, batched = run_crossplay(prod, seeds, fit_episodes=E, eval_episodes=E, pair_chunk=4)
+    lines: list[str] = []
+    _, _, batched = run_crossplay(
+        prod, seeds, fit_episodes=E, eval_episodes=E, pair_chunk=4, progress=lines.append
+    )
+    # "none" scores 9 cells (self-play included) in batches of 4, 4, 1; the others 6 in 4, 2
+    assert lines[0].startswith("self-play: 3 seeds")
+    assert len(lines) == 1 + 3 + 2 * (len(MAPS) - 1)
+    assert lines[3].startswith("map none: 9/9 pairs") and lines[-1].endswith(" s)")
     _, _, looped = run_crossplay(_PairByPair(prod), seeds, fit_episodes=E, eval_episodes=E)
     np.testing.assert_array_equal(batched.episodes, looped.episodes)
     np.testing.assert_array_equal(batched.success, looped.success)
