@@ -76,6 +76,7 @@ def fig1_coupling(
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8), width_ratios=(2, 1))
     width = 0.8 / max(1, len(conditions))
     x = np.arange(len(arenas))
+    measured = np.zeros(len(arenas), dtype=bool)
     for k, cond in enumerate(conditions):
         means, errs = [], []
         for arena in arenas:
@@ -86,6 +87,7 @@ def fig1_coupling(
                 m, e = np.nan, np.nan
             means.append(m)
             errs.append(e)
+        measured |= np.isfinite(means)
         left.bar(
             x + (k - (len(conditions) - 1) / 2) * width,
             means,
@@ -113,10 +115,9 @@ def fig1_coupling(
     right.set_xticks(x, [labels.get(a, a) for a in arenas])
     right.set_ylabel("engineered minus vq_k4 (2 bits each)")
     right.set_title("matched-rate contrast")
-    for ax, vals in ((right, means),):
-        for xi, v in zip(x, vals):
-            if not np.isfinite(v):
-                ax.text(xi, 0, "no data", ha="center", va="bottom", fontsize=8)
+    for ax, missing in ((left, ~measured), (right, ~np.isfinite(means))):
+        for xi in x[missing]:
+            ax.text(xi, 0, "no data", ha="center", va="bottom", fontsize=8)
     fig.tight_layout()
     return fig
 
