@@ -147,16 +147,44 @@ def measured_throughput(ledger: Ledger) -> dict[str, float]:
     return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
 
 
+def benchmarked_throughput(directory: Path) -> dict[str, float]:
+    """Median ``train_steps_per_s`` per arena of the training benchmarks in ``directory``.
+
+    These are the ``train_vs_physics`` records of ``benchmarks/bench_train.py`` (one vmapped
+    program over the seeds of one condition), so an arena never trained yet is planned from
+    its measured training rate rather than a guess. Unreadable files are skipped.
+    """
+    by: dict[str, list[float]] = {}
+    for path in sorted(Path(directory).glob("*.json")) if Path(directory).is_dir() else []:
+        try:
+            rec = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not isinstance(rec, dict) or rec.get("bench") != "train_vs_physics":
+            continue
+        v = rec.get("train_steps_per_s")
+        if isinstance(rec.get("arena"), str) and isinstance(v, int | float) and v > 0:
+            by.setdefault(rec["arena"], []).append(float(v))
+    return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
+
+
 def _plan(args) -> list[Chunk]:
     ledger = Ledger(args.ledger)
     values = args.steps_per_s
     if not values:
         measured = measured_throughput(ledger)
-        values = [f"{a}={v}" for a, v in measured.items()] + ["1e5"]
+        bench_dir = Path(args.ledger).parent / "benchmarks"
+        benched = {
+            a: v for a, v in benchmarked_throughput(bench_dir).items() if a not in measured
+        }
+        rates = {**measured, **benched}
+        values = [f"{a}={v}" for a, v in rates.items()] + ["1e5"]
+        sources = [f"{a} {v:,.0f} (ledger)" for a, v in measured.items()]
+        sources += [f"{a} {v:,.0f} (benchmark)" for a, v in benched.items()]
         print(
             "throughput (steps/s): "
-            + (", ".join(f"{a} {v:,.0f} (measured)" for a, v in measured.items()) or "")
-            + ("; " if measured else "")
+            + ", ".join(sources)
+            + ("; " if sources else "")
             + "100,000 assumed elsewhere (pass --steps-per-s)",
             file=sys.stderr,
         )

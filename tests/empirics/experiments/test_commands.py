@@ -144,6 +144,35 @@ def test_plan_uses_measured_throughput(tmp_path, capsys):
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--json"])
     assert rc == 0
     captured = capsys.readouterr()
-    assert "bimanual 20,000 (measured)" in captured.err
+    assert "bimanual 20,000 (ledger)" in captured.err
     chunks = json.loads(captured.out)
     assert chunks[0]["segments"] > 1
+
+
+def test_plan_falls_back_on_training_benchmarks(tmp_path, capsys):
+    """An arena with no ledger throughput is planned from the training benchmark records
+    beside the ledger (median per arena); other files there are ignored; the ledger wins."""
+    from empirics.experiments.commands import benchmarked_throughput
+
+    bench = tmp_path / "benchmarks"
+    bench.mkdir()
+    for i, (arena, rate) in enumerate(
+        [("bihumanoid", 1e6), ("bihumanoid", 3e6), ("bihumanoid", 2e6), ("bimanual", 9e9)]
+    ):
+        rec = {"bench": "train_vs_physics", "arena": arena, "train_steps_per_s": rate}
+        (bench / f"train_{i}.json").write_text(json.dumps(rec))
+    (bench / "other.json").write_text(json.dumps({"arena": "bihumanoid", "rows": []}))
+    (bench / "broken.json").write_text("{")
+    assert benchmarked_throughput(bench) == {"bihumanoid": 2e6, "bimanual": 9e9}
+    led = Ledger(tmp_path / "l.jsonl")
+    job = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][0]
+    led.append({**_record(job), "throughput_steps_per_s": 2e4})
+    rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"])
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "bimanual 20,000 (ledger)" in captured.err
+    assert "bihumanoid 2,000,000 (benchmark)" in captured.err
+    chunks = json.loads(captured.out)
+    humanoid = [c for c in chunks if c["arena"] == "bihumanoid"]
+    # 25 seeds x 15M steps at 2M steps/s fit one command per condition
+    assert humanoid and all(len(c["seeds"]) == 25 and c["segments"] == 1 for c in humanoid)
