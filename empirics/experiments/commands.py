@@ -174,9 +174,7 @@ def _plan(args) -> list[Chunk]:
     if not values:
         measured = measured_throughput(ledger)
         bench_dir = Path(args.ledger).parent / "benchmarks"
-        benched = {
-            a: v for a, v in benchmarked_throughput(bench_dir).items() if a not in measured
-        }
+        benched = {a: v for a, v in benchmarked_throughput(bench_dir).items() if a not in measured}
         rates = {**measured, **benched}
         values = [f"{a}={v}" for a, v in rates.items()] + ["1e5"]
         sources = [f"{a} {v:,.0f} (ledger)" for a, v in measured.items()]
