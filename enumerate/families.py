@@ -37,4 +37,3 @@ __all__ = [
     "random_hmm",
     "t1_family",
 ]
-
