@@ -9,6 +9,10 @@ that would overrun, leaving its checkpoint (exit status 3: resume later). When t
 every seed is evaluated greedily on held-out episodes, its final parameters are written
 (``final_seed<k>.npz``: agents; ``channel_seed<k>.npz``: channel) and one record per seed is
 appended to the results ledger.
+
+Under one of the paper's specs (``--spec main``, the default, or any of ``ratebound sweep
+list``) the run takes that spec's arena overrides, critic and warm start, and a command line
+that contradicts them is refused (:func:`apply_spec`); other spec names are free-form.
 """
 
 from __future__ import annotations
@@ -47,7 +51,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--seed-offset", type=int, default=0, help="first seed (default 0)")
     p.add_argument("--spec", default="main", help="experiment spec of the ledger records")
     p.add_argument("--label", default=None, help="condition name in the ledger (default C)")
-    p.add_argument("--critic", choices=("ippo", "mappo"), default="ippo")
+    p.add_argument(
+        "--critic", choices=("ippo", "mappo"), default=None, help="default: the spec's, else ippo"
+    )
     p.add_argument("--num-envs", type=int, default=d["num_envs"].default)
     p.add_argument("--rollout-len", type=int, default=d["rollout_len"].default)
     p.add_argument("--epochs", type=int, default=d["update_epochs"].default)
@@ -64,6 +70,58 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--warm-start", default=None, help="run dir whose final params to load")
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
+
+
+def apply_spec(args: argparse.Namespace) -> str | None:
+    """Fold the settings of a paper spec named by ``--spec`` into ``args``.
+
+    A run recorded under one of the paper's specs (``ratebound sweep list``) must be the run
+    that spec describes: its arena and a condition it trains, its arena overrides (for
+    example ``partner_blind=false`` under ``open_channel``), its critic, and a warm start
+    exactly where the spec has one. Settings the command line leaves out are taken from the
+    spec; one that contradicts it is refused. Returns the error message, or None. Other spec
+    names (a CPU check, a test) are free-form and left alone.
+    """
+    from empirics.experiments.specs import SPECS
+
+    spec = SPECS.get(args.spec)
+    if spec is None:
+        if args.critic is None:
+            args.critic = "ippo"
+        return None
+    label = args.label or args.condition
+    where = f"spec {spec.name!r}"
+    if args.arena not in spec.arenas:
+        return (
+            f"{where} trains the arenas {list(spec.arenas)}, not {args.arena!r}; "
+            "name another --spec to record a run outside the paper's specs"
+        )
+    if label not in spec.conditions:
+        return (
+            f"{where} trains the conditions {list(spec.conditions)}, not {label!r}"
+            + (f" (it reads {label!r} from spec {spec.source(label)!r})"
+               if label in spec.all_conditions else "")
+        )  # fmt: skip
+    given = dict(args.arena_set)
+    for field, value in spec.arena_overrides.get(args.arena, ()):
+        if field in given and given[field] != value:
+            return f"{where} sets {field}={json.dumps(value)} on {args.arena}; got {given[field]!r}"
+        given[field] = value
+    args.arena_set = sorted(given.items())
+    trainer = dict(spec.trainer)
+    critic = trainer.get("critic", "ippo")
+    if args.critic is not None and args.critic != critic:
+        return f"{where} trains with the {critic} critic; got --critic {args.critic}"
+    args.critic = critic
+    source = trainer.get("warm_start")
+    if source and not args.warm_start:
+        return (
+            f"{where} starts every seed from the final parameters of {source!r}: pass "
+            "--warm-start with that run's directory (ratebound sweep run finds it)"
+        )
+    if args.warm_start and not source:
+        return f"{where} is not a warm start; drop --warm-start or name another --spec"
+    return None
 
 
 def config_from_args(args: argparse.Namespace):
@@ -92,6 +150,10 @@ def run_cli(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         print("--seeds must be >= 1", file=sys.stderr)
+        return 2
+    problem = apply_spec(args)
+    if problem is not None:
+        print(f"ratebound train: error: {problem}", file=sys.stderr)
         return 2
     config = config_from_args(args)
     label = args.label or args.condition

@@ -1,0 +1,66 @@
+"""`ratebound train` under a paper spec: the spec's settings are applied or the run refused."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from empirics.ppo import commands
+
+
+def _args(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    commands.configure_cli(parser)
+    return parser.parse_args(["--seeds", "1", "--steps", "16384", *argv])
+
+
+def test_open_channel_spec_turns_the_blind_mask_off():
+    """Under `open_channel` the arena override comes from the spec, so a run cannot be
+    recorded there with the receiver still blind; the critic defaults to the spec's."""
+    args = _args("--arena", "bimanual", "--condition", "silence", "--spec", "open_channel")
+    assert commands.apply_spec(args) is None
+    config = commands.config_from_args(args)
+    assert config.arena_overrides == (("partner_blind", False),) and config.critic == "ippo"
+
+
+def test_spec_settings_merge_with_other_overrides():
+    args = _args(
+        "--arena", "bimanual", "--condition", "vq_k4", "--spec", "mappo",
+        "--arena-set", "horizon=60",
+    )  # fmt: skip
+    assert commands.apply_spec(args) is None
+    config = commands.config_from_args(args)
+    assert dict(config.arena_overrides) == {"partner_blind": True, "horizon": 60}
+    assert config.critic == "mappo"
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (("--arena", "toy", "--condition", "vq_k4"), "trains the arenas"),
+        (("--arena", "uav_ugv", "--condition", "vq_k4", "--spec", "baselines"), "reads 'vq_k4'"),
+        (
+            ("--arena", "bimanual", "--condition", "silence", "--spec", "open_channel",
+             "--arena-set", "partner_blind=true"),
+            "sets partner_blind=false",
+        ),
+        (("--arena", "bimanual", "--condition", "vq_k4", "--spec", "mappo", "--critic", "ippo"),
+         "mappo critic"),
+        (("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart"), "--warm-start"),
+        (("--arena", "bimanual", "--condition", "vq_k4", "--warm-start", "d"), "not a warm start"),
+    ],
+)  # fmt: skip
+def test_runs_that_contradict_their_spec_are_refused(argv, message, capsys):
+    """A contradiction is a clear error (exit 2) before anything is trained or recorded."""
+    args = _args(*argv)
+    assert message in commands.apply_spec(args)
+    assert commands.run_cli(args) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_free_form_specs_are_left_alone():
+    """A spec name outside the paper's (a CPU check) takes any arena; the critic is IPPO."""
+    args = _args("--arena", "toy", "--condition", "vq_k4", "--spec", "cpu_check")
+    assert commands.apply_spec(args) is None
+    assert args.critic == "ippo" and args.arena_set == []
