@@ -173,8 +173,12 @@ def _plan(args) -> list[Chunk]:
     values = args.steps_per_s
     if not values:
         measured = measured_throughput(ledger)
-        bench_dir = Path(args.ledger).parent / "benchmarks"
-        benched = {a: v for a, v in benchmarked_throughput(bench_dir).items() if a not in measured}
+        # beside the ledger, else the project's results (for a ledger copied elsewhere)
+        benched: dict[str, float] = {}
+        for parent in (Path(args.ledger).parent, default_ledger_path().parent):
+            for a, v in benchmarked_throughput(parent / "benchmarks").items():
+                if a not in measured:
+                    benched.setdefault(a, v)
         rates = {**measured, **benched}
         values = [f"{a}={v}" for a, v in rates.items()] + ["1e5"]
         sources = [f"{a} {v:,.0f} (ledger)" for a, v in measured.items()]
