@@ -22,9 +22,15 @@ _FINAL = re.compile(r"final_seed(\d+)\.npz$")
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     """Add the ``crossplay`` options."""
+    from empirics.experiments.specs import EVAL_SPECS
+
+    # the paper's counts: its semantics reads the self-play rollouts, its cross-play the pairs
+    fit, pair = EVAL_SPECS["semantics"].episodes, EVAL_SPECS["crossplay"].episodes
     parser.add_argument("--run-dir", required=True, help="a finished training run directory")
-    parser.add_argument("--fit-episodes", type=int, default=64, help="self-play episodes/seed")
-    parser.add_argument("--eval-episodes", type=int, default=64, help="episodes per pair")
+    parser.add_argument(
+        "--fit-episodes", type=int, default=fit, help=f"self-play episodes/seed ({fit})"
+    )
+    parser.add_argument("--eval-episodes", type=int, default=pair, help=f"episodes/pair ({pair})")
     parser.add_argument("--pair-chunk", type=int, default=64, help="pairs per compiled batch")
     parser.add_argument("--results", default=None, help="results directory (default results/)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the shuffled control")

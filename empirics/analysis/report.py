@@ -875,6 +875,7 @@ def _semantics_run(rollouts, n_boot: int) -> tuple[list[str], dict]:
                 _f(r.nmi),
                 _f(r.lift, sign=True),
                 f"[{_f(r.low, sign=True)}, {_f(r.high, sign=True)}]",
+                f"[{_f(r.low_episodes, sign=True)}, {_f(r.high_episodes, sign=True)}]",
                 _f(r.null_lift, sign=True),
                 _p(r.p_holm),
             ]
@@ -887,7 +888,9 @@ def _semantics_run(rollouts, n_boot: int) -> tuple[list[str], dict]:
     n_eps = int(np.mean([np.unique(r.episode).size for r in rollouts]))
     lines.append(
         f"{len(rollouts)} seeds, about {n_eps} episodes each. Lift intervals: bootstrap over "
-        "seeds; p: one-sided t-test over seeds of the lift in excess of shuffled codes "
+        "seeds (the paper's kind), and over seeds and the held-out episodes together: every "
+        "seed plays the same episodes, so the first interval holds that one draw of episodes "
+        "fixed; p: one-sided t-test over seeds of the lift in excess of shuffled codes "
         "(permutation p with fewer than 3 seeds), Holm across candidates. NMI is not "
         "comparable across rows."
     )
@@ -897,7 +900,8 @@ def _semantics_run(rollouts, n_boot: int) -> tuple[list[str], dict]:
             "candidate",
             "NMI",
             "lift",
-            "95% CI",
+            "95% CI (seeds)",
+            "95% CI (seeds × episodes)",
             "shuffled-code lift",
             "p (Holm)",
             "paper NMI",

@@ -27,6 +27,12 @@ see :func:`semantics_table`), Holm-corrected across the candidates. Because the 
 is fitted in sample, lift is biased upwards on finite data; the mean lift of the shuffled
 codes (``null_lift``) is reported beside it as the size of that bias.
 
+Every seed is rolled out on the same held-out episodes (cross-play pairs seeds on them), so
+the seed bootstrap is conditional on that one set of episodes: with 48 of them, which goals
+were drawn moves a lift by more than the seed interval shows. :func:`semantics_table`
+therefore also gives a two-level interval, resampling seeds and, in the same draw, the shared
+episodes (each seed's steps weighted by how often their episode was drawn).
+
 Decoders: a lookup ``code -> most frequent sector`` fitted within a seed (on half of its
 episodes, read on the other half), and the same decoder transferred to every other seed,
 unaligned and after relabeling the other seed's code by the global alignment
@@ -146,6 +152,8 @@ class CandidateResult:
     p_holm: float
     n_seeds: int
     null_lift: float = math.nan
+    low_episodes: float = math.nan
+    high_episodes: float = math.nan
 
 
 def _null_lifts(
@@ -166,10 +174,58 @@ def _null_lifts(
     return out
 
 
+def _episode_weighted_lifts(
+    m: np.ndarray, y: np.ndarray, episode: np.ndarray, draws: np.ndarray
+) -> np.ndarray:
+    """Lift of one seed under each row of ``draws`` (``[B, E]``: times each episode is drawn).
+
+    Each step counts as often as its episode was drawn, so the joint counts of draw ``b``
+    are ``draws[b, episode] @ onehot(m, y)``.
+    """
+    ky = int(y.max()) + 1
+    km = int(m.max()) + 1
+    onehot = np.zeros((m.size, km * ky))
+    onehot[np.arange(m.size), m * ky + y] = 1.0
+    counts = (draws[:, episode] @ onehot).reshape(-1, km, ky)
+    total = counts.sum(axis=(1, 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lifts = (counts.max(axis=2).sum(axis=1) - counts.sum(axis=1).max(axis=1)) / total
+    return np.where(total > 0, lifts, np.nan)
+
+
+def _seed_episode_interval(
+    rollouts: Sequence[SelfPlayRollouts],
+    labels: Sequence[np.ndarray],
+    n_boot: int,
+    level: float,
+    rng: np.random.Generator,
+) -> tuple[float, float]:
+    """Percentile interval of the mean lift, resampling seeds and the shared episodes.
+
+    Episode ``e`` is the same held-out episode for every seed, so one episode draw serves
+    all seeds in a bootstrap replicate; seeds whose drawn episodes hold no step are left
+    out of that replicate's mean.
+    """
+    n_episodes = 1 + max(int(r.episode.max()) for r in rollouts)
+    picks = rng.integers(0, n_episodes, size=(n_boot, n_episodes))
+    draws = np.zeros((n_boot, n_episodes))
+    np.add.at(draws, (np.arange(n_boot)[:, None], picks), 1.0)
+    per_seed = np.stack(
+        [_episode_weighted_lifts(r.message, y, r.episode, draws) for r, y in zip(rollouts, labels)],
+        axis=1,
+    )  # [B, n_seeds]
+    n = len(rollouts)
+    chosen = per_seed[np.arange(n_boot)[:, None], rng.integers(0, n, size=(n_boot, n))]
+    means = np.nanmean(chosen, axis=1)
+    lo, hi = np.nanpercentile(means, [100 * (1 - level) / 2, 100 * (1 + level) / 2])
+    return float(lo), float(hi)
+
+
 def semantics_table(
     rollouts: Sequence[SelfPlayRollouts],
     *,
     n_boot: int = 5_000,
+    n_boot_episodes: int = 1_000,
     n_perm: int = 500,
     test: str = "excess_t",
     level: float = 0.95,
@@ -183,7 +239,9 @@ def semantics_table(
     seed is the unit, as for the intervals); ``"permutation"`` -- the share of joint
     shuffles (every seed's code shuffled) whose mean lift reaches the observed one, whose
     resolution is ``1 / (n_perm + 1)``. With fewer than 3 seeds, or excess lifts of zero
-    variance, the permutation p-value is used.
+    variance, the permutation p-value is used. ``low``/``high`` resample seeds only;
+    ``low_episodes``/``high_episodes`` (``n_boot_episodes`` replicates, 0 to skip) resample
+    seeds and the shared episodes together (module docstring).
     """
     if test not in ("excess_t", "permutation"):
         raise ValueError(f"test must be 'excess_t' or 'permutation', got {test!r}")
@@ -210,9 +268,19 @@ def semantics_table(
         else:
             joint = nulls.mean(axis=0)
             p = (1.0 + float(np.sum(joint >= obs - 1e-12))) / (1.0 + n_perm)
-        rows.append((name, float(nmis.mean()), obs, float(lo), float(hi), p, float(nulls.mean())))
+        two_level = (
+            _seed_episode_interval(
+                rollouts, [lab[name] for lab in labels], n_boot_episodes, level, rng
+            )
+            if n_boot_episodes > 0
+            else (math.nan, math.nan)
+        )
+        rows.append(
+            (name, float(nmis.mean()), obs, float(lo), float(hi), p, float(nulls.mean()))
+            + two_level
+        )
     adj = holm([r[5] for r in rows])
-    return [CandidateResult(*r[:6], float(a), n, r[6]) for r, a in zip(rows, adj)]
+    return [CandidateResult(*r[:6], float(a), n, *r[6:]) for r, a in zip(rows, adj)]
 
 
 def fit_decoder(m: np.ndarray, y: np.ndarray, n_messages: int) -> np.ndarray:

@@ -85,3 +85,32 @@ def test_permutation_and_excess_t_agree_on_planted_code():
         assert rows["aligned"].null_lift == pytest.approx(rows["aligned"].lift, abs=0.01)
     with pytest.raises(ValueError, match="test must be"):
         M.semantics_table(rs, test="bogus")
+
+
+def test_episode_weighted_lift_counts_each_drawn_episode_as_often_as_drawn():
+    """Drawing every episode once is the plain lift; drawing one episode twice is the lift
+    of the steps with that episode's steps duplicated."""
+    rng = np.random.default_rng(3)
+    episode = np.repeat(np.arange(5), 7)
+    m, y = rng.integers(0, 4, episode.size), rng.integers(0, 3, episode.size)
+    draws = np.array([[1, 1, 1, 1, 1], [2, 0, 1, 1, 1]], dtype=float)
+    got = M._episode_weighted_lifts(m, y, episode, draws)
+    assert got[0] == pytest.approx(M.lift(m, y))
+    keep = np.concatenate([np.flatnonzero(episode == 0)] * 2 + [np.flatnonzero(episode >= 2)])
+    assert got[1] == pytest.approx(M.lift(m[keep], y[keep]))
+
+
+def test_seed_and_episode_interval_sees_the_shared_episode_sample():
+    """Seeds that are copies of one another, on shared episodes: the seed bootstrap has no
+    width, but resampling the episodes too does, and it contains the estimate."""
+    import dataclasses
+
+    base = planted_semantics(seeds=(0,), episodes=12, carries="bearing", reliability=0.6)[0]
+    copies = [dataclasses.replace(base, seed=s) for s in range(5)]
+    rows = M.table_dict(M.semantics_table(copies, n_boot=300, n_boot_episodes=300, n_perm=50))
+    row = rows["bearing"]
+    assert row.high - row.low == pytest.approx(0.0)
+    assert row.high_episodes - row.low_episodes > 0.02
+    assert row.low_episodes <= row.lift <= row.high_episodes
+    skipped = M.semantics_table(copies, n_boot=50, n_boot_episodes=0, n_perm=20)
+    assert all(np.isnan(r.low_episodes) and np.isnan(r.high_episodes) for r in skipped)
