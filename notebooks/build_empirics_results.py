@@ -6,10 +6,7 @@ The test suite executes the notebook (tests/notebooks/test_empirics_results.py).
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import nbformat
-from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+from _builder import write
 
 CELLS = [
     (
@@ -272,23 +269,5 @@ with the full bootstrap counts, every table of the paper (baselines, warm start,
 ]
 
 
-def build() -> nbformat.NotebookNode:
-    nb = new_notebook()
-    nb.cells = [
-        new_markdown_cell(src) if kind == "md" else new_code_cell(src) for kind, src in CELLS
-    ]
-    # stable cell ids, so rebuilding an unchanged CELLS list rewrites the same file
-    for i, cell in enumerate(nb.cells):
-        cell["id"] = f"cell-{i:02d}"
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3",
-        "language": "python",
-    }
-    return nb
-
-
 if __name__ == "__main__":
-    path = Path(__file__).resolve().parent / "empirics_results.ipynb"
-    nbformat.write(build(), path)
-    print(f"wrote {path}")
+    write(CELLS, "empirics_results.ipynb")

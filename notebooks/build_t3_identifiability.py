@@ -6,10 +6,7 @@ The test suite executes the notebook (tests/notebooks/test_t3_identifiability.py
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import nbformat
-from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+from _builder import write
 
 CELLS = [
     (
@@ -145,20 +142,5 @@ print("A9 load-bearing:", a9.holds)""",
 ]
 
 
-def build() -> nbformat.NotebookNode:
-    nb = new_notebook()
-    nb.cells = [
-        new_markdown_cell(src) if kind == "md" else new_code_cell(src) for kind, src in CELLS
-    ]
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3",
-        "language": "python",
-    }
-    return nb
-
-
 if __name__ == "__main__":
-    path = Path(__file__).resolve().parent / "t3_identifiability.ipynb"
-    nbformat.write(build(), path)
-    print(f"wrote {path}")
+    write(CELLS, "t3_identifiability.ipynb")

@@ -89,11 +89,15 @@ def _joint(m: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.bincount(m * ky + y, minlength=km * ky).reshape(km, ky).astype(np.float64)
 
 
+def _lift_of_counts(counts: np.ndarray) -> np.ndarray:
+    """Lift of joint counts ``[..., code, candidate]`` (batched over leading axes)."""
+    total = counts.sum(axis=(-2, -1))
+    return counts.max(axis=-1).sum(axis=-1) / total - counts.sum(axis=-2).max(axis=-1) / total
+
+
 def lift(m: np.ndarray, y: np.ndarray) -> float:
     """Best code-to-candidate lookup accuracy minus the majority-class rate."""
-    n = _joint(m, y)
-    total = n.sum()
-    return float(n.max(axis=1).sum() / total - n.sum(axis=0).max() / total)
+    return float(_lift_of_counts(_joint(m, y)))
 
 
 def _entropy(p: np.ndarray) -> float:
@@ -162,15 +166,13 @@ def _null_lifts(
     """Lift of ``n_perm`` within-seed shuffles of the code (vectorised in batches)."""
     ky = int(y.max()) + 1
     km = int(m.max()) + 1
-    total = m.size
-    majority = np.bincount(y).max() / total
     out = np.empty(n_perm)
     for start in range(0, n_perm, batch):
         b = min(batch, n_perm - start)
         perm = rng.permuted(np.broadcast_to(m, (b, m.size)), axis=1)
         idx = perm * ky + y[None, :] + (np.arange(b) * km * ky)[:, None]
         counts = np.bincount(idx.ravel(), minlength=b * km * ky).reshape(b, km, ky)
-        out[start : start + b] = counts.max(axis=2).sum(axis=1) / total - majority
+        out[start : start + b] = _lift_of_counts(counts)
     return out
 
 
@@ -187,10 +189,8 @@ def _episode_weighted_lifts(
     onehot = np.zeros((m.size, km * ky))
     onehot[np.arange(m.size), m * ky + y] = 1.0
     counts = (draws[:, episode] @ onehot).reshape(-1, km, ky)
-    total = counts.sum(axis=(1, 2))
     with np.errstate(invalid="ignore", divide="ignore"):
-        lifts = (counts.max(axis=2).sum(axis=1) - counts.sum(axis=1).max(axis=1)) / total
-    return np.where(total > 0, lifts, np.nan)
+        return _lift_of_counts(counts)  # NaN where the drawn episodes hold no step
 
 
 def _seed_episode_interval(

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from empirics.experiments.ledger import Ledger, default_ledger_path
@@ -144,6 +144,10 @@ def measured_throughput(ledger: Ledger) -> dict[str, float]:
         v = r.get("throughput_steps_per_s")
         if isinstance(v, int | float) and v > 0:
             by.setdefault(r["arena"], []).append(float(v))
+    return _median_per_arena(by)
+
+
+def _median_per_arena(by: Mapping[str, list[float]]) -> dict[str, float]:
     return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
 
 
@@ -165,7 +169,7 @@ def benchmarked_throughput(directory: Path) -> dict[str, float]:
         v = rec.get("train_steps_per_s")
         if isinstance(rec.get("arena"), str) and isinstance(v, int | float) and v > 0:
             by.setdefault(rec["arena"], []).append(float(v))
-    return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
+    return _median_per_arena(by)
 
 
 def _plan(args) -> list[Chunk]:
@@ -175,7 +179,9 @@ def _plan(args) -> list[Chunk]:
         measured = measured_throughput(ledger)
         # beside the ledger, else the project's results (for a ledger copied elsewhere)
         benched: dict[str, float] = {}
-        for parent in (Path(args.ledger).parent, default_ledger_path().parent):
+        for parent in dict.fromkeys(
+            p.resolve() for p in (Path(args.ledger).parent, default_ledger_path().parent)
+        ):
             for a, v in benchmarked_throughput(parent / "benchmarks").items():
                 if a not in measured:
                     benched.setdefault(a, v)
