@@ -4,9 +4,12 @@ For each arena: the physics-only rate (``vmap(arena.step)`` of zero actions over
 number of environments the training program steps, ``lax.scan``-ned), then the training
 rate of ``--seeds`` seeds of one condition (a warm-up chunk that compiles, then timed
 chunks), their ratio, and the wall time of 25 seeds x 15 M steps extrapolated from the
-measured training rate (compile time added as measured). Prints the figures and writes them
-as JSON under ``results/benchmarks/`` (or ``--out``), one file per run; an existing file is
-never overwritten.
+measured training rate (compile time added as measured). The rollout alone (policy, channel
+and physics, no PPO update) is timed too, so the cost of an update splits into acting and
+learning. ``--unroll R:M`` (repeatable) times the same training program with its rollout
+scan unrolled R steps and its minibatch scan M steps, against the same physics figure.
+Prints the figures and writes them as JSON under ``results/benchmarks/`` (or ``--out``), one
+file per run; an existing file is never overwritten.
 
     python benchmarks/bench_train.py --arena uav_ugv --condition vq_k4 --seeds 25
 """
@@ -35,6 +38,32 @@ from empirics.ppo.train import (  # noqa: E402
 )
 
 
+def parse_unroll(text: str) -> tuple[int, int]:
+    """``"R:M"`` -> ``(R, M)``, both >= 1."""
+    try:
+        r, m = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--unroll wants R:M (two integers), got {text!r}"
+        ) from None
+    if r < 1 or m < 1:
+        raise argparse.ArgumentTypeError(f"--unroll values must be >= 1, got {text!r}")
+    return r, m
+
+
+def rollout_steps_per_second(trainer: Trainer, state, repeats: int) -> float:
+    """Environment steps/s of the training rollout alone (acting + physics, no update)."""
+    roll = jax.jit(jax.vmap(lambda s: trainer._rollout(s.params, s.env_state, s.key)[0]))
+    jax.block_until_ready(roll(state))
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(roll(state))
+        best = min(best, time.perf_counter() - t0)
+    n_seeds = state.key.shape[0]
+    return n_seeds * trainer.config.steps_per_update / best
+
+
 def bench(
     arena: str,
     condition: str,
@@ -45,7 +74,10 @@ def bench(
     repeats: int,
     target_seeds: int,
     target_steps: int,
+    unroll: tuple[int, int] = (1, 1),
+    physics: tuple[float, float] | None = None,
 ) -> dict:
+    """One measurement; ``physics`` = ``(steps/s, seconds)`` already measured in this process."""
     cfg = TrainConfig(
         arena=arena,
         condition=condition,
@@ -53,11 +85,16 @@ def bench(
         rollout_len=rollout_len,
         total_steps=target_steps,
     )
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, rollout_unroll=unroll[0], minibatch_unroll=unroll[1])
     n_envs = seeds * num_envs
-    t0 = time.perf_counter()
-    phys = physics_steps_per_second(trainer.arena, n_envs, rollout_len * 4, jax.random.PRNGKey(1))
-    phys_s = time.perf_counter() - t0
+    if physics is None:
+        t0 = time.perf_counter()
+        phys = physics_steps_per_second(
+            trainer.arena, n_envs, rollout_len * 4, jax.random.PRNGKey(1)
+        )
+        phys_s = time.perf_counter() - t0
+    else:
+        phys, phys_s = physics
     t0 = time.perf_counter()
     state = trainer.init(seed_keys(range(seeds)))
     state, _ = trainer.run(state, chunk)
@@ -70,6 +107,7 @@ def bench(
         jax.block_until_ready(state)
         times.append(time.perf_counter() - t0)
     best = min(times)
+    rollout_sps = rollout_steps_per_second(trainer, state, repeats)
     train_sps = seeds * chunk * cfg.steps_per_update / best
     per_update_s = best / chunk
     # the trained program's cost per update scales with the number of seeds it carries;
@@ -90,7 +128,14 @@ def bench(
         "physics_bench_s": round(phys_s, 2),
         "train_steps_per_s": round(train_sps, 1),
         "ratio_train_over_physics": round(train_sps / phys, 4),
+        "rollout_steps_per_s": round(rollout_sps, 1),
+        "ratio_rollout_over_physics": round(rollout_sps / phys, 4),
         "per_update_s": round(per_update_s, 5),
+        "rollout_share_of_update": round(
+            cfg.steps_per_update * seeds / rollout_sps / per_update_s, 4
+        ),
+        "rollout_unroll": unroll[0],
+        "minibatch_unroll": unroll[1],
         "compile_and_first_chunk_s": round(compile_s, 2),
         "timed_chunks_s": [round(t, 4) for t in times],
         "updates_per_chunk": chunk,
@@ -113,34 +158,52 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--target-seeds", type=int, default=25)
     p.add_argument("--target-steps", type=int, default=15_000_000)
+    p.add_argument(
+        "--unroll",
+        type=parse_unroll,
+        action="append",
+        help="R:M rollout / minibatch scan unroll of one timed variant (repeatable; default 1:1)",
+    )
     p.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for arena in args.arena:
-        rec = bench(
-            arena,
-            args.condition,
-            args.seeds,
-            args.num_envs,
-            args.rollout_len,
-            args.chunk,
-            args.repeats,
-            args.target_seeds,
-            args.target_steps,
-        )
-        print(json.dumps(rec), flush=True)
-        dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
-        name = f"train_{arena}_{args.condition}_{args.seeds}seeds_{dev}.json"
-        path = out / name
-        i = 1
-        while path.exists():
-            path = out / f"{path.stem.split('.')[0]}.{i}.json"
-            i += 1
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(rec, indent=1) + "\n")
-        os.replace(tmp, path)
+        physics = None
+        for unroll in args.unroll or [(1, 1)]:
+            rec = bench(
+                arena,
+                args.condition,
+                args.seeds,
+                args.num_envs,
+                args.rollout_len,
+                args.chunk,
+                args.repeats,
+                args.target_seeds,
+                args.target_steps,
+                unroll,
+                physics,
+            )
+            physics = (rec["physics_steps_per_s"], rec["physics_bench_s"])
+            print(json.dumps(rec), flush=True)
+            write_record(rec, out, arena, args.condition, args.seeds, unroll)
     return 0
+
+
+def write_record(rec: dict, out: Path, arena: str, condition: str, seeds: int, unroll) -> Path:
+    """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
+    dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
+    suffix = "" if tuple(unroll) == (1, 1) else f"_unroll{unroll[0]}x{unroll[1]}"
+    name = f"train_{arena}_{condition}_{seeds}seeds_{dev}{suffix}.json"
+    path = out / name
+    i = 1
+    while path.exists():
+        path = out / f"{path.stem.split('.')[0]}.{i}.json"
+        i += 1
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(rec, indent=1) + "\n")
+    os.replace(tmp, path)
+    return path
 
 
 if __name__ == "__main__":

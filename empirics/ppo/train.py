@@ -205,8 +205,26 @@ class Trainer:
     and shard the seed axis over the local devices.
     """
 
-    def __init__(self, config: TrainConfig, devices: list | None = None):
+    def __init__(
+        self,
+        config: TrainConfig,
+        devices: list | None = None,
+        rollout_unroll: int = 1,
+        minibatch_unroll: int = 1,
+    ):
+        """``rollout_unroll`` / ``minibatch_unroll``: how many iterations of the rollout scan
+        and of each epoch's minibatch scan are unrolled into one loop body -- a choice of
+        program layout (fewer loop trips on the device), not of the computation, so it is
+        not part of ``TrainConfig`` or its hash."""
+        for name, value in (
+            ("rollout_unroll", rollout_unroll),
+            ("minibatch_unroll", minibatch_unroll),
+        ):
+            if int(value) < 1:
+                raise ValueError(f"{name} must be >= 1, got {value!r}")
         self.config = config
+        self.rollout_unroll = int(rollout_unroll)
+        self.minibatch_unroll = int(minibatch_unroll)
         self.arena = load_arena(config.arena, **dict(config.arena_overrides))
         self.channel: Channel = load_channel(config.condition, **dict(config.channel_overrides))
         a = self.arena
@@ -350,7 +368,9 @@ class Trainer:
             )
             return (nxt, key), tr
 
-        (env_state, key), traj = jax.lax.scan(step, (env_state, key), None, cfg.rollout_len)
+        (env_state, key), traj = jax.lax.scan(
+            step, (env_state, key), None, cfg.rollout_len, unroll=self.rollout_unroll
+        )
         return env_state, key, traj
 
     def update_one(self, state: RunnerState) -> tuple[RunnerState, dict[str, jax.Array]]:
@@ -401,7 +421,7 @@ class Trainer:
             mbs = jax.tree.map(
                 lambda x: x.reshape((cfg.num_minibatches, -1) + x.shape[1:]), shuffled
             )
-            return jax.lax.scan(minibatch_step, carry, mbs)
+            return jax.lax.scan(minibatch_step, carry, mbs, unroll=self.minibatch_unroll)
 
         perm_keys = jax.random.split(k_perm, cfg.update_epochs)
         (params, opt_state), parts = jax.lax.scan(epoch, (state.params, state.opt_state), perm_keys)

@@ -113,6 +113,23 @@ def test_determinism_by_seed():
     assert not leaves_equal(p0, p1)
 
 
+def test_unrolled_scans_compute_the_same_update():
+    """Unrolling the rollout and minibatch scans changes the program's layout, not its
+    arithmetic: the state after two updates matches the rolled program's to float32
+    rounding, and bad unroll counts are refused by name."""
+    cfg = tiny()
+    keys = seed_keys([0, 1])
+    rolled = Trainer(cfg)
+    unrolled = Trainer(cfg, rollout_unroll=cfg.rollout_len, minibatch_unroll=2)
+    a, ma = rolled.run(rolled.init(keys), 2)
+    b, mb = unrolled.run(unrolled.init(keys), 2)
+    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(ma["loss/total"], mb["loss/total"], rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="rollout_unroll"):
+        Trainer(cfg, rollout_unroll=0)
+
+
 def test_checkpoint_resume_equals_uninterrupted(tmp_path):
     """Stopping after one chunk, writing the full state, and resuming in a new session
     gives exactly (bit for bit) the state, metrics and records of an uninterrupted run."""
