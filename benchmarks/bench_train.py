@@ -6,8 +6,10 @@ rate of ``--seeds`` seeds of one condition (a warm-up chunk that compiles, then 
 chunks), their ratio, and the wall time of 25 seeds x 15 M steps extrapolated from the
 measured training rate (compile time added as measured). The rollout alone (policy, channel
 and physics, no PPO update) is timed too, so the cost of an update splits into acting and
-learning. ``--unroll R:M`` (repeatable) times the same training program with its rollout
-scan unrolled R steps and its minibatch scan M steps, against the same physics figure.
+learning. ``--layout R:M[:flat]`` (repeatable) times the same training program laid out
+with its rollout scan unrolled R steps, its minibatch scan M steps and, with ``flat``, the
+optimiser on one flattened parameter vector (``ProgramLayout``), against the same physics
+figure.
 Prints the figures and writes them as JSON under ``results/benchmarks/`` (or ``--out``), one
 file per run; an existing file is never overwritten.
 
@@ -31,6 +33,7 @@ sys.path.insert(0, str(REPO))
 
 from empirics.ppo.session import device_label  # noqa: E402
 from empirics.ppo.train import (  # noqa: E402
+    ProgramLayout,
     TrainConfig,
     Trainer,
     physics_steps_per_second,
@@ -38,17 +41,11 @@ from empirics.ppo.train import (  # noqa: E402
 )
 
 
-def parse_unroll(text: str) -> tuple[int, int]:
-    """``"R:M"`` -> ``(R, M)``, both >= 1."""
+def parse_layout(text: str) -> ProgramLayout:
     try:
-        r, m = (int(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--unroll wants R:M (two integers), got {text!r}"
-        ) from None
-    if r < 1 or m < 1:
-        raise argparse.ArgumentTypeError(f"--unroll values must be >= 1, got {text!r}")
-    return r, m
+        return ProgramLayout.parse(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def rollout_steps_per_second(trainer: Trainer, state, repeats: int) -> float:
@@ -74,7 +71,7 @@ def bench(
     repeats: int,
     target_seeds: int,
     target_steps: int,
-    unroll: tuple[int, int] = (1, 1),
+    layout: ProgramLayout | None = None,
     physics: tuple[float, float] | None = None,
 ) -> dict:
     """One measurement; ``physics`` = ``(steps/s, seconds)`` already measured in this process."""
@@ -85,7 +82,8 @@ def bench(
         rollout_len=rollout_len,
         total_steps=target_steps,
     )
-    trainer = Trainer(cfg, rollout_unroll=unroll[0], minibatch_unroll=unroll[1])
+    layout = layout or ProgramLayout()
+    trainer = Trainer(cfg, layout=layout)
     n_envs = seeds * num_envs
     if physics is None:
         t0 = time.perf_counter()
@@ -134,8 +132,7 @@ def bench(
         "rollout_share_of_update": round(
             cfg.steps_per_update * seeds / rollout_sps / per_update_s, 4
         ),
-        "rollout_unroll": unroll[0],
-        "minibatch_unroll": unroll[1],
+        "layout": layout.label,
         "compile_and_first_chunk_s": round(compile_s, 2),
         "timed_chunks_s": [round(t, 4) for t in times],
         "updates_per_chunk": chunk,
@@ -159,10 +156,10 @@ def main(argv=None) -> int:
     p.add_argument("--target-seeds", type=int, default=25)
     p.add_argument("--target-steps", type=int, default=15_000_000)
     p.add_argument(
-        "--unroll",
-        type=parse_unroll,
+        "--layout",
+        type=parse_layout,
         action="append",
-        help="R:M rollout / minibatch scan unroll of one timed variant (repeatable; default 1:1)",
+        help="R:M[:flat] program layout of one timed variant (repeatable; default 1:1)",
     )
     p.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     args = p.parse_args(argv)
@@ -170,7 +167,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for arena in args.arena:
         physics = None
-        for unroll in args.unroll or [(1, 1)]:
+        for layout in args.layout or [ProgramLayout()]:
             rec = bench(
                 arena,
                 args.condition,
@@ -181,19 +178,21 @@ def main(argv=None) -> int:
                 args.repeats,
                 args.target_seeds,
                 args.target_steps,
-                unroll,
+                layout,
                 physics,
             )
             physics = (rec["physics_steps_per_s"], rec["physics_bench_s"])
             print(json.dumps(rec), flush=True)
-            write_record(rec, out, arena, args.condition, args.seeds, unroll)
+            write_record(rec, out, arena, args.condition, args.seeds, layout)
     return 0
 
 
-def write_record(rec: dict, out: Path, arena: str, condition: str, seeds: int, unroll) -> Path:
+def write_record(
+    rec: dict, out: Path, arena: str, condition: str, seeds: int, layout: ProgramLayout
+) -> Path:
     """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
     dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
-    suffix = "" if tuple(unroll) == (1, 1) else f"_unroll{unroll[0]}x{unroll[1]}"
+    suffix = "" if layout == ProgramLayout() else "_layout" + layout.label.replace(":", "-")
     name = f"train_{arena}_{condition}_{seeds}seeds_{dev}{suffix}.json"
     path = out / name
     i = 1

@@ -197,6 +197,49 @@ class Transition:
     success: jax.Array
 
 
+@dataclasses.dataclass(frozen=True)
+class ProgramLayout:
+    """How the training program is laid out on the device -- not what it computes, so it
+    is not part of ``TrainConfig`` or its hash.
+
+    Attributes
+    ----------
+    rollout_unroll, minibatch_unroll : iterations of the rollout scan and of each epoch's
+        minibatch scan unrolled into one loop body (fewer loop trips on the device).
+    flat_optimizer : run gradient clipping and Adam on one flattened vector of every
+        parameter (``optax.flatten``: a few large kernels instead of a few per leaf). Adam
+        is elementwise, so only the summation order of the global norm changes; the
+        optimiser state's tree differs, so a checkpoint resumes only under its own layout.
+    """
+
+    rollout_unroll: int = 1
+    minibatch_unroll: int = 1
+    flat_optimizer: bool = False
+
+    def __post_init__(self):
+        for name in ("rollout_unroll", "minibatch_unroll"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+
+    @classmethod
+    def parse(cls, text: str) -> ProgramLayout:
+        """``"R:M"`` or ``"R:M:flat"`` -> the layout with those unrolls (and flat Adam)."""
+        parts = text.split(":")
+        if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "flat"):
+            raise ValueError(f"a layout is R:M or R:M:flat, got {text!r}")
+        try:
+            r, m = int(parts[0]), int(parts[1])
+        except ValueError:
+            raise ValueError(f"a layout's R and M are integers, got {text!r}") from None
+        return cls(rollout_unroll=r, minibatch_unroll=m, flat_optimizer=len(parts) == 3)
+
+    @property
+    def label(self) -> str:
+        flat = ":flat" if self.flat_optimizer else ""
+        return f"{self.rollout_unroll}:{self.minibatch_unroll}{flat}"
+
+
 class Trainer:
     """The training program of one configuration, in jittable, vmappable pieces.
 
@@ -209,22 +252,10 @@ class Trainer:
         self,
         config: TrainConfig,
         devices: list | None = None,
-        rollout_unroll: int = 1,
-        minibatch_unroll: int = 1,
+        layout: ProgramLayout | None = None,
     ):
-        """``rollout_unroll`` / ``minibatch_unroll``: how many iterations of the rollout scan
-        and of each epoch's minibatch scan are unrolled into one loop body -- a choice of
-        program layout (fewer loop trips on the device), not of the computation, so it is
-        not part of ``TrainConfig`` or its hash."""
-        for name, value in (
-            ("rollout_unroll", rollout_unroll),
-            ("minibatch_unroll", minibatch_unroll),
-        ):
-            if int(value) < 1:
-                raise ValueError(f"{name} must be >= 1, got {value!r}")
         self.config = config
-        self.rollout_unroll = int(rollout_unroll)
-        self.minibatch_unroll = int(minibatch_unroll)
+        self.layout = layout if layout is not None else ProgramLayout()
         self.arena = load_arena(config.arena, **dict(config.arena_overrides))
         self.channel: Channel = load_channel(config.condition, **dict(config.channel_overrides))
         a = self.arena
@@ -244,9 +275,10 @@ class Trainer:
             lr: Any = optax.linear_schedule(config.lr, 0.0, total)
         else:
             lr = config.lr
-        self.optimizer = optax.chain(
+        optimizer = optax.chain(
             optax.clip_by_global_norm(config.max_grad_norm), optax.adam(lr, eps=1e-5)
         )
+        self.optimizer = optax.flatten(optimizer) if self.layout.flat_optimizer else optimizer
         self.devices = list(devices) if devices is not None else jax.local_devices()
         self._jit_cache: dict[Any, Callable] = {}
 
@@ -369,7 +401,7 @@ class Trainer:
             return (nxt, key), tr
 
         (env_state, key), traj = jax.lax.scan(
-            step, (env_state, key), None, cfg.rollout_len, unroll=self.rollout_unroll
+            step, (env_state, key), None, cfg.rollout_len, unroll=self.layout.rollout_unroll
         )
         return env_state, key, traj
 
@@ -421,7 +453,7 @@ class Trainer:
             mbs = jax.tree.map(
                 lambda x: x.reshape((cfg.num_minibatches, -1) + x.shape[1:]), shuffled
             )
-            return jax.lax.scan(minibatch_step, carry, mbs, unroll=self.minibatch_unroll)
+            return jax.lax.scan(minibatch_step, carry, mbs, unroll=self.layout.minibatch_unroll)
 
         perm_keys = jax.random.split(k_perm, cfg.update_epochs)
         (params, opt_state), parts = jax.lax.scan(epoch, (state.params, state.opt_state), perm_keys)
@@ -636,6 +668,7 @@ def physics_steps_per_second(
 __all__ = [
     "MESSAGE_SLOTS",
     "Networks",
+    "ProgramLayout",
     "RunnerState",
     "TrainConfig",
     "Trainer",

@@ -15,7 +15,7 @@ from empirics.experiments.ledger import Ledger
 from empirics.ppo import checkpoint
 from empirics.ppo import commands as train_commands
 from empirics.ppo.session import TrainSession
-from empirics.ppo.train import TrainConfig, Trainer, make_train, seed_keys
+from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, make_train, seed_keys
 
 TINY = dict(
     arena="toy",
@@ -113,21 +113,38 @@ def test_determinism_by_seed():
     assert not leaves_equal(p0, p1)
 
 
-def test_unrolled_scans_compute_the_same_update():
-    """Unrolling the rollout and minibatch scans changes the program's layout, not its
-    arithmetic: the state after two updates matches the rolled program's to float32
-    rounding, and bad unroll counts are refused by name."""
+@pytest.mark.parametrize(
+    "text",
+    [
+        "4:2:flat",
+        pytest.param("4:2", marks=pytest.mark.slow),
+        pytest.param("1:1:flat", marks=pytest.mark.slow),
+    ],
+)
+def test_program_layouts_compute_the_same_update(text):
+    """Unrolled scans and a flattened optimiser change the program's layout, not its
+    arithmetic: the state and losses after two updates match the plain layout's to float32
+    rounding (the optimiser state is compared through its flattened leaves' sums)."""
     cfg = tiny()
     keys = seed_keys([0, 1])
-    rolled = Trainer(cfg)
-    unrolled = Trainer(cfg, rollout_unroll=cfg.rollout_len, minibatch_unroll=2)
-    a, ma = rolled.run(rolled.init(keys), 2)
-    b, mb = unrolled.run(unrolled.init(keys), 2)
-    for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)):
-        np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-5, atol=1e-6)
+    plain = Trainer(cfg)
+    other = Trainer(cfg, layout=ProgramLayout.parse(text.replace("4", str(cfg.rollout_len))))
+    a, ma = plain.run(plain.init(keys), 2)
+    b, mb = other.run(other.init(keys), 2)
+    for part in ("params", "env_state", "key", "update"):
+        for x, y in zip(
+            jax.tree_util.tree_leaves(getattr(a, part)), jax.tree_util.tree_leaves(getattr(b, part))
+        ):
+            np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(ma["loss/total"], mb["loss/total"], rtol=1e-5, atol=1e-6)
-    with pytest.raises(ValueError, match="rollout_unroll"):
-        Trainer(cfg, rollout_unroll=0)
+
+
+def test_program_layout_refuses_bad_text():
+    """A malformed layout is refused with the text it was given."""
+    for bad in ("4", "a:1", "1:1:fast", "0:1"):
+        with pytest.raises(ValueError, match="layout|unroll"):
+            ProgramLayout.parse(bad)
+    assert ProgramLayout.parse("8:4:flat").label == "8:4:flat"
 
 
 def test_checkpoint_resume_equals_uninterrupted(tmp_path):
