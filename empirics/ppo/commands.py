@@ -39,6 +39,15 @@ def _kv(text: str) -> tuple[str, Any]:
     return k, value
 
 
+def _layout(text: str):
+    from empirics.ppo.train import ProgramLayout
+
+    try:
+        return ProgramLayout.parse(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     from empirics.ppo.train import TrainConfig
 
@@ -70,6 +79,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--warm-start", default=None, help="run dir whose final params to load")
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
+    p.add_argument(
+        "--layout",
+        type=_layout,
+        default=None,
+        metavar="R:M[:flat]",
+        help="program layout: rollout / minibatch scan unroll, flat optimiser (default 1:1)",
+    )
 
 
 def apply_spec(args: argparse.Namespace) -> str | None:
@@ -176,6 +192,7 @@ def run_cli(args: argparse.Namespace) -> int:
         chunk=args.checkpoint_every,
         warm_start=Path(args.warm_start) if args.warm_start else None,
         device_name=args.device_name,
+        layout=args.layout,
     )
     t0 = time.perf_counter()
     done = session.train(max_wall_s=args.max_wall_s, progress=print)

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from empirics.ppo import checkpoint
-from empirics.ppo.train import TrainConfig, Trainer, seed_keys
+from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
 
 
 def device_label() -> str:
@@ -56,6 +56,7 @@ class TrainSession:
         warm_start: Path | None = None,
         device_name: str | None = None,
         devices: list | None = None,
+        layout: ProgramLayout | None = None,
     ):
         from empirics.experiments.ledger import code_version, config_hash
 
@@ -68,10 +69,11 @@ class TrainSession:
         self.label = label or config.condition
         self.warm_start = Path(warm_start) if warm_start else None
         self.device_name = device_name or device_label()
+        self.layout = layout if layout is not None else ProgramLayout()
         if devices is None:
-            self.trainer = Trainer.for_config(config)
+            self.trainer = Trainer.for_config(config, self.layout)
         else:
-            self.trainer = Trainer(config, devices=devices)
+            self.trainer = Trainer(config, devices=devices, layout=self.layout)
         hashed = {"train": config.to_dict(), "warm_start": str(self.warm_start or "")}
         self.config_hash = config_hash(hashed)
         seeds_txt = f"{self.seeds[0]}-{self.seeds[-1]}" if len(self.seeds) > 1 else f"{seeds[0]}"
@@ -114,6 +116,7 @@ class TrainSession:
             "spec": self.spec,
             "label": self.label,
             "warm_start": str(self.warm_start or ""),
+            "layout": self.layout.label,
             "updates_done": self.updates_done,
             "train_wall_s": self.train_wall_s,
             "compute_s": self.compute_s,
@@ -128,6 +131,12 @@ class TrainSession:
             meta = checkpoint.read_meta(path)
             if meta.get("config_hash") != self.config_hash or meta.get("seeds") != self.seeds:
                 raise ValueError(f"checkpoint {path} belongs to another configuration or seeds")
+            written = meta.get("layout", ProgramLayout().label)
+            if written != self.layout.label:
+                raise ValueError(
+                    f"checkpoint {path} was written under program layout {written}, this "
+                    f"session runs {self.layout.label}: resume with --layout {written}"
+                )
             self.state, meta = checkpoint.load(path, fresh)
             self.train_wall_s = float(meta.get("train_wall_s", 0.0))
             self.compute_s = float(meta.get("compute_s", 0.0))
@@ -247,6 +256,7 @@ class TrainSession:
                 "steps_trained": self.config.steps_trained,
                 "eval_episodes": self.config.eval_episodes,
                 "n_seeds_program": len(self.seeds),
+                "layout": self.layout.label,
                 "warm_start": str(self.warm_start) if self.warm_start else None,
                 "checkpoint": str(final),
                 "train_success_curve": [

@@ -283,13 +283,14 @@ class Trainer:
         self._jit_cache: dict[Any, Callable] = {}
 
     @classmethod
-    def for_config(cls, config: TrainConfig) -> Trainer:
-        """A shared trainer per configuration (one process compiles each program once)."""
+    def for_config(cls, config: TrainConfig, layout: ProgramLayout | None = None) -> Trainer:
+        """A shared trainer per configuration and layout (each program compiles once)."""
+        layout = layout if layout is not None else ProgramLayout()
         try:
             hash(config)
         except TypeError:
-            return cls(config)
-        return _cached_trainer(config)
+            return cls(config, layout=layout)
+        return _cached_trainer(config, layout)
 
     # --------------------------------------------------------------------------- per seed
     def init_params(self, key: jax.Array) -> dict[str, Any]:
@@ -606,8 +607,8 @@ class Trainer:
 
 
 @functools.lru_cache(maxsize=8)
-def _cached_trainer(config: TrainConfig) -> Trainer:
-    return Trainer(config)
+def _cached_trainer(config: TrainConfig, layout: ProgramLayout) -> Trainer:
+    return Trainer(config, layout=layout)
 
 
 def seed_keys(seeds: Any) -> jax.Array:

@@ -169,6 +169,22 @@ def test_checkpoint_resume_equals_uninterrupted(tmp_path):
         assert x["perplexity_curve"] == y["perplexity_curve"]
 
 
+def test_checkpoint_resumes_only_under_its_own_layout(tmp_path):
+    """A paused run's checkpoint names its program layout; resuming it under another layout
+    (whose optimiser state has another tree) is refused with the layout to use, and the
+    records say which layout produced them."""
+    cfg = tiny()
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=2)
+    assert first.train(max_updates=2) is False
+    flat = ProgramLayout.parse("1:1:flat")
+    other = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=2, layout=flat)
+    with pytest.raises(ValueError, match="resume with --layout 1:1"):
+        other.load_or_init()
+    same = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=2)
+    assert same.train()
+    assert [r["layout"] for r in same.finish()] == ["1:1"]
+
+
 def test_checkpoint_refuses_a_different_structure(tmp_path):
     """A checkpoint restored into a template of another shape is refused, naming the leaf."""
     path = checkpoint.save(tmp_path / "x.npz", {"a": jnp.zeros(3)}, {"n": 1})
