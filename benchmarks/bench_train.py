@@ -82,7 +82,7 @@ def bench(
         rollout_len=rollout_len,
         total_steps=target_steps,
     )
-    layout = layout or ProgramLayout()
+    layout = layout or ProgramLayout.default_for(arena)
     trainer = Trainer(cfg, layout=layout)
     n_envs = seeds * num_envs
     if physics is None:
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
         "--layout",
         type=parse_layout,
         action="append",
-        help="R:M[:flat] program layout of one timed variant (repeatable; default 1:1)",
+        help="R:M[:flat] program layout of one timed variant (repeatable; default: the arena's)",
     )
     p.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     args = p.parse_args(argv)
@@ -167,7 +167,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for arena in args.arena:
         physics = None
-        for layout in args.layout or [ProgramLayout()]:
+        for layout in args.layout or [ProgramLayout.default_for(arena)]:
             rec = bench(
                 arena,
                 args.condition,

@@ -84,7 +84,8 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         type=_layout,
         default=None,
         metavar="R:M[:flat]",
-        help="program layout: rollout / minibatch scan unroll, flat optimiser (default 1:1)",
+        help="program layout: rollout / minibatch scan unroll, flat optimiser (default: the "
+        "arena's, ProgramLayout.default_for)",
     )
 
 

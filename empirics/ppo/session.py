@@ -69,7 +69,7 @@ class TrainSession:
         self.label = label or config.condition
         self.warm_start = Path(warm_start) if warm_start else None
         self.device_name = device_name or device_label()
-        self.layout = layout if layout is not None else ProgramLayout()
+        self.layout = layout if layout is not None else ProgramLayout.default_for(config.arena)
         if devices is None:
             self.trainer = Trainer.for_config(config, self.layout)
         else:
@@ -131,7 +131,7 @@ class TrainSession:
             meta = checkpoint.read_meta(path)
             if meta.get("config_hash") != self.config_hash or meta.get("seeds") != self.seeds:
                 raise ValueError(f"checkpoint {path} belongs to another configuration or seeds")
-            written = meta.get("layout", ProgramLayout().label)
+            written = meta.get("layout", ProgramLayout().label)  # before layouts: 1:1
             if written != self.layout.label:
                 raise ValueError(
                     f"checkpoint {path} was written under program layout {written}, this "

@@ -210,6 +210,8 @@ class ProgramLayout:
         parameter (``optax.flatten``: a few large kernels instead of a few per leaf). Adam
         is elementwise, so only the summation order of the global norm changes; the
         optimiser state's tree differs, so a checkpoint resumes only under its own layout.
+
+    ``default_for(arena)`` is the layout a run gets unless it names one; see there.
     """
 
     rollout_unroll: int = 1
@@ -234,6 +236,22 @@ class ProgramLayout:
             raise ValueError(f"a layout's R and M are integers, got {text!r}") from None
         return cls(rollout_unroll=r, minibatch_unroll=m, flat_optimizer=len(parts) == 3)
 
+    @classmethod
+    def default_for(cls, arena: str) -> ProgramLayout:
+        """The layout a run on ``arena`` gets unless it names one.
+
+        Measured on one H100, 25 seeds x 512 environments, in one process
+        (``results/benchmarks/train_layouts_h100_20261214.json``): on the uncoupled arena,
+        whose physics is cheap, ``4:4:flat`` trains at 4.64 M steps/s against 4.19 M for
+        ``1:1`` (ratio to physics-only 0.512 against 0.463), for 10 s more compilation.
+        On the contact-rich arenas an update is mostly physics (the rollout is 88% of a
+        bi-humanoid update), and unrolling the rollout multiplies the compiled MJX steps:
+        the bi-humanoid program compiled in 79 s under ``4:4:flat`` (28 s under ``1:1`` in an
+        earlier, separate measurement), more than its faster update (1.41 M against 1.33 M
+        steps/s, also not in one process) saves in one 25 x 15 M run -- so they keep ``1:1``.
+        """
+        return cls.parse("4:4:flat") if arena == "uav_ugv" else cls()
+
     @property
     def label(self) -> str:
         flat = ":flat" if self.flat_optimizer else ""
@@ -255,7 +273,7 @@ class Trainer:
         layout: ProgramLayout | None = None,
     ):
         self.config = config
-        self.layout = layout if layout is not None else ProgramLayout()
+        self.layout = layout if layout is not None else ProgramLayout.default_for(config.arena)
         self.arena = load_arena(config.arena, **dict(config.arena_overrides))
         self.channel: Channel = load_channel(config.condition, **dict(config.channel_overrides))
         a = self.arena
@@ -285,7 +303,7 @@ class Trainer:
     @classmethod
     def for_config(cls, config: TrainConfig, layout: ProgramLayout | None = None) -> Trainer:
         """A shared trainer per configuration and layout (each program compiles once)."""
-        layout = layout if layout is not None else ProgramLayout()
+        layout = layout if layout is not None else ProgramLayout.default_for(config.arena)
         try:
             hash(config)
         except TypeError:

@@ -139,6 +139,15 @@ def test_program_layouts_compute_the_same_update(text):
     np.testing.assert_allclose(ma["loss/total"], mb["loss/total"], rtol=1e-5, atol=1e-6)
 
 
+def test_default_layout_is_chosen_per_arena():
+    """The uncoupled arena (cheap physics) runs unrolled with a flat optimiser by default;
+    every other arena, and a session that names no layout, runs the plain layout."""
+    assert ProgramLayout.default_for("uav_ugv") == ProgramLayout.parse("4:4:flat")
+    for arena in ("bimanual", "bihumanoid", "toy"):
+        assert ProgramLayout.default_for(arena) == ProgramLayout()
+    assert Trainer.for_config(tiny()).layout == ProgramLayout()
+
+
 def test_program_layout_refuses_bad_text():
     """A malformed layout is refused with the text it was given."""
     for bad in ("4", "a:1", "1:1:fast", "0:1"):
