@@ -9,9 +9,8 @@ and physics, no PPO update) is timed too, so the cost of an update splits into a
 learning. ``--layout R:M[:flat]`` (repeatable) times the same training program laid out
 with its rollout scan unrolled R steps, its minibatch scan M steps and, with ``flat``, the
 optimiser on one flattened parameter vector (``ProgramLayout``), against the same physics
-figure.
-Prints the figures and writes them as JSON under ``results/benchmarks/`` (or ``--out``), one
-file per run; an existing file is never overwritten.
+figure. Prints the figures and writes them as JSON under ``results/benchmarks/`` (or
+``--out``), one file per run; an existing file is never overwritten.
 
     python benchmarks/bench_train.py --arena uav_ugv --condition vq_k4 --seeds 25
 """
@@ -31,6 +30,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from empirics.ppo.commands import layout_argument  # noqa: E402
 from empirics.ppo.session import device_label  # noqa: E402
 from empirics.ppo.train import (  # noqa: E402
     ProgramLayout,
@@ -39,13 +39,6 @@ from empirics.ppo.train import (  # noqa: E402
     physics_steps_per_second,
     seed_keys,
 )
-
-
-def parse_layout(text: str) -> ProgramLayout:
-    try:
-        return ProgramLayout.parse(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def rollout_steps_per_second(trainer: Trainer, state, repeats: int) -> float:
@@ -157,7 +150,7 @@ def main(argv=None) -> int:
     p.add_argument("--target-steps", type=int, default=15_000_000)
     p.add_argument(
         "--layout",
-        type=parse_layout,
+        type=layout_argument,
         action="append",
         help="R:M[:flat] program layout of one timed variant (repeatable; default: the arena's)",
     )

@@ -39,7 +39,8 @@ def _kv(text: str) -> tuple[str, Any]:
     return k, value
 
 
-def _layout(text: str):
+def layout_argument(text: str):
+    """argparse type of ``--layout``: ``ProgramLayout.parse`` with its message kept."""
     from empirics.ppo.train import ProgramLayout
 
     try:
@@ -81,7 +82,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
     p.add_argument(
         "--layout",
-        type=_layout,
+        type=layout_argument,
         default=None,
         metavar="R:M[:flat]",
         help="program layout: rollout / minibatch scan unroll, flat optimiser (default: the "

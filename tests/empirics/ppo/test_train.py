@@ -122,13 +122,14 @@ def test_determinism_by_seed():
     ],
 )
 def test_program_layouts_compute_the_same_update(text):
-    """Unrolled scans and a flattened optimiser change the program's layout, not its
-    arithmetic: the state and losses after two updates match the plain layout's to float32
-    rounding (the optimiser state is compared through its flattened leaves' sums)."""
+    """Unrolled scans (``4`` unrolls the whole tiny rollout) and a flattened optimiser change
+    the program's layout, not its arithmetic: parameters, environment state, keys, update
+    counter and losses after two updates match the plain layout's to float32 rounding (the
+    optimiser state is not compared: its tree differs under a flat optimiser)."""
     cfg = tiny()
     keys = seed_keys([0, 1])
     plain = Trainer(cfg)
-    other = Trainer(cfg, layout=ProgramLayout.parse(text.replace("4", str(cfg.rollout_len))))
+    other = Trainer(cfg, layout=ProgramLayout.parse(text))
     a, ma = plain.run(plain.init(keys), 2)
     b, mb = other.run(other.init(keys), 2)
     for part in ("params", "env_state", "key", "update"):
