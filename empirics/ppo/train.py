@@ -249,6 +249,9 @@ class ProgramLayout:
         the bi-humanoid program compiled in 79 s under ``4:4:flat`` (28 s under ``1:1`` in an
         earlier, separate measurement), more than its faster update (1.41 M against 1.33 M
         steps/s, also not in one process) saves in one 25 x 15 M run -- so they keep ``1:1``.
+        Unrolling only the minibatch scan does not carry the gain: ``1:4:flat`` on the
+        uncoupled arena reached 0.467 against 0.462 for ``1:1`` in one later process
+        (``results/benchmarks/layouts_20261214_session5/``).
         """
         return cls.parse("4:4:flat") if arena == "uav_ugv" else cls()
 
