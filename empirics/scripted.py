@@ -11,6 +11,9 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
 * :func:`floor_policy` -- the uncoupled arena's strongest scripted controller without a
   channel: drive to a sector centre, sense on arrival, go on to the next sector if the goal
   is not there, while the horizon lasts.
+* :func:`follower_policy` -- per contact-rich arena, a team with no channel: the informed
+  sender and a receiver that follows its own measured velocity (proprioception only), which
+  measures how much of the target the coupling itself carries.
 * :func:`evaluate` -- success of a scripted team over a batch of first episodes.
 
 A policy is a pair ``(init(key) -> memory, act(obs, symbol, memory) -> (actions, memory))``
@@ -247,6 +250,83 @@ def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
     return init, act
 
 
+# ----------------------------------------------------------------------------- followers
+
+
+#: The follower gain each contact-rich arena gets unless one is named (see ``follower_policy``).
+FOLLOWER_GAIN = {"bimanual": 3.0, "bihumanoid": 1.0}
+
+
+def _follower_bimanual(arena, gain: float, lift_margin: float = 0.03) -> Policy:
+    """Informed left hand; the right hand follows its own velocity and lifts.
+
+    The right hand's servo target moves each control step by ``step_len * clip(u)`` with
+    ``u_xy = gain * v_xy / hand_speed`` (``v`` its own measured hand velocity) and ``u_z``
+    the informed hand's deadbeat lift. A hand servo lags its target, so a hand the bar drags
+    moves its own target along the drag; ``gain = 0`` holds the target still in ``xy``.
+    """
+    cfg = arena.config
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    step_len = cfg.hand_speed * cfg.substeps * cfg.timestep
+    lift_to = float(arena.hand_start[1][2]) + cfg.lift - float(arena.bar_start[2]) + lift_margin
+    init, informed = _informed_bimanual(arena, lift_margin)
+
+    def act(obs, symbol, memory):
+        actions, memory = informed(obs, symbol, memory)
+        o = obs["right"]
+        u_xy = gain * o[sl_r["hand_vel"]][:2] / cfg.hand_speed
+        u_z = (lift_to - o[sl_r["hand_pos"]][2]) / step_len
+        u = jnp.clip(jnp.concatenate([u_xy, jnp.reshape(u_z, (1,))]), -1.0, 1.0)
+        return {"left": actions["left"], "right": u}, memory
+
+    return init, act
+
+
+def _follower_bihumanoid(arena, gain: float, lift_margin: float = 0.05) -> Policy:
+    """Informed humanoid ``a``; humanoid ``b`` commands its own base velocity times ``gain``.
+
+    With velocity servos of equal ``kv`` on both bases and the box rigid between them, the
+    servo forces balance at ``kv (v_a - v) + kv (gain v - v) = 0`` (damping ignored), so the
+    team's steady speed under a sender command ``v_a`` is ``v_a / (2 - gain)`` for
+    ``gain < 2``: ``gain = 1`` makes ``b``'s base servo exert no force (a passive follower),
+    ``gain = 0`` makes it resist and halves the speed. Legs extend as the informed team's
+    do; the shoulder holds still.
+    """
+    cfg = arena.config
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    legs_step = cfg.legs_speed * cfg.substeps * cfg.timestep
+    legs_goal = min(cfg.lift + lift_margin, cfg.legs_range[1])
+    init, informed = _informed_bihumanoid(arena, lift_margin)
+
+    def act(obs, symbol, memory):
+        actions, memory = informed(obs, symbol, memory)
+        o = obs["b"]
+        u_xy = gain * o[sl_r["base_vel"]] / cfg.base_speed
+        u_legs = (legs_goal - o[sl_r["legs"]]) / legs_step
+        u = jnp.clip(jnp.concatenate([u_xy, jnp.reshape(u_legs, (1,)), jnp.zeros(1)]), -1, 1)
+        return {"a": actions["a"], "b": u}, memory
+
+    return init, act
+
+
+def follower_policy(arena: MultiAgentArena, gain: float | None = None) -> Policy:
+    """A team without a channel on a contact-rich arena: informed sender, following receiver.
+
+    The receiver ignores the symbol and reads only coordinates that ``partner_blind`` keeps
+    (its own velocity and position, the lift it must make), so its success measures what
+    the physical coupling alone tells it about the target. ``gain`` scales how strongly it
+    moves along its own measured velocity (default :data:`FOLLOWER_GAIN` of the arena).
+    """
+    name = _arena_name(arena)
+    builders = {"bimanual": _follower_bimanual, "bihumanoid": _follower_bihumanoid}
+    if name not in builders:
+        raise ValueError(f"no follower for arena {name!r}: defined for {sorted(builders)}")
+    gain = FOLLOWER_GAIN[name] if gain is None else float(gain)
+    if not math.isfinite(gain) or gain < 0:
+        raise ValueError(f"follower gain must be finite and >= 0, got {gain}")
+    return builders[name](arena, gain)
+
+
 # ----------------------------------------------------------------------------- registry
 
 
@@ -266,8 +346,18 @@ def informed_policy(arena: MultiAgentArena) -> Policy:
 # ----------------------------------------------------------------------------- evaluation
 
 
+#: Episodes per batched program in :func:`evaluate`. A 256-wide bi-humanoid batch hangs in
+#: XLA's CPU runtime (jax 0.10.2, 2 cores: every thread parked on a futex once compiled),
+#: while 128-wide batches run; the chunking leaves each episode's key, hence its outcome, as is.
+EVAL_CHUNK = 128
+
+
 def evaluate(
-    arena: MultiAgentArena, policy: Policy, key: jax.Array, episodes: int
+    arena: MultiAgentArena,
+    policy: Policy,
+    key: jax.Array,
+    episodes: int,
+    chunk: int = EVAL_CHUNK,
 ) -> dict[str, jax.Array]:
     """Run ``episodes`` first episodes of a scripted team; per-episode outcomes.
 
@@ -275,12 +365,16 @@ def evaluate(
     at the episode's first ``done`` (later steps belong to the auto-reset episode). The
     symbol handed to the policy is :func:`engineered_symbol` of the sender's observation.
     A Python loop over one jitted batched tick keeps compilation small (it is the arena's
-    ``step`` once, not a scanned horizon). Returns ``success`` (bool[episodes]), ``return``
-    (float32[episodes]), ``length`` (int32[episodes]), ``drop`` (bool[episodes]) and
-    ``reached`` (int32[episodes], from the policy memory where it keeps that count, else 0).
+    ``step`` once, not a scanned horizon). Episodes run ``chunk`` at a time; each keeps its
+    own key, so the outcomes do not depend on ``chunk``. Returns ``success``
+    (bool[episodes]), ``return`` (float32[episodes]), ``length`` (int32[episodes]), ``drop``
+    (bool[episodes]) and ``reached`` (int32[episodes], from the policy memory where it keeps
+    that count, else 0).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
     init, act = policy
 
     def start(k):
@@ -312,10 +406,14 @@ def evaluate(
 
     start_b = jax.jit(jax.vmap(start))
     tick_b = jax.jit(jax.vmap(tick))
-    carry = start_b(jax.random.split(key, episodes))
-    for _ in range(arena.horizon):
-        carry = tick_b(*carry)
-    out = dict(carry[-1])
+    keys = jax.random.split(key, episodes)
+    parts = []
+    for lo in range(0, episodes, chunk):
+        carry = start_b(keys[lo : lo + chunk])
+        for _ in range(arena.horizon):
+            carry = tick_b(*carry)
+        parts.append(carry[-1])
+    out = {k: jnp.concatenate([p[k] for p in parts]) for k in parts[0]}
     out.pop("ended")
     return out
 

@@ -985,6 +985,64 @@ def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
     return lines, out
 
 
+def _followers(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
+    """Silent scripted followers beside learned silence, if ``results/follower.json`` exists.
+
+    ``follower.json`` is the output of ``ratebound arena follower --json``: per arena and
+    follower gain, the success of a team with no channel whose receiver follows its own
+    measured velocity (``empirics.scripted.follower_policy``). It bounds from below what
+    silence can reach on that arena, so a learned silent team far under it has a learning
+    shortfall, not a missing channel.
+    """
+    import json
+
+    lines = ["## Without a channel: scripted followers on the contact-rich arenas", ""]
+    path = None if root is None else Path(root) / "follower.json"
+    if path is None or not path.exists():
+        lines += [
+            "No follower measurement (`results/follower.json`, from "
+            "`ratebound arena follower --json`).",
+            "",
+        ]
+        return lines, {}
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data.get("arenas"), dict):
+        raise ValueError(f"{path}: expected the output of `ratebound arena follower --json`")
+    out: dict[str, Any] = {}
+    rows = []
+    for arena, by_gain in sorted(data["arenas"].items()):
+        s = _summary(seed_values(records, "main", arena, "silence"), n_boot)
+        learned = "no records" if _no_records(s) else f"{_pm(s['mean'], s['hw'])} (n={s['n']})"
+        pv = P.MAIN.get((arena, "silence"), {})
+        paper = _paper_pm((pv["mean"], pv["hw"])) if pv else "—"
+        for gain, r in sorted(by_gain.items(), key=lambda kv: float(kv[0])):
+            lo, hi = (float(v) for v in r["ci95"])
+            out[(arena, float(gain))] = float(r["success"])
+            rows.append(
+                [
+                    ARENA_LABELS.get(arena, arena),
+                    gain,
+                    f"{float(r['success']):.3f} [{lo:.3f}, {hi:.3f}] ({r['episodes']} episodes)",
+                    f"{float(r.get('drop', math.nan)):.3f}",
+                    learned,
+                    paper,
+                ]
+            )
+    lines.append(
+        "The sender is the informed scripted sender; the receiver has no channel, ignores the "
+        "blinded coordinates and moves along its own measured velocity times the gain "
+        "(gain 0: it only lifts). Success with a Wilson 95% interval; measured by "
+        f"`{data.get('command', 'ratebound arena follower')}` at code "
+        f"`{data.get('code_version', 'unknown')}` on `{data.get('device', 'unknown')}`."
+    )
+    lines.append("")
+    lines += _table(
+        ["arena", "gain", "scripted silent success", "drops", "learned silence", "paper silence"],
+        rows,
+    )
+    return lines, out
+
+
 def _other_records(records) -> list[str]:
     """Records no table uses (unknown spec, or a step count other than the spec's budget)."""
     groups: dict[tuple, list[float]] = {}
@@ -1158,6 +1216,9 @@ def build_report(
     lines, t = _floor(records, root, n_boot)
     body += lines
     tables["floor"] = t
+    lines, t = _followers(records, root, n_boot)
+    body += lines
+    tables["followers"] = t
     figures = {"outcomes": outcomes}
     return Report("\n".join(head + body) + "\n", tables, figures)
 

@@ -5,6 +5,7 @@ Subcommands::
     ratebound arena spec [--json]                  the values the code uses, per arena
     ratebound arena floor [--episodes 512] [--json]   the uncoupled arena's scripted floor
     ratebound arena informed [--episodes 512] [--json]  informed scripted team per arena
+    ratebound arena follower [--gain G ...] [--json]  silent following receiver, contact arenas
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
 
@@ -18,6 +19,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+
+import numpy as np
 
 
 def _spec(args) -> int:
@@ -85,6 +88,52 @@ def _informed(args) -> int:
     return 0
 
 
+def _follower(args) -> int:
+    import jax
+
+    from empirics import arenas, scripted
+
+    names = [args.arena] if args.arena else sorted(scripted.FOLLOWER_GAIN)
+    result: dict[str, dict[str, dict]] = {}
+    for name in names:
+        env = arenas.load(name)
+        gains = args.gain if args.gain else [scripted.FOLLOWER_GAIN[name]]
+        result[name] = {}
+        for gain in gains:
+            policy = scripted.follower_policy(env, gain)
+            out = scripted.evaluate(env, policy, jax.random.key(args.seed), args.episodes)
+            r = scripted.summarize(out)
+            r.pop("second_sector")
+            r["drop"] = float(np.mean(np.asarray(out["drop"])))
+            result[name][f"{gain:g}"] = r
+            if not args.json:
+                lo, hi = r["ci95"]
+                print(
+                    f"{name:<12} gain {gain:<5g} silent success {r['success']:.3f} "
+                    f"[{lo:.3f}, {hi:.3f}], drops {r['drop']:.3f}",
+                    flush=True,
+                )
+    if args.json:
+        from empirics.experiments.ledger import code_version
+
+        dev = jax.devices()[0]
+        record = {
+            "what": "success without a channel: informed sender, receiver following itself",
+            "command": " ".join(
+                ["ratebound arena follower", f"--episodes {args.episodes}", f"--seed {args.seed}"]
+                + ([f"--arena {args.arena}"] if args.arena else [])
+                + [f"--gain {g:g}" for g in args.gain or []]
+                + ["--json"]
+            ),
+            "code_version": code_version(),
+            "device": f"{dev.platform}:{dev.device_kind}",
+            "seed": args.seed,
+            "arenas": result,
+        }
+        print(json.dumps(record, indent=2))
+    return 0
+
+
 def _bench(args) -> int:
     from empirics import arenas
     from empirics.arenas import bench as bench_arenas
@@ -138,6 +187,21 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--arena", default=None)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_informed)
+    p = sub.add_parser(
+        "follower", help="success without a channel: informed sender, receiver following itself"
+    )
+    p.add_argument("--episodes", type=int, default=256)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--arena", default=None, choices=["bimanual", "bihumanoid"])
+    p.add_argument(
+        "--gain",
+        type=float,
+        action="append",
+        default=None,
+        help="follower gain (repeatable; default: the arena's, scripted.FOLLOWER_GAIN)",
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_follower)
     p = sub.add_parser("bench", help="physics-only and full-step control steps per second")
     p.add_argument("--envs", type=int, nargs="+", required=True)
     p.add_argument("--arena", default=None)

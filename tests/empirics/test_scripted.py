@@ -7,11 +7,12 @@ import dataclasses
 import json
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from empirics import arenas, scripted
-from empirics.arenas import commands
+from empirics.arenas import _mjx, commands
 from empirics.arenas.uav_ugv import default_config
 
 
@@ -123,3 +124,98 @@ def test_bench_and_render_commands(tmp_path, capsys):
     args = parser.parse_args(["render", "--arena", "uav_ugv", "--out", str(tmp_path)])
     assert commands.run_cli(args) == 0
     assert (tmp_path / "uav_ugv.png").stat().st_size > 1000
+
+
+def _random_obs(env, key):
+    """Observations of the arena's widths, uniform in [-1, 1] (no physics needed)."""
+    k_s, k_r = jax.random.split(key)
+    width = env.observation_size
+    return {
+        env.sender: jax.random.uniform(k_s, (width[env.sender],), minval=-1.0, maxval=1.0),
+        env.receiver: jax.random.uniform(k_r, (width[env.receiver],), minval=-1.0, maxval=1.0),
+    }
+
+
+@pytest.mark.parametrize("name", ["bimanual", "bihumanoid"])
+def test_follower_receiver_reads_neither_symbol_nor_blinded_coordinates(name):
+    """The follower's receiver acts the same whatever the symbol and whatever the
+    coordinates `partner_blind` zeroes; it does react to its own velocity."""
+    env = arenas.load(name)
+    init, act = scripted.follower_policy(env)
+    memory = init(jax.random.key(0))
+    obs = _random_obs(env, jax.random.key(1))
+    base = np.asarray(act(obs, jnp.int32(0), memory)[0][env.receiver])
+    for symbol in (1, 2, 3):
+        np.testing.assert_array_equal(base, act(obs, jnp.int32(symbol), memory)[0][env.receiver])
+    blinded = np.asarray(obs[env.receiver]).copy()
+    blinded[list(env.blind_zeroed)] = 0.7
+    moved = {**obs, env.receiver: jnp.asarray(blinded)}
+    np.testing.assert_array_equal(base, act(moved, jnp.int32(0), memory)[0][env.receiver])
+    velocity = "hand_vel" if name == "bimanual" else "base_vel"
+    sl = _mjx.layout_slices(env.receiver_layout)[velocity]
+    pushed = np.asarray(obs[env.receiver]).copy()
+    pushed[sl] = -pushed[sl]
+    pushed = {**obs, env.receiver: jnp.asarray(pushed)}
+    assert not np.allclose(base[:2], act(pushed, jnp.int32(0), memory)[0][env.receiver][:2])
+
+
+def test_follower_rejects_bad_gain_and_arena(uav):
+    """Only the contact-rich arenas have a follower, and its gain is finite and >= 0."""
+    with pytest.raises(ValueError, match="no follower for arena 'uav_ugv'"):
+        scripted.follower_policy(uav)
+    env = arenas.load("bimanual")
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="gain"):
+            scripted.follower_policy(env, bad)
+
+
+@pytest.mark.slow
+def test_follower_command_bimanual_needs_following(capsys):
+    """On the partially coupled arena without a channel, a receiver that follows its own hand
+    velocity at the default gain succeeds in at least 90% of 16 episodes, and one that only
+    lifts (gain 0) in at most 10%: the coupling carries the target, if followed."""
+    parser = argparse.ArgumentParser()
+    commands.configure_cli(parser)
+    args = parser.parse_args(
+        [
+            "follower",
+            "--arena",
+            "bimanual",
+            "--gain",
+            "0",
+            "--gain",
+            "3",
+            "--episodes",
+            "16",
+            "--json",
+        ]
+    )
+    assert commands.run_cli(args) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["seed"] == 0 and record["code_version"]
+    result = record["arenas"]["bimanual"]
+    assert result["3"]["success"] >= 0.9 and result["3"]["drop"] == 0.0
+    assert result["0"]["success"] <= 0.1
+
+
+@pytest.mark.slow
+def test_follower_solves_bihumanoid():
+    """On the rigidly coupled arena a passive receiver (gain 1) without a channel succeeds in
+    at least 90% of 16 episodes without drops."""
+    env = arenas.load("bihumanoid")
+    out = scripted.evaluate(env, scripted.follower_policy(env), jax.random.key(2), 16)
+    assert np.mean(np.asarray(out["success"])) >= 0.9
+    assert not np.any(np.asarray(out["drop"]))
+
+
+def test_evaluate_outcomes_do_not_depend_on_the_chunk(uav):
+    """Episodes keep their own keys when evaluated in chunks: 10 episodes in chunks of 4
+    (4, 4, 2) give exactly the outcomes of one batch of 10."""
+    policy = scripted.floor_policy(uav)
+    whole = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=10)
+    parts = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=4)
+    assert set(whole) == set(parts)
+    for name in whole:
+        np.testing.assert_array_equal(np.asarray(whole[name]), np.asarray(parts[name]))
+    with pytest.raises(ValueError, match="chunk"):
+        scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=0)

@@ -47,23 +47,31 @@ def test_empirics_results_notebook_runs(run_notebook):
     from empirics.analysis.report import seed_values
     from empirics.analysis.rollouts import crossplay_path, load_crossplay
     from empirics.experiments.ledger import Ledger, default_ledger_path
+    from empirics.experiments.specs import SPECS
 
     nb = run_notebook("empirics_results.ipynb")
     texts = _texts(nb)
     text = "".join(texts)
 
-    # the summary table: every uncoupled main condition at n = 25, numbers from the ledger
+    # the summary table: every main-table row, numbers from the ledger, "no records" where
+    # the ledger has none (so the check follows the ledger as runs land)
     rows = {(m["arena"], m["cond"]): m for m in ROW.finditer(text)}
     records = Ledger(default_ledger_path()).records()
-    for cond in ("oracle", "engineered", "vq_k4", "silence"):
-        row = rows[("uav_ugv", cond)]
-        assert int(row["n"]) == 25
-        v = seed_values(records, "main", "uav_ugv", cond)
-        m = stats.mean_ci([v[s] for s in sorted(v)])
-        assert float(row["mean"]) == pytest.approx(m.mean, abs=6e-4)
-        assert float(row["hw"]) == pytest.approx(m.half_width, abs=6e-4)
-        assert float(row["lo"]) <= float(row["iqm"]) <= float(row["hi"])
-    assert re.search(r"^bihumanoid\s+vq_k4\s+0  no records$", text, re.M)
+    spec = SPECS["main"]
+    assert all(len(seed_values(records, "main", "uav_ugv", c)) == 25 for c in spec.conditions)
+    for arena in spec.arenas:
+        for cond in spec.conditions:
+            v = seed_values(records, "main", arena, cond)
+            if not v:
+                assert (arena, cond) not in rows
+                assert re.search(rf"^{arena}\s+{cond}\s+0  no records$", text, re.M)
+                continue
+            row = rows[(arena, cond)]
+            assert int(row["n"]) == len(v)
+            m = stats.mean_ci([v[s] for s in sorted(v)])
+            assert float(row["mean"]) == pytest.approx(m.mean, abs=6e-4)
+            assert float(row["hw"]) == pytest.approx(m.half_width, abs=6e-4)
+            assert float(row["lo"]) <= float(row["iqm"]) <= float(row["hi"])
 
     # figures: strip plot, learning curves, cross-play heatmaps
     assert sum(_images(nb)) >= 3

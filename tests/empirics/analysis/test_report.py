@@ -207,6 +207,30 @@ def test_floor_section_uses_measured_floor(tmp_path):
     assert gain == pytest.approx(0.90 - 0.25, abs=0.04) and hw > 0.04
 
 
+def test_follower_section_reads_follower_json(tmp_path):
+    """With follower.json each arena and gain is reported beside learned silence; without,
+    the section says the measurement is missing."""
+    import json
+
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    assert "No follower measurement" in rep.markdown
+    (tmp_path / "follower.json").write_text(json.dumps({"bimanual": {}}))
+    with pytest.raises(ValueError, match="ratebound arena follower --json"):
+        R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    by_gain = {
+        "3": {"success": 1.0, "ci95": [0.98, 1.0], "episodes": 256, "drop": 0.0},
+        "0": {"success": 0.0, "ci95": [0.0, 0.02], "episodes": 256, "drop": 0.5},
+    }
+    data = {"code_version": "abc1234", "arenas": {"bimanual": by_gain}}
+    (tmp_path / "follower.json").write_text(json.dumps(data))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    assert rep.tables["followers"] == {("bimanual", 0.0): 0.0, ("bimanual", 3.0): 1.0}
+    i = rep.markdown.index("## Without a channel: scripted followers")
+    section = rep.markdown[i:].split("\n## ")[0]
+    assert "| 0 | 0.000 [0.000, 0.020] (256 episodes) | 0.500 |" in section
+    assert section.index("| 0 |") < section.index("| 3 |") and "`abc1234`" in section
+
+
 def test_records_outside_the_tables_are_listed(report):
     """Below-budget readings (and unknown specs) are listed, not silently dropped."""
     md = report.markdown
