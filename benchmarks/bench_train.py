@@ -75,7 +75,6 @@ def bench(
         rollout_len=rollout_len,
         total_steps=target_steps,
     )
-    layout = layout or ProgramLayout.default_for(arena)
     trainer = Trainer(cfg, layout=layout)
     n_envs = seeds * num_envs
     if physics is None:
@@ -125,7 +124,7 @@ def bench(
         "rollout_share_of_update": round(
             cfg.steps_per_update * seeds / rollout_sps / per_update_s, 4
         ),
-        "layout": layout.label,
+        "layout": trainer.layout.label,
         "compile_and_first_chunk_s": round(compile_s, 2),
         "timed_chunks_s": [round(t, 4) for t in times],
         "updates_per_chunk": chunk,
@@ -160,7 +159,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for arena in args.arena:
         physics = None
-        for layout in args.layout or [ProgramLayout.default_for(arena)]:
+        for layout in args.layout or [None]:  # None: the arena's default layout
             rec = bench(
                 arena,
                 args.condition,
@@ -176,16 +175,15 @@ def main(argv=None) -> int:
             )
             physics = (rec["physics_steps_per_s"], rec["physics_bench_s"])
             print(json.dumps(rec), flush=True)
-            write_record(rec, out, arena, args.condition, args.seeds, layout)
+            write_record(rec, out, arena, args.condition, args.seeds)
     return 0
 
 
-def write_record(
-    rec: dict, out: Path, arena: str, condition: str, seeds: int, layout: ProgramLayout
-) -> Path:
+def write_record(rec: dict, out: Path, arena: str, condition: str, seeds: int) -> Path:
     """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
     dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
-    suffix = "" if layout == ProgramLayout() else "_layout" + layout.label.replace(":", "-")
+    plain = rec["layout"] == ProgramLayout().label
+    suffix = "" if plain else "_layout" + rec["layout"].replace(":", "-")
     name = f"train_{arena}_{condition}_{seeds}seeds_{dev}{suffix}.json"
     path = out / name
     i = 1

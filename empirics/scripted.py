@@ -253,7 +253,10 @@ def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
 # ----------------------------------------------------------------------------- followers
 
 
-#: The follower gain each contact-rich arena gets unless one is named (see ``follower_policy``).
+#: The follower gain each contact-rich arena gets unless one is named (see ``follower_policy``):
+#: on the bi-humanoid the passive follower (1); on the bimanual arena 3, the smallest of the
+#: gains tried (0, 1, 3, 10) at which the follower keeps the bar -- ``results/follower.json``
+#: reports 0 and 1 beside it.
 FOLLOWER_GAIN = {"bimanual": 3.0, "bihumanoid": 1.0}
 
 

@@ -69,11 +69,11 @@ class TrainSession:
         self.label = label or config.condition
         self.warm_start = Path(warm_start) if warm_start else None
         self.device_name = device_name or device_label()
-        self.layout = layout if layout is not None else ProgramLayout.default_for(config.arena)
         if devices is None:
-            self.trainer = Trainer.for_config(config, self.layout)
+            self.trainer = Trainer.for_config(config, layout)
         else:
-            self.trainer = Trainer(config, devices=devices, layout=self.layout)
+            self.trainer = Trainer(config, devices=devices, layout=layout)
+        self.layout = self.trainer.layout
         hashed = {"train": config.to_dict(), "warm_start": str(self.warm_start or "")}
         self.config_hash = config_hash(hashed)
         seeds_txt = f"{self.seeds[0]}-{self.seeds[-1]}" if len(self.seeds) > 1 else f"{seeds[0]}"
