@@ -422,7 +422,8 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
             "engineered-warm": _contrast(eng, warm),
         }
     )
-    ec = _cdict(_contrast(eng, cold))
+    # the main table's matched-rate contrast again (both sides come from spec main)
+    ec = {**_cdict(_contrast(eng, cold)), "same_as": f"main/matched/{arena}"}
     out = {
         "warm": _summary(warm, n_boot),
         "cold": _summary(cold, n_boot),
@@ -567,7 +568,7 @@ def _mappo(records, n_boot) -> tuple[list[str], dict]:
     )
     ip_l = seed_values(records, "main", arena, "vq_k4")
     ip_e = seed_values(records, "main", arena, "engineered")
-    ip = _cdict(_contrast(ip_e, ip_l))
+    ip = {**_cdict(_contrast(ip_e, ip_l)), "same_as": f"main/matched/{arena}"}
     out = {
         "learned": _summary(learned, n_boot),
         "contrasts": h,
@@ -928,12 +929,19 @@ def _semantics_run(rollouts, n_boot: int) -> tuple[list[str], dict]:
 
 
 def nonsignificant(tables: Mapping[str, Any], alpha: float = 0.05) -> list[tuple[str, dict]]:
-    """Every testable contrast with Holm p >= ``alpha``, as ``(path, contrast dict)``."""
+    """Every testable contrast with Holm p >= ``alpha``, as ``(path, contrast dict)``.
+
+    A contrast marked ``same_as`` restates another one beside a section's own rows (the
+    warm-start and MAPPO sections repeat the main table's matched-rate contrast) and is
+    listed only where it is first computed.
+    """
     found: list[tuple[str, dict]] = []
 
     def walk(obj: Any, path: str) -> None:
         if isinstance(obj, Mapping):
             if {"p_holm", "upper", "n"} <= set(obj):
+                if "same_as" in obj:
+                    return
                 p = obj["p_holm"]
                 if obj["n"] >= 2 and np.isfinite(p) and p >= alpha:
                     found.append((path, dict(obj)))

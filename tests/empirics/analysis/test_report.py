@@ -195,6 +195,35 @@ def test_every_nonsignificant_contrast_has_an_upper_bound(report):
     assert "## One-sided 95% upper bounds of every non-significant contrast" in report.markdown
 
 
+def test_restated_contrasts_are_listed_once():
+    """A section that repeats the main matched-rate contrast does not list it a second time."""
+    same = {"n": 25, "mean": 0.05, "hw": 0.05, "p_holm": 0.06, "upper": 0.1}
+    tables = {
+        "main": {"matched": {"bimanual": dict(same)}},
+        "mappo": {"ippo": {**same, "same_as": "main/matched/bimanual"}},
+        "warmstart": {"engineered-cold": {**same, "same_as": "main/matched/bimanual"}},
+    }
+    assert [path for path, _ in R.nonsignificant(tables)] == ["main/matched/bimanual"]
+
+
+def test_restatements_point_at_a_listed_contrast(report):
+    """Every ``same_as`` in the report's tables names a contrast path that exists there."""
+
+    def contrasts(obj, path=""):
+        if isinstance(obj, dict):
+            if "p_holm" in obj:
+                yield path, obj
+                return
+            for k, v in obj.items():
+                key = "/".join(k) if isinstance(k, tuple) else str(k)
+                yield from contrasts(v, f"{path}/{key}" if path else key)
+
+    found = dict(contrasts(report.tables))
+    marked = {p: c["same_as"] for p, c in found.items() if "same_as" in c}
+    assert set(marked) == {"warmstart/engineered-cold", "mappo/ippo"}
+    assert all(target in found and "same_as" not in found[target] for target in marked.values())
+
+
 def test_floor_section_uses_measured_floor(tmp_path):
     """With floor.json the uncoupled conditions are reported against it; without, it says so."""
     import json
