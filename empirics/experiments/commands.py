@@ -69,6 +69,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
             p.add_argument("--device-name", default=None, help="device label for the records")
             p.add_argument(
+                "--finals-dir",
+                action="append",
+                default=None,
+                help="where a warm start's source run folders are, if not at the recorded "
+                "path (repeatable; default results/checkpoints)",
+            )
+            p.add_argument(
                 "--set",
                 type=_kv,
                 action="append",
@@ -235,6 +242,7 @@ def _run(args, chunks: list[Chunk]) -> int:
             max_wall_s=left,
             overrides=dict(args.set),
             device_name=args.device_name,
+            finals=None if args.finals_dir is None else [Path(d) for d in args.finals_dir],
         )
         if status == EXIT_PAUSED:
             print("paused with checkpoints on disk; re-run the same command to resume")

@@ -9,7 +9,8 @@ ledger. The trainer is imported only when a chunk runs, so planning never import
 Spec trainer options map to the session as follows: ``critic`` -> ``TrainConfig.critic``;
 ``warm_start = "<spec>/<condition>"`` -> the run directory holding that spec's final
 parameters for the same arena and seeds, found through the ``checkpoint`` field of its
-ledger records (a chunk whose seeds come from several source runs is split accordingly);
+ledger records, or the folder of that name under ``results/checkpoints`` where the recorded
+path is another machine's (a chunk whose seeds come from several source runs is split);
 ``reinit_codebook`` needs no action, because a session's warm start loads the agents'
 parameters only and the channel (its codebook) is always freshly initialised.
 
@@ -29,23 +30,55 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from empirics.experiments.ledger import Ledger
+from empirics.experiments.ledger import Ledger, default_ledger_path
 from empirics.experiments.specs import Job
 
-__all__ = ["EXIT_DONE", "EXIT_PAUSED", "warm_start_dirs", "train_config", "run_chunk"]
+__all__ = [
+    "EXIT_DONE",
+    "EXIT_PAUSED",
+    "default_finals_dirs",
+    "warm_start_dirs",
+    "train_config",
+    "run_chunk",
+]
 
 EXIT_DONE = 0
 #: a chunk stopped at its wall-clock limit with its checkpoint on disk (resume later)
 EXIT_PAUSED = 3
 
 
-def warm_start_dirs(jobs: Sequence[Job], ledger: Ledger) -> dict[Path, list[Job]] | None:
+def default_finals_dirs() -> tuple[Path, ...]:
+    """Where committed final parameters live: ``results/checkpoints`` of this repository."""
+    return (default_ledger_path().parent / "checkpoints",)
+
+
+def _final_params_dir(recorded: Path, seed: int, finals: Sequence[Path]) -> Path | None:
+    """The first of ``recorded`` and ``<d>/<recorded.name>`` (d in ``finals``) that holds
+    ``final_seed<seed>.npz``; None if none does.
+
+    A record names the run directory on the machine that trained it (often a GPU machine's
+    scratch disk); the final parameters travel back under the same folder name.
+    """
+    for where in (recorded, *(Path(d) / recorded.name for d in finals)):
+        if (where / f"final_seed{seed}.npz").is_file():
+            return where
+    return None
+
+
+def warm_start_dirs(
+    jobs: Sequence[Job], ledger: Ledger, finals: Sequence[Path] | None = None
+) -> dict[Path, list[Job]] | None:
     """Group ``jobs`` by the run directory of their warm-start source (None: no warm start).
+
+    The source run of each seed is the ``checkpoint`` field of its ledger record; where that
+    directory is not on this machine, a folder of the same name under one of ``finals``
+    (default :func:`default_finals_dirs`) is used instead.
 
     Raises
     ------
     ValueError
-        A source record is missing, or carries no ``checkpoint`` path.
+        A source record is missing, carries no ``checkpoint`` path, or its final parameters
+        are in none of the places looked at.
     """
     opts = dict(jobs[0].trainer)
     source = opts.get("warm_start")
@@ -53,19 +86,34 @@ def warm_start_dirs(jobs: Sequence[Job], ledger: Ledger) -> dict[Path, list[Job]
         return None
     if not isinstance(source, str) or source.count("/") != 1:
         raise ValueError(f"warm_start must be '<spec>/<condition>', got {source!r}")
+    finals = default_finals_dirs() if finals is None else tuple(finals)
     spec, condition = source.split("/")
     groups: dict[Path, list[Job]] = {}
-    missing = []
+    missing, absent = [], []
     for job in jobs:
         rec = ledger.get((spec, job.arena, condition, job.seed, job.steps))
         if rec is None or not rec.get("checkpoint"):
             missing.append(job.seed)
             continue
-        groups.setdefault(Path(str(rec["checkpoint"])).parent, []).append(job)
+        recorded = Path(str(rec["checkpoint"])).parent
+        found = _final_params_dir(recorded, job.seed, finals)
+        if found is None:
+            absent.append((job.seed, recorded))
+            continue
+        groups.setdefault(found, []).append(job)
     if missing:
         raise ValueError(
             f"warm start from {source} on {jobs[0].arena}: no recorded checkpoint for seeds "
             f"{missing}; run that spec first"
+        )
+    if absent:
+        seeds = [s for s, _ in absent]
+        names = sorted({str(r) for _, r in absent})
+        looked = ", ".join(str(d) for d in finals) or "nowhere else"
+        raise ValueError(
+            f"warm start from {source} on {jobs[0].arena}: the final parameters of seeds "
+            f"{seeds} are not on this machine (recorded in {names}; also looked under "
+            f"{looked}); copy that run's final_seed*.npz there or pass --finals-dir"
         )
     return groups
 
@@ -96,11 +144,13 @@ def run_chunk(
     device_name: str | None = None,
     progress: Callable[[str], None] | None = print,
     session_factory: Callable[..., Any] | None = None,
+    finals: Sequence[Path] | None = None,
 ) -> int:
     """Train one chunk and record it; returns :data:`EXIT_DONE` or :data:`EXIT_PAUSED`.
 
     Seeds already in the ledger are dropped first. ``session_factory`` defaults to
-    ``empirics.ppo.session.TrainSession`` (tests pass a stand-in).
+    ``empirics.ppo.session.TrainSession`` (tests pass a stand-in); ``finals``: where else to
+    look for a warm start's source parameters (:func:`warm_start_dirs`).
     """
     jobs = [j for j in jobs if not ledger.has(j.key)]
     if not jobs:
@@ -111,7 +161,7 @@ def run_chunk(
         from empirics.ppo.session import TrainSession
 
         session_factory = TrainSession
-    groups = warm_start_dirs(jobs, ledger)
+    groups = warm_start_dirs(jobs, ledger, finals)
     parts = [(None, jobs)] if groups is None else list(groups.items())
     config = train_config(jobs[0], overrides)
     t0 = time.perf_counter()

@@ -105,17 +105,51 @@ def test_pause_records_nothing(tmp_path):
     assert len(led) == 0
 
 
+def _finals(run_dir: Path, seeds) -> Path:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for s in seeds:
+        (run_dir / f"final_seed{s}.npz").write_bytes(b"")
+    return run_dir
+
+
 def test_warm_start_found_through_source_checkpoints(tmp_path):
     """Warm-start seeds are grouped by the run dir of their engineered source records."""
     led = Ledger(tmp_path / "l.jsonl")
     eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    run_a, run_b = _finals(tmp_path / "runA", range(10)), _finals(tmp_path / "runB", range(10, 25))
     for j in eng:
-        run = "runA" if j.seed < 10 else "runB"
-        led.append(_record(j, checkpoint=f"/ck/{run}/final_seed{j.seed}.npz"))
+        run = run_a if j.seed < 10 else run_b
+        led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
     jobs = SPECS["warmstart"].jobs()[:15]
-    assert runner.run_chunk(jobs, led, session_factory=FakeSession) == runner.EXIT_DONE
+    status = runner.run_chunk(jobs, led, session_factory=FakeSession, finals=())
+    assert status == runner.EXIT_DONE
     got = {s.warm_start: s.seeds for s in FakeSession.made}
-    assert got == {Path("/ck/runA"): list(range(10)), Path("/ck/runB"): list(range(10, 15))}
+    assert got == {run_a: list(range(10)), run_b: list(range(10, 15))}
+
+
+def test_warm_start_falls_back_to_the_committed_folder(tmp_path):
+    """A source recorded at another machine's path is found by its folder name under finals."""
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    for j in eng:
+        led.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
+    committed = _finals(tmp_path / "checkpoints" / "main_eng_x", range(25))
+    jobs = SPECS["warmstart"].jobs()[:3]
+    groups = runner.warm_start_dirs(jobs, led, finals=[tmp_path / "checkpoints"])
+    assert groups == {committed: jobs}
+
+
+def test_warm_start_with_absent_parameters_is_a_clear_error(tmp_path):
+    """Recorded sources whose parameters are nowhere here are named, with where was looked."""
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    for j in eng:
+        led.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
+    _finals(tmp_path / "checkpoints" / "main_eng_x", [0])  # seed 1's file is missing
+    with pytest.raises(ValueError, match=r"final parameters of seeds \[1\] are not on this"):
+        runner.warm_start_dirs(
+            SPECS["warmstart"].jobs()[:2], led, finals=[tmp_path / "checkpoints"]
+        )
 
 
 def test_warm_start_without_source_is_a_clear_error(tmp_path):
