@@ -186,6 +186,15 @@ def _informed_uav_ugv(arena) -> Policy:
 # ----------------------------------------------------------------------------- bimanual
 
 
+def _bimanual_motion(arena, lift_margin: float) -> tuple[float, float]:
+    """``(step_len, rise)``: how far a hand's servo target moves in one control step at full
+    command, and how far the scripted hands rise above their start (``lift`` minus the bar's
+    start height, plus ``lift_margin``)."""
+    cfg = arena.config
+    step_len = cfg.hand_speed * cfg.substeps * cfg.timestep
+    return step_len, cfg.lift - arena.bar_start[2] + lift_margin
+
+
 def _informed_bimanual(arena, lift_margin: float = 0.03) -> Policy:
     """Both hands track the same rigid displacement of the start grip.
 
@@ -194,11 +203,9 @@ def _informed_bimanual(arena, lift_margin: float = 0.03) -> Policy:
     one-hot, the receiver from the symbol. Commands are saturated deadbeat steps, so the two
     hands move in lockstep and the squeeze is kept.
     """
-    cfg = arena.config
     sl_s = _mjx.layout_slices(arena.sender_layout)
     sl_r = _mjx.layout_slices(arena.receiver_layout)
-    step_len = cfg.hand_speed * cfg.substeps * cfg.timestep
-    rise = cfg.lift - arena.bar_start[2] + lift_margin
+    step_len, rise = _bimanual_motion(arena, lift_margin)
     start = arena.hand_start
 
     def init(key):
@@ -220,6 +227,16 @@ def _informed_bimanual(arena, lift_margin: float = 0.03) -> Policy:
 # ----------------------------------------------------------------------------- bihumanoid
 
 
+def _bihumanoid_motion(arena, lift_margin: float) -> tuple[float, float, float]:
+    """``(step_len, legs_step, legs_goal)``: a base's and the legs' travel in one control step
+    at full command, and the leg extension the scripted humanoids hold (``lift +
+    lift_margin``, within the legs' range)."""
+    cfg = arena.config
+    step_len = cfg.base_speed * cfg.substeps * cfg.timestep
+    legs_step = cfg.legs_speed * cfg.substeps * cfg.timestep
+    return step_len, legs_step, min(cfg.lift + lift_margin, cfg.legs_range[1])
+
+
 def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
     """Both humanoids walk their bases by the target's offset and extend their legs.
 
@@ -227,12 +244,9 @@ def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
     deadbeat velocity commands); the legs extend to ``lift + lift_margin``; the shoulders
     hold still. The sender reads the target from its one-hot, the receiver from the symbol.
     """
-    cfg = arena.config
     sl_s = _mjx.layout_slices(arena.sender_layout)
     sl_r = _mjx.layout_slices(arena.receiver_layout)
-    step_len = cfg.base_speed * cfg.substeps * cfg.timestep
-    legs_step = cfg.legs_speed * cfg.substeps * cfg.timestep
-    legs_goal = min(cfg.lift + lift_margin, cfg.legs_range[1])
+    step_len, legs_step, legs_goal = _bihumanoid_motion(arena, lift_margin)
     start = arena.base_start
 
     def init(key):
@@ -270,8 +284,8 @@ def _follower_bimanual(arena, gain: float, lift_margin: float = 0.03) -> Policy:
     """
     cfg = arena.config
     sl_r = _mjx.layout_slices(arena.receiver_layout)
-    step_len = cfg.hand_speed * cfg.substeps * cfg.timestep
-    lift_to = float(arena.hand_start[1][2]) + cfg.lift - float(arena.bar_start[2]) + lift_margin
+    step_len, rise = _bimanual_motion(arena, lift_margin)
+    lift_to = arena.hand_start[1][2] + rise
     init, informed = _informed_bimanual(arena, lift_margin)
 
     def act(obs, symbol, memory):
@@ -297,8 +311,7 @@ def _follower_bihumanoid(arena, gain: float, lift_margin: float = 0.05) -> Polic
     """
     cfg = arena.config
     sl_r = _mjx.layout_slices(arena.receiver_layout)
-    legs_step = cfg.legs_speed * cfg.substeps * cfg.timestep
-    legs_goal = min(cfg.lift + lift_margin, cfg.legs_range[1])
+    _, legs_step, legs_goal = _bihumanoid_motion(arena, lift_margin)
     init, informed = _informed_bihumanoid(arena, lift_margin)
 
     def act(obs, symbol, memory):
