@@ -545,6 +545,14 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         beta = math.sqrt(beta_lo * beta_hi)
         cands = [_ba(prob, beta, inner, step_iter, init=r.output) for r in (lows[-1], highs[-1])]
         iters += sum(c.iterations for c in cands)
+        # Two loosely converged runs that land on opposite sides may both still be short of
+        # the optimum, and a wrong side leaves the bracket without the target's slope. Tighten
+        # them until they agree; on a linear piece they disagree down to tol_inner.
+        while inner > tol_inner and low_side(cands[0]) != low_side(cands[1]):
+            lower = max(lower, *(line(c) for c in cands))
+            inner = max(tol_inner, inner / 32)
+            cands = [_ba(prob, beta, inner, step_iter, init=c.output) for c in cands]
+            iters += sum(c.iterations for c in cands)
         lower = max(lower, *(line(c) for c in cands))
         for c in cands:
             (lows if low_side(c) else highs).append(c)

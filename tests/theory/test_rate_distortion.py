@@ -70,6 +70,18 @@ def test_ba_and_clarabel_agree_on_random_instances(inst):
     assert dr.rate <= R + 1e-12
 
 
+def test_distortion_rate_survives_a_loosely_judged_slope():
+    """A case hypothesis found: at a loose inner tolerance the two bisection runs at one slope
+    land on opposite sides of the rate target, and trusting the better-converged one put the
+    wrong end on the bracket. D(R) is now certified and agrees with Clarabel to 1e-8."""
+    p = np.array([0.14669927, 0.85330073])
+    d = np.array([[1.0, 0.25, 0.75], [0.0, 1.0, 0.0]])
+    R = 0.06081941098804722
+    ba, cv = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
+    assert ba.upper - ba.lower <= 1e-8 and ba.rate <= R + 1e-12
+    assert abs(ba.value - cv.value) < 1e-8
+
+
 @settings(max_examples=4)
 @given(
     prob=decision_problems(max_contexts=2, max_states=3, max_observations=2, max_actions=2),
