@@ -88,6 +88,14 @@ def setup():
     return trainer, params, CheckpointProducer(CFG, params)
 
 
+#: float32 rounding allowed where a permutation reorders a sum (observed: 1.2e-7)
+ROUNDING = 1e-5
+
+
+def _max_gap(a, b) -> float:
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))))
+
+
 def _ident() -> np.ndarray:
     return np.tile(np.arange(K), (4, 1))
 
@@ -218,20 +226,23 @@ def test_crossplay_of_a_seed_with_itself_is_selfplay(setup):
 def test_planted_relabeling_is_undone_exactly(setup):
     """A receiver whose message input is permuted (it reads slot PI[k] where seed 2's read k),
     paired with seed 2's sender under perms = PI in every context, reproduces seed 2's
-    self-play exactly; under the identity it does not (the test can fail)."""
+    self-play: the same successes, and actions and returns equal up to float rounding (the
+    permuted weight rows are summed in another order, which moves the last bit of float32 on
+    some CPUs); under the identity the actions differ by far more (the test can fail)."""
     _, _, prod = setup
     perms = np.tile(PI, (4, 1))
     t_self = prod.trace([2], [2], None, E)
     t_planted = prod.trace([2], [PLANTED], perms[None], E)
-    np.testing.assert_array_equal(t_planted.action_r, t_self.action_r)
+    np.testing.assert_allclose(t_planted.action_r, t_self.action_r, rtol=0, atol=ROUNDING)
     np.testing.assert_array_equal(t_planted.success, t_self.success)
-    np.testing.assert_array_equal(t_planted.ret, t_self.ret)
+    np.testing.assert_allclose(t_planted.ret, t_self.ret, rtol=0, atol=ROUNDING)
     np.testing.assert_array_equal(prod.crossplay(2, PLANTED, perms, E), t_self.success[0])
     t_wrong = prod.trace([2], [PLANTED], _ident()[None], E)
-    assert not np.array_equal(t_wrong.action_r, t_self.action_r)
+    assert _max_gap(t_wrong.action_r, t_self.action_r) > 1000 * ROUNDING
     inv = np.argsort(PI)
     t_back = prod.trace([PLANTED], [2], np.tile(inv, (4, 1))[None], E)
-    assert not np.array_equal(t_back.action_r, t_self.action_r)  # the sender is unchanged
+    # the sender is unchanged, so relabeling on its side cannot undo the receiver's permutation
+    assert _max_gap(t_back.action_r, t_self.action_r) > 1000 * ROUNDING
 
 
 def test_per_context_relabeling_is_indexed_by_the_step_cell(setup):
