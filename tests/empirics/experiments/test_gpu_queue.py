@@ -1,0 +1,115 @@
+"""The device queue (`empirics/experiments/gpu_queue.sh`) and the wheel slimmer.
+
+The queue is run for real on the toy arena with a tiny trainer: the claims are that it
+records every job in its own copy of the ledger (never in results/), brings back the final
+parameters of the kept conditions only, and skips a job that cannot finish in time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tarfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from empirics.experiments.slim_wheels import UNUSED_PREFIXES, main, slim_wheel
+
+ROOT = Path(__file__).resolve().parents[3]
+QUEUE = ROOT / "empirics" / "experiments" / "gpu_queue.sh"
+TINY = "--num-envs 8 --rollout-len 4 --epochs 1 --minibatches 2 --hidden 16 --eval-episodes 8"
+
+
+def _run_queue(tmp_path: Path, jobs: str, deadline: int) -> subprocess.CompletedProcess:
+    out = tmp_path / "out"
+    out.mkdir()
+    env = dict(
+        os.environ,
+        OUT=str(out),
+        WORK=str(tmp_path / "r"),
+        CK=str(tmp_path / "ck"),
+        JAX_COMPILATION_CACHE_DIR=str(tmp_path / "jc"),
+        WHEELS=str(tmp_path / "no-wheels"),
+        PYTHON=sys.executable,
+        SEEDS="2",
+        STEPS="256",
+        TRAIN_ARGS=TINY,
+        DEADLINE=str(deadline),
+        KEEP_FINALS="vq_k4",
+        JOBS=jobs,
+    )
+    return subprocess.run(
+        ["bash", str(QUEUE)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
+    )
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_queue_records_each_job_and_returns_the_kept_finals(tmp_path):
+    """Two toy jobs: 2 records each in the queue's ledger copy, results/ledger.jsonl untouched,
+    r.tgz holding that ledger and a log per job, and final parameters for vq_k4 alone."""
+    ledger = ROOT / "results" / "ledger.jsonl"
+    before = _digest(ledger)
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test toy:silence:queue_test", 2000)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert _digest(ledger) == before
+    rows = [json.loads(x) for x in (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()]
+    mine = [r for r in rows if r["spec"] == "queue_test"]
+    assert sorted((r["condition"], r["seed"]) for r in mine) == [
+        ("silence", 0), ("silence", 1), ("vq_k4", 0), ("vq_k4", 1)
+    ]
+    out = tmp_path / "out"
+    with tarfile.open(out / "r.tgz") as tar:
+        names = set(tar.getnames())
+    assert {"./ledger.jsonl", "./logs/train_toy_vq_k4_queue_test.log",
+            "./logs/train_toy_silence_queue_test.log"} <= names
+    finals = sorted(p.name for p in out.glob("f_*.tgz"))
+    assert len(finals) == 1 and finals[0].startswith("f_queue_test_toy_vq_k4_seeds0-1_256_")
+    with tarfile.open(out / finals[0]) as tar:
+        kept = {Path(n).name for n in tar.getnames()}
+    assert {"final_seed0.npz", "final_seed1.npz", "channel_seed0.npz"} <= kept
+
+
+def test_queue_skips_a_job_that_cannot_finish(tmp_path):
+    """With 100 s before the deadline a contact-rich-sized job (~380 s) is not started."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100)
+    assert proc.returncode == 0, proc.stderr
+    assert "skip toy:vq_k4:queue_test" in proc.stdout
+    assert not (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_test.log").exists()
+
+
+def _wheel(path: Path, members: list[str]) -> Path:
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for m in members:
+            z.writestr(m, m * 50)
+    return path
+
+
+def test_slimming_drops_exactly_the_unused_members(tmp_path):
+    """Members under UNUSED_PREFIXES go, every other member stays byte for byte."""
+    kept = ["mujoco/__init__.py", "mujoco/libmujoco.so.3.17.0", "mujoco/mjx/_src/io.py",
+            "mujoco/plugin/libelasticity.so", "mujoco-3.17.0.dist-info/RECORD"]
+    dropped = [p + "x.bin" for p in UNUSED_PREFIXES]
+    wheel = _wheel(tmp_path / "mujoco-3.17.0-cp312-cp312-linux_x86_64.whl", kept + dropped)
+    before, after = slim_wheel(wheel)
+    assert after < before
+    with zipfile.ZipFile(wheel) as z:
+        assert sorted(z.namelist()) == sorted(kept)
+        assert all(z.read(m) == (m * 50).encode() for m in kept)
+
+
+def test_slimming_refuses_what_is_not_a_wheel(tmp_path, capsys):
+    bad = tmp_path / "mujoco-broken.whl"
+    bad.write_text("not a zip")
+    with pytest.raises(ValueError, match="not a wheel"):
+        slim_wheel(bad)
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "empty")])
+    assert "no mujoco" in capsys.readouterr().err
