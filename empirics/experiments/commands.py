@@ -8,7 +8,9 @@ Subcommands
     per spec, arena and condition: seeds recorded against seeds planned.
 ``plan``
     the pending jobs cut into chunks that fit one accelerator command, from a throughput
-    estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``).
+    estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``); with
+    ``--commands``, chunks that fit together packed into one command each, with the ``JOBS``
+    line ``empirics/experiments/gpu_queue.sh`` runs them from.
 ``run``
     train the pending chunks through the trainer (:mod:`empirics.experiments.runner`, which
     drives ``empirics.ppo.session.TrainSession``), recording every seed in the ledger;
@@ -29,7 +31,18 @@ from pathlib import Path
 
 from empirics.experiments.ledger import Ledger, default_ledger_path
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
-from empirics.experiments.sweep import COMMAND_BUDGET_S, Chunk, Throughput, pending, plan_chunks
+from empirics.experiments.sweep import (
+    COMMAND_BUDGET_S,
+    Chunk,
+    Throughput,
+    command_seconds,
+    pack_commands,
+    pending,
+    plan_chunks,
+)
+
+#: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
+QUEUE_SEEDS, QUEUE_STEPS = 25, 15_000_000
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
@@ -62,6 +75,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--max-seeds", type=int, default=25)
             p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
             p.add_argument("--json", action="store_true", help="machine-readable output")
+        if name == "plan":
+            p.add_argument(
+                "--commands",
+                action="store_true",
+                help="pack chunks that fit together into one command and print each "
+                "command's JOBS line for empirics/experiments/gpu_queue.sh",
+            )
         if name == "run":
             p.add_argument("--first", type=int, default=None, help="run only the first N chunks")
             p.add_argument("--max-wall-s", type=float, default=None, help="stop after this long")
@@ -129,6 +149,37 @@ def _chunk_json(c: Chunk) -> dict:
         "segments": c.segments,
         "seconds_per_segment": round(c.seconds_per_segment, 1),
     }
+
+
+def queue_jobs(command: Sequence[Chunk]) -> str | None:
+    """The ``JOBS`` value that runs ``command`` through ``gpu_queue.sh``, or None where a chunk
+    is not a queue job (seeds outside 0..24, other step counts, or several segments).
+
+    >>> from empirics.experiments.specs import SPECS
+    >>> tp = Throughput(steps_per_s=4e6, overhead_s=90.0)
+    >>> queue_jobs(plan_chunks(SPECS["baselines"].jobs()[:25], tp))
+    'uav_ugv:rial:baselines'
+    """
+    words = []
+    for c in command:
+        j = c.head
+        if c.segments != 1 or j.steps != QUEUE_STEPS or not set(c.seeds) <= set(range(QUEUE_SEEDS)):
+            return None
+        words.append(f"{j.arena}:{j.condition}:{j.spec}")
+    return " ".join(words)
+
+
+def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
+    commands = pack_commands(chunks, budget_s=budget_s)
+    total = sum(c[0].segments if c[0].segments > 1 else 1 for c in commands)
+    print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
+    for i, cmd in enumerate(commands):
+        jobs = queue_jobs(cmd)
+        seg = f" x {cmd[0].segments} segments" if cmd[0].segments > 1 else ""
+        print(f"  [{i}] ~{command_seconds(cmd):.0f} s{seg}")
+        for c in cmd:
+            print(f"      {c.describe()}")
+        print(f'      JOBS="{jobs}"' if jobs else "      (not a queue job: ratebound sweep run)")
 
 
 def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:
@@ -277,6 +328,8 @@ def run_cli(args) -> int:
         if args.action == "plan":
             if args.json:
                 print(json.dumps([_chunk_json(c) for c in chunks], indent=1))
+            elif args.commands:
+                _print_commands(chunks, args.budget_s)
             else:
                 total = sum(c.segments for c in chunks)
                 print(f"{len(chunks)} chunks, {total} accelerator commands")

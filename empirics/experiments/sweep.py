@@ -18,6 +18,16 @@ resumable *segments* (the trainer checkpoints and resumes), each within the budg
 >>> tp = Throughput(steps_per_s=2_000_000.0, overhead_s=60.0, max_seeds=25)
 >>> [c.n_seeds for c in plan_chunks(SPECS["warmstart"].jobs(), tp)]
 [25]
+
+:func:`pack_commands` then puts several single-segment chunks into one command where they
+fit together (``empirics/experiments/gpu_queue.sh`` runs them in order). Only the part
+``shared_s`` of the overhead that a command pays once (installing, packing results) is saved
+by sharing; each chunk still compiles its own program:
+
+.. math::
+
+    t(\\text{command}) = \\sum_i t(\\text{chunk}_i) - (n - 1)\\, t_\\text{shared}
+    \\le \\text{safety} \\cdot \\text{budget}.
 """
 
 from __future__ import annotations
@@ -29,10 +39,22 @@ from collections.abc import Iterable, Mapping, Sequence
 from empirics.experiments.ledger import Ledger
 from empirics.experiments.specs import Job
 
-__all__ = ["Throughput", "Chunk", "pending", "plan_chunks", "COMMAND_BUDGET_S"]
+__all__ = [
+    "Throughput",
+    "Chunk",
+    "pending",
+    "plan_chunks",
+    "pack_commands",
+    "command_seconds",
+    "COMMAND_BUDGET_S",
+    "SHARED_OVERHEAD_S",
+]
 
 #: the longest one accelerator command may run, seconds
 COMMAND_BUDGET_S = 600.0
+#: the part of a command's overhead paid once however many chunks it runs (installing the
+#: wheels, packing results), seconds; compilation is paid per chunk
+SHARED_OVERHEAD_S = 60.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,3 +197,51 @@ def plan_chunks(
                 segments = math.ceil(total / usable)
                 chunks.append(Chunk(part, segments, tp.overhead_s + total / segments))
     return chunks
+
+
+def command_seconds(chunks: Sequence[Chunk], shared_s: float = SHARED_OVERHEAD_S) -> float:
+    """Planned wall time of one command running ``chunks`` in order (module docstring)."""
+    if not chunks:
+        return 0.0
+    return sum(c.seconds_per_segment for c in chunks) - (len(chunks) - 1) * shared_s
+
+
+def pack_commands(
+    chunks: Sequence[Chunk],
+    *,
+    budget_s: float = COMMAND_BUDGET_S,
+    safety: float = 0.8,
+    shared_s: float = SHARED_OVERHEAD_S,
+) -> list[tuple[Chunk, ...]]:
+    """Group ``chunks`` into accelerator commands, first fit in the given order.
+
+    A chunk of several resumable segments keeps commands of its own (one per segment run, as
+    :func:`plan_chunks` planned it); a single-segment chunk joins the first command it fits
+    into under ``safety * budget_s`` (:func:`command_seconds`), else opens a new one. The
+    given order is the order of priority, so the first commands hold the first chunks.
+
+    Raises
+    ------
+    ValueError
+        ``safety`` outside (0, 1] or a negative ``shared_s``.
+    """
+    if not 0 < safety <= 1:
+        raise ValueError(f"safety must be in (0, 1], got {safety}")
+    if shared_s < 0:
+        raise ValueError(f"shared_s must be >= 0, got {shared_s}")
+    limit = safety * budget_s
+    commands: list[list[Chunk]] = []
+    shareable: list[bool] = []
+    for chunk in chunks:
+        if chunk.segments == 1:
+            for i, cmd in enumerate(commands):
+                if shareable[i] and command_seconds([*cmd, chunk], shared_s) <= limit:
+                    cmd.append(chunk)
+                    break
+            else:
+                commands.append([chunk])
+                shareable.append(True)
+        else:
+            commands.append([chunk])
+            shareable.append(False)
+    return [tuple(c) for c in commands]

@@ -176,3 +176,34 @@ def test_plan_falls_back_on_training_benchmarks(tmp_path, capsys):
     humanoid = [c for c in chunks if c["arena"] == "bihumanoid"]
     # 25 seeds x 15M steps at 2M steps/s fit one command per condition
     assert humanoid and all(len(c["seeds"]) == 25 and c["segments"] == 1 for c in humanoid)
+
+
+def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
+    """`sweep plan --commands` packs an uncoupled chunk beside a contact-rich one and prints
+    the JOBS line gpu_queue.sh takes; the jobs cover exactly the pending conditions."""
+    led = Ledger(tmp_path / "l.jsonl")
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--commands",
+            "--steps-per-s", "uav_ugv=4.4e6", "--steps-per-s", "1.45e6"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    jobs = [line.split('"')[1] for line in out.splitlines() if "JOBS=" in line]
+    words = [w for line in jobs for w in line.split()]
+    want = {f"{a}:{c}:main" for a in SPECS["main"].arenas for c in SPECS["main"].conditions}
+    assert sorted(words) == sorted(want)
+    assert any("uav_ugv:" in line and ("bimanual:" in line or "bihumanoid:" in line)
+               for line in jobs)
+    assert f"{len(want)} chunks in {len(jobs)} accelerator commands" in out
+
+
+def test_queue_jobs_refuses_what_the_queue_cannot_run():
+    """A chunk with seeds past 24 or other step counts has no JOBS line."""
+    import dataclasses
+
+    from empirics.experiments.commands import queue_jobs
+    from empirics.experiments.sweep import Chunk
+
+    job = SPECS["main"].jobs()[0]
+    assert queue_jobs([Chunk((job,), 1, 100.0)]) == f"{job.arena}:{job.condition}:main"
+    assert queue_jobs([Chunk((job,), 2, 100.0)]) is None
+    late = dataclasses.replace(job, seed=30)
+    assert queue_jobs([Chunk((late,), 1, 100.0)]) is None

@@ -68,3 +68,37 @@ def test_bad_throughput_rejected():
         W.plan_chunks(jobs, {"uav_ugv": W.Throughput(1e6)})
     with pytest.raises(ValueError):
         W.Throughput(0.0)
+
+
+def _chunk(seconds: float, segments: int = 1, spec: str = "main") -> W.Chunk:
+    return W.Chunk(tuple(SPECS[spec].jobs()[:1]), segments, seconds)
+
+
+def test_packing_shares_a_command_only_where_the_sum_fits():
+    """A contact-rich chunk and an uncoupled one share a command (348 + 175 - 60 = 463 s
+    <= 480 s); two contact-rich chunks do not (636 s); the planned time is the docstring's
+    sum less the shared overhead once per extra chunk."""
+    a, b, c, d = _chunk(348.0), _chunk(348.0), _chunk(175.0), _chunk(175.0)
+    packed = W.pack_commands([a, b, c, d])
+    assert packed == [(a, c), (b, d)]
+    assert W.command_seconds(packed[0]) == pytest.approx(463.0)
+    assert W.command_seconds(()) == 0.0
+    # with no saving from sharing, 348 + 175 = 523 s > 480 s: nothing shares
+    assert W.pack_commands([a, c], shared_s=0.0) == [(a,), (c,)]
+
+
+def test_packing_keeps_order_segments_and_every_chunk():
+    """Every chunk is in exactly one command; first chunks come first; a chunk of several
+    resumable segments keeps a command of its own and takes no company."""
+    long = _chunk(470.0, segments=3)
+    small = [_chunk(100.0 + i) for i in range(5)]
+    packed = W.pack_commands([long, *small])
+    assert packed[0] == (long,)
+    flat = [c for cmd in packed for c in cmd]
+    assert sorted(map(id, flat)) == sorted(map(id, [long, *small]))
+    assert all(W.command_seconds(cmd) <= 480.0 for cmd in packed[1:])
+    assert packed[1][0] is small[0]
+    with pytest.raises(ValueError, match="safety"):
+        W.pack_commands(small, safety=0.0)
+    with pytest.raises(ValueError, match="shared_s"):
+        W.pack_commands(small, shared_s=-1.0)
