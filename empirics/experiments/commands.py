@@ -171,7 +171,7 @@ def queue_jobs(command: Sequence[Chunk]) -> str | None:
 
 def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     commands = pack_commands(chunks, budget_s=budget_s)
-    total = sum(c[0].segments if c[0].segments > 1 else 1 for c in commands)
+    total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
     for i, cmd in enumerate(commands):
         jobs = queue_jobs(cmd)

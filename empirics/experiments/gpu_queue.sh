@@ -49,6 +49,13 @@ R=${WORK:-/tmp/r}; rm -rf "$R"; mkdir -p "$R/logs"
 cp results/ledger.jsonl "$R/ledger.jsonl"
 nvidia-smi -L > "$R/gpu.txt" 2>&1 || echo "no nvidia-smi" > "$R/gpu.txt"
 rb() { "$PYTHON" -c 'import sys; from empirics.cli import main; sys.exit(main(sys.argv[1:]))' "$@"; }
+py_warm_start_dir() {
+  "$PYTHON" -c 'import sys
+from empirics.experiments.ledger import Ledger
+from empirics.experiments.runner import warm_start_dir
+d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"))
+print("" if d is None else d)' "$@"
+}
 pack() {
   tar czf "$OUT/r.tgz" -C "$R" .
   for d in "$R"/final/*/; do
@@ -63,13 +70,11 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC] ...\"}; do
   # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s)
   need=380; [ "$a" = uav_ugv ] && need=150
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
-  extra=()
-  if [ "$s" = warmstart ]; then  # spec warmstart loads main/engineered's final parameters
-    src=$(ls -d results/checkpoints/main_"$a"_engineered_"$RUN"_* | head -1)
-    extra=(--warm-start "$src")
-  fi
+  # a warm-start spec's source run, as the ledger records it (empty for other specs)
+  if ! src=$(py_warm_start_dir "$s" "$a"); then echo "skip $job: no warm-start source"; continue; fi
+  extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
   log="$R/logs/train_${a}_${c}_${s}.log"
-  echo "== $job ($left s left) ${extra[*]}"
+  echo "== $job ($left s left) ${extra[*]:-}"
   rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --steps "$STEPS" --spec "$s" \
      --checkpoint-dir "$CK" --ledger "$R/ledger.jsonl" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1

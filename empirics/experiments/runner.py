@@ -31,13 +31,14 @@ from pathlib import Path
 from typing import Any
 
 from empirics.experiments.ledger import Ledger, default_ledger_path
-from empirics.experiments.specs import Job
+from empirics.experiments.specs import SPECS, Job
 
 __all__ = [
     "EXIT_DONE",
     "EXIT_PAUSED",
     "default_finals_dirs",
     "warm_start_dirs",
+    "warm_start_dir",
     "train_config",
     "run_chunk",
 ]
@@ -116,6 +117,32 @@ def warm_start_dirs(
             f"{looked}); copy that run's final_seed*.npz there or pass --finals-dir"
         )
     return groups
+
+
+def warm_start_dir(
+    spec_name: str, arena: str, ledger: Ledger, finals: Sequence[Path] | None = None
+) -> Path | None:
+    """The one run directory every seed of ``spec_name`` on ``arena`` warm-starts from
+    (:func:`warm_start_dirs` over the spec's jobs); None for a spec without a warm start or
+    one that is not a paper spec. For ``ratebound train --warm-start``, which takes one.
+
+    Raises
+    ------
+    ValueError
+        The sources cannot be found (:func:`warm_start_dirs`), or the seeds come from
+        several source runs (``ratebound sweep run`` splits those).
+    """
+    spec = SPECS.get(spec_name)
+    jobs = [] if spec is None else [j for j in spec.jobs() if j.arena == arena]
+    groups = warm_start_dirs(jobs, ledger, finals) if jobs else None
+    if groups is None:
+        return None
+    if len(groups) != 1:
+        raise ValueError(
+            f"{spec_name} on {arena} starts from {len(groups)} source runs "
+            f"({', '.join(map(str, groups))}); ratebound sweep run trains each part"
+        )
+    return next(iter(groups))
 
 
 def train_config(job: Job, overrides: Mapping[str, Any] | None = None):

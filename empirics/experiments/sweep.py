@@ -231,17 +231,19 @@ def pack_commands(
         raise ValueError(f"shared_s must be >= 0, got {shared_s}")
     limit = safety * budget_s
     commands: list[list[Chunk]] = []
-    shareable: list[bool] = []
     for chunk in chunks:
-        if chunk.segments == 1:
-            for i, cmd in enumerate(commands):
-                if shareable[i] and command_seconds([*cmd, chunk], shared_s) <= limit:
-                    cmd.append(chunk)
-                    break
-            else:
-                commands.append([chunk])
-                shareable.append(True)
-        else:
+        # a command holding a segmented chunk is that chunk's alone
+        host = next(
+            (
+                cmd
+                for cmd in commands
+                if chunk.segments == cmd[0].segments == 1
+                and command_seconds([*cmd, chunk], shared_s) <= limit
+            ),
+            None,
+        )
+        if host is None:
             commands.append([chunk])
-            shareable.append(False)
+        else:
+            host.append(chunk)
     return [tuple(c) for c in commands]

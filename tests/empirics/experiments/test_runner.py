@@ -139,6 +139,27 @@ def test_warm_start_falls_back_to_the_committed_folder(tmp_path):
     assert groups == {committed: jobs}
 
 
+def test_one_warm_start_dir_per_spec_and_arena(tmp_path):
+    """warm_start_dir names the single source folder of a warm-start spec's seeds, None for
+    a spec without a warm start or outside the paper's, and refuses seeds from two runs."""
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    for j in eng:
+        run = "main_eng_x" if j.seed < 20 else "main_eng_y"
+        led.append(_record(j, checkpoint=f"/gpu-scratch/ck/{run}/final_seed{j.seed}.npz"))
+    finals = [tmp_path / "checkpoints"]
+    x = _finals(tmp_path / "checkpoints" / "main_eng_x", range(25))
+    assert runner.warm_start_dir("main", "bimanual", led, finals) is None
+    assert runner.warm_start_dir("my_own_spec", "bimanual", led, finals) is None
+    _finals(tmp_path / "checkpoints" / "main_eng_y", range(20, 25))
+    with pytest.raises(ValueError, match="2 source runs"):
+        runner.warm_start_dir("warmstart", "bimanual", led, finals)
+    led2 = Ledger(tmp_path / "l2.jsonl")
+    for j in eng:
+        led2.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
+    assert runner.warm_start_dir("warmstart", "bimanual", led2, finals) == x
+
+
 def test_warm_start_with_absent_parameters_is_a_clear_error(tmp_path):
     """Recorded sources whose parameters are nowhere here are named, with where was looked."""
     led = Ledger(tmp_path / "l.jsonl")
