@@ -47,11 +47,14 @@ __all__ = [
     "pack_commands",
     "command_seconds",
     "COMMAND_BUDGET_S",
+    "COMMAND_SAFETY",
     "SHARED_OVERHEAD_S",
 ]
 
 #: the longest one accelerator command may run, seconds
 COMMAND_BUDGET_S = 600.0
+#: the share of that budget a plan fills, leaving room for throughput below the estimate
+COMMAND_SAFETY = 0.8
 #: the part of a command's overhead paid once however many chunks it runs (installing the
 #: wheels, packing results), seconds; compilation is paid per chunk
 SHARED_OVERHEAD_S = 60.0
@@ -138,12 +141,17 @@ def pending(jobs: Iterable[Job], ledger: Ledger) -> list[Job]:
     return [j for j in jobs if j.key not in done]
 
 
+def _check_safety(safety: float) -> None:
+    if not 0 < safety <= 1:
+        raise ValueError(f"safety must be in (0, 1], got {safety}")
+
+
 def plan_chunks(
     jobs: Iterable[Job],
     throughput: Throughput | Mapping[str, Throughput],
     *,
     budget_s: float = COMMAND_BUDGET_S,
-    safety: float = 0.8,
+    safety: float = COMMAND_SAFETY,
 ) -> list[Chunk]:
     """Cut ``jobs`` into chunks that each fit one command of ``budget_s`` seconds.
 
@@ -161,8 +169,7 @@ def plan_chunks(
     ValueError
         The overhead alone exceeds the usable budget, or an arena has no throughput.
     """
-    if not 0 < safety <= 1:
-        raise ValueError(f"safety must be in (0, 1], got {safety}")
+    _check_safety(safety)
     groups: dict[tuple, list[Job]] = {}
     for job in jobs:
         groups.setdefault(job.group, []).append(job)
@@ -210,7 +217,7 @@ def pack_commands(
     chunks: Sequence[Chunk],
     *,
     budget_s: float = COMMAND_BUDGET_S,
-    safety: float = 0.8,
+    safety: float = COMMAND_SAFETY,
     shared_s: float = SHARED_OVERHEAD_S,
 ) -> list[tuple[Chunk, ...]]:
     """Group ``chunks`` into accelerator commands, first fit in the given order.
@@ -225,8 +232,7 @@ def pack_commands(
     ValueError
         ``safety`` outside (0, 1] or a negative ``shared_s``.
     """
-    if not 0 < safety <= 1:
-        raise ValueError(f"safety must be in (0, 1], got {safety}")
+    _check_safety(safety)
     if shared_s < 0:
         raise ValueError(f"shared_s must be >= 0, got {shared_s}")
     limit = safety * budget_s
