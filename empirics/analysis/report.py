@@ -1084,9 +1084,11 @@ def curve_at(curve: Sequence[Sequence[float]], steps: int) -> float | None:
 
     >>> curve_at([[100, 0.1], [200, 0.5]], 150), curve_at([[100, 0.1]], 50)
     (0.1, None)
+
+    A reading stored as None (non-finite: the seed diverged) reads as None.
     """
-    got = [float(v) for s, v in curve if int(s) <= steps]
-    return got[-1] if got else None
+    got = [v for s, v in curve if int(s) <= steps]
+    return None if not got or got[-1] is None else float(got[-1])
 
 
 def _learning_curves(records) -> tuple[list[str], dict]:
@@ -1158,10 +1160,35 @@ def _progress(records) -> list[str]:
 
             return {record_key(r) for r in records}
 
-    rows = [[s, a, c, f"{got}/{want}"] for s, a, c, got, want in status_rows(_L(), list(SPECS))]
-    return ["## The n each condition has reached", ""] + _table(
-        ["spec", "arena", "condition", "seeds recorded / planned"], rows
-    )
+    diverged = diverged_seeds(records)
+    rows = [
+        [s, a, c, f"{got}/{want}", _seed_list(diverged.get((s, a, c), []))]
+        for s, a, c, got, want in status_rows(_L(), list(SPECS))
+    ]
+    return [
+        "## The n each condition has reached",
+        "",
+        "A seed counts as diverged when its final parameters are not finite. It stays in "
+        "every table with the held-out success its final policy scored (0 when every "
+        "episode fails), because leaving it out would bias the means up.",
+        "",
+    ] + _table(["spec", "arena", "condition", "seeds recorded / planned", "diverged"], rows)
+
+
+def diverged_seeds(records) -> dict[tuple[str, str, str], list[int]]:
+    """Seeds recorded as ``diverged`` per (spec, arena, condition), sorted."""
+    out: dict[tuple[str, str, str], list[int]] = {}
+    for r in records:
+        if r.get("diverged"):
+            key = (str(r["spec"]), str(r["arena"]), str(r["condition"]))
+            out.setdefault(key, []).append(int(r["seed"]))
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _seed_list(seeds: Sequence[int]) -> str:
+    if not seeds:
+        return "—"
+    return f"{len(seeds)} (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))})"
 
 
 # --------------------------------------------------------------------------- entry points

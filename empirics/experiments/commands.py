@@ -19,6 +19,10 @@ Subcommands
 ``merge``
     append the records of another ledger (e.g. one copied back from the accelerator's
     ``$OUT``) that are not yet here; identical records are skipped, conflicting ones refused.
+``adopt``
+    append the records of a finished run folder whose ledger write failed (its
+    ``records.json``, checked against its final parameters for diverged seeds;
+    :func:`empirics.experiments.runner.adopt_run_records`).
 """
 
 from __future__ import annotations
@@ -52,6 +56,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     m = sub.add_parser("merge", help="append another ledger's new records to this one")
     m.add_argument("source", help="ledger to merge from")
     m.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+    a = sub.add_parser("adopt", help="append a finished run folder's records to the ledger")
+    a.add_argument("run_dir", help="folder with records.json and final_seed<s>.npz files")
+    a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
     for name, help_ in (
         ("status", "seeds recorded per spec, arena and condition"),
         ("plan", "pending jobs cut into chunks that fit one accelerator command"),
@@ -316,6 +323,17 @@ def run_cli(args) -> int:
         if args.action == "merge":
             added = Ledger(args.ledger).merge(args.source)
             print(f"merged {added} new records from {args.source} into {args.ledger}")
+            return 0
+        if args.action == "adopt":
+            from empirics.experiments.runner import adopt_run_records
+
+            records = adopt_run_records(args.run_dir)
+            added = Ledger(args.ledger).extend(records, skip_identical=True)
+            diverged = sorted(r["seed"] for r in records if r["diverged"])
+            print(
+                f"adopted {added} new of {len(records)} records from {args.run_dir} into "
+                f"{args.ledger}; diverged seeds: {diverged or 'none'}"
+            )
             return 0
         if args.action == "status":
             ledger = Ledger(args.ledger)

@@ -14,7 +14,8 @@ other tool, or truncated in transit) is reported by the reader with :class:`Torn
 naming the line; nothing is repaired or dropped silently.
 
 Required fields and their types (extra JSON fields, e.g. ``return`` or ``throughput``, are
-kept as they are):
+kept as they are; a seed whose parameters went non-finite carries ``diverged: true`` and
+None for the metrics it cannot have, see :mod:`empirics.ppo.divergence`):
 
 ============== ========= =====================================================
 field          type      meaning

@@ -41,6 +41,7 @@ __all__ = [
     "warm_start_dir",
     "train_config",
     "run_chunk",
+    "adopt_run_records",
 ]
 
 EXIT_DONE = 0
@@ -210,3 +211,49 @@ def run_chunk(
             return EXIT_PAUSED
         ledger.extend(session.finish())
     return EXIT_DONE
+
+
+def adopt_run_records(run_dir: str | Path) -> list[dict[str, Any]]:
+    """The per-seed records of a finished run folder, ready for the ledger.
+
+    This is for a run that finished training but whose ledger write failed, for example a
+    record the ledger refused. The folder must hold the ``records.json`` the session wrote
+    (NaN is read as NaN) and each seed's ``final_seed<s>.npz`` and ``channel_seed<s>.npz``.
+    Each record is re-annotated by :func:`empirics.ppo.divergence.annotate` from the
+    finiteness of those files: ``diverged`` is set, non-finite metrics become None, and the
+    record's own ``diverged_at_step`` is kept. ``adopted: true`` marks that the record
+    reached the ledger this way.
+
+    Raises
+    ------
+    ValueError
+        ``records.json`` or a seed's parameter file is missing, or the file is not a list of
+        records with an int ``seed`` each.
+    """
+    import json
+
+    from empirics.ppo import divergence
+
+    run_dir = Path(run_dir)
+    source = run_dir / "records.json"
+    if not source.is_file():
+        raise ValueError(f"{run_dir} holds no records.json: it is not a finished run folder")
+    with open(source, encoding="utf-8") as fh:
+        records = json.load(fh)
+    if not isinstance(records, list) or not records:
+        raise ValueError(f"{source} must hold a non-empty list of records")
+    out = []
+    for rec in records:
+        seed = rec.get("seed") if isinstance(rec, Mapping) else None
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise ValueError(f"{source}: every record needs an int 'seed'; got {rec!r:.120}")
+        files = [run_dir / f"final_seed{seed}.npz", run_dir / f"channel_seed{seed}.npz"]
+        absent = [f.name for f in files if not f.is_file()]
+        if absent:
+            raise ValueError(f"{run_dir} lacks {', '.join(absent)} for the record of seed {seed}")
+        finite = all(divergence.npz_all_finite(f) for f in files)
+        annotated = divergence.annotate(
+            rec, params_finite=finite, diverged_at_step=rec.get("diverged_at_step")
+        )
+        out.append({**annotated, "adopted": True})
+    return out

@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from empirics.ppo import checkpoint
+from empirics.ppo import checkpoint, divergence
 from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
 
 
@@ -103,7 +103,12 @@ class TrainSession:
         per_seed = []
         for i, s in enumerate(self.seeds):
             one = jax.tree.map(lambda x, i=i: x[i], agents_t)
-            tree, _ = checkpoint.load(self.warm_start / f"final_seed{s}.npz", one)
+            source = self.warm_start / f"final_seed{s}.npz"
+            tree, _ = checkpoint.load(source, one)
+            if not divergence.all_finite(jax.tree_util.tree_leaves(tree)):
+                raise ValueError(
+                    f"warm start {source} holds non-finite parameters (seed {s} diverged)"
+                )
             per_seed.append(tree)
         warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
         return self.trainer.init(keys, warm_agents=warm)
@@ -273,7 +278,15 @@ class TrainSession:
                     [int((j + 1) * spu), float(self.history["channel/perplexity"][i, j])]
                     for j in curve_idx
                 ]
-            records.append(rec)
+            losses = self.history.get("loss/total")
+            bad_update = None if losses is None else divergence.first_nonfinite_update(losses[i])
+            records.append(
+                divergence.annotate(
+                    rec,
+                    params_finite=divergence.all_finite(jax.tree_util.tree_leaves((agents, chan))),
+                    diverged_at_step=None if bad_update is None else (bad_update + 1) * spu,
+                )
+            )
         with open(self.run_dir / "records.json", "w") as fh:
-            json.dump(records, fh, indent=1)
+            json.dump(records, fh, indent=1, allow_nan=False)
         return records

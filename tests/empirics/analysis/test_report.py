@@ -322,3 +322,24 @@ def test_semantics_of_other_runs_is_reported_beside_the_main_one(tmp_path):
     assert "No self-play rollouts" in rep.markdown
     other = rep.tables["semantics"]["other"]["cpu_3M/uav_ugv/vq_k4"]["table"]
     assert other["sector"].p_holm < 0.05
+
+
+def test_diverged_seeds_are_named_and_stay_in_the_tables():
+    """A seed recorded as diverged (success 0, return None, a curve reading None) is listed
+    in the progress table and still counts in the condition's mean; a None curve reading
+    is skipped, not read as a number."""
+    recs = planted_ledger_records({("warmstart", "bimanual", "vq_k4"): 0.5}, noise=0.0,
+                                  seed_spread=0.0, seeds=(0, 1, 2, 3))  # fmt: skip
+    recs[3] = {**recs[3], "success": 0.0, "return": None, "diverged": True,
+               "perplexity_curve": [[1_000_000, 2.0], [2_000_000, None]],
+               "train_success_curve": [[1_000_000, 0.0]]}  # fmt: skip
+    recs[0] = {**recs[0], "perplexity_curve": [[1_000_000, 3.0], [2_000_000, 3.0]],
+               "train_success_curve": [[1_000_000, 0.4]]}  # fmt: skip
+    rep = R.build_report(recs, n_boot=50)
+    assert "| warmstart | bimanual | vq_k4 | 4/25 | 1 (seed 3) |" in rep.markdown
+    assert R.diverged_seeds(recs) == {("warmstart", "bimanual", "vq_k4"): [3]}
+    t = rep.tables["learning_curves"]["warmstart/bimanual/vq_k4"]["perplexity"]
+    assert t[1_000_000] == pytest.approx(2.5) and t[2_000_000] == pytest.approx(3.0)
+    assert R.curve_at([[1, 0.5], [2, None]], 2) is None
+    means = R.seed_values(recs, "warmstart", "bimanual", "vq_k4")
+    assert means[3] == 0.0 and np.mean(list(means.values())) == pytest.approx(0.375)

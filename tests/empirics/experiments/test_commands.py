@@ -207,3 +207,18 @@ def test_queue_jobs_refuses_what_the_queue_cannot_run():
     assert queue_jobs([Chunk((job,), 2, 100.0)]) is None
     late = dataclasses.replace(job, seed=30)
     assert queue_jobs([Chunk((late,), 1, 100.0)]) is None
+
+
+def test_adopt_appends_a_run_folder_once(tmp_path, capsys, finished_run):
+    """`sweep adopt` appends a finished folder's records, names the diverged seeds, adds
+    nothing the second time, and reports a bad folder as an error (exit 2)."""
+    run = finished_run(tmp_path)
+    ledger = tmp_path / "l.jsonl"
+    assert main(["sweep", "adopt", str(run), "--ledger", str(ledger)]) == 0
+    assert "adopted 2 new of 2 records" in capsys.readouterr().out
+    assert main(["sweep", "adopt", str(run), "--ledger", str(ledger)]) == 0
+    out = capsys.readouterr().out
+    assert "adopted 0 new of 2" in out and "diverged seeds: [1]" in out
+    assert len(Ledger(ledger)) == 2
+    assert main(["sweep", "adopt", str(tmp_path / "nowhere"), "--ledger", str(ledger)]) == 2
+    assert "no records.json" in capsys.readouterr().err

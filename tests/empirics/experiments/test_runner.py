@@ -212,3 +212,31 @@ def test_real_session_on_the_toy_arena(tmp_path, monkeypatch):
     )
     rec = led.get(warm[0].key)
     assert rec["warm_start"] and 0.0 <= rec["success"] <= 1.0
+
+
+def test_adopt_marks_the_seed_whose_parameters_are_nan(tmp_path, finished_run):
+    """Adopting a finished folder gives one storable record per seed: the NaN seed is
+    ``diverged`` with its return None, the other is not, both say ``adopted``."""
+    got = runner.adopt_run_records(finished_run(tmp_path))
+    assert [(r["seed"], r["diverged"], r["adopted"]) for r in got] == [
+        (0, False, True),
+        (1, True, True),
+    ]
+    assert got[0]["return"] == 0.25 and got[1]["return"] is None
+    assert got[1]["nonfinite"] == ["return"]
+    assert Ledger(tmp_path / "l.jsonl").extend(got) == 2
+
+
+def test_adopt_refuses_a_folder_that_is_not_a_finished_run(tmp_path, finished_run):
+    with pytest.raises(ValueError, match="no records.json"):
+        runner.adopt_run_records(tmp_path)
+    run = finished_run(tmp_path)
+    (run / "channel_seed1.npz").unlink()
+    with pytest.raises(ValueError, match="lacks channel_seed1.npz for the record of seed 1"):
+        runner.adopt_run_records(run)
+    (run / "records.json").write_text("[]")
+    with pytest.raises(ValueError, match="non-empty list"):
+        runner.adopt_run_records(run)
+    (run / "records.json").write_text('[{"seed": "0"}]')
+    with pytest.raises(ValueError, match="int 'seed'"):
+        runner.adopt_run_records(run)

@@ -240,6 +240,11 @@ def test_warm_start_loads_engineered_agents_and_reinitialises_codebook(tmp_path)
         if jnp.issubdtype(x.dtype, jnp.floating)
     )
     assert warm.config_hash != cold.config_hash
+    nan = jax.tree.map(lambda x: x * jnp.nan, agents_e)
+    checkpoint.save(src / "final_seed1.npz", nan, {"seed": 1})
+    poisoned = TrainSession(tiny("vq_k4"), [0, 1], checkpoint_dir=tmp_path / "p", warm_start=src)
+    with pytest.raises(ValueError, match="final_seed1.npz holds non-finite parameters"):
+        poisoned.load_or_init()
 
 
 @pytest.mark.slow
@@ -280,3 +285,36 @@ def test_train_cli_appends_records_and_skips_recorded_seeds(tmp_path, capsys):
     assert train_commands.run_cli(parser.parse_args(argv)) == 0
     assert "nothing to do" in capsys.readouterr().out
     assert len(Ledger(ledger).records()) == 2
+
+
+def test_finish_records_a_diverged_seed_instead_of_failing(tmp_path):
+    """When one seed's parameters are NaN at the end of training (as PPO sometimes does),
+    finish() still returns one storable record per seed: the healthy seed is marked
+    ``diverged: false``, the NaN seed ``diverged: true`` with the step after its first
+    non-finite loss, and records.json is strict JSON. The ledger takes both records."""
+    from empirics.experiments.ledger import Ledger
+
+    cfg = tiny()
+    session = TrainSession(cfg, [0, 1], checkpoint_dir=tmp_path, chunk=4)
+    assert session.train()
+
+    def poison(x):
+        x = jnp.asarray(x)
+        return x.at[1].set(jnp.nan) if jnp.issubdtype(x.dtype, jnp.floating) else x
+
+    session.state = session.state.replace(params=jax.tree.map(poison, session.state.params))
+    session.history["loss/total"] = session.history["loss/total"].copy()
+    session.history["loss/total"][1, 2:] = np.nan
+    records = session.finish()
+    assert [r["diverged"] for r in records] == [False, True]
+    assert "diverged_at_step" not in records[0] and "nonfinite" not in records[0]
+    assert records[1]["diverged_at_step"] == 3 * cfg.steps_per_update
+    assert 0.0 <= records[1]["success"] <= 1.0
+    for field in records[1].get("nonfinite", []):
+        assert records[1][field] is None or None in records[1][field]
+    on_disk = json.loads(
+        (session.run_dir / "records.json").read_text(),
+        parse_constant=lambda c: pytest.fail(f"records.json holds {c}"),
+    )
+    assert on_disk == records
+    assert Ledger(tmp_path / "ledger.jsonl").extend(records) == 2
