@@ -25,6 +25,7 @@ and, back here, ``ratebound sweep merge <files_at>/ledger.jsonl``.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -32,6 +33,7 @@ from typing import Any
 
 from empirics.experiments.ledger import Ledger, default_ledger_path
 from empirics.experiments.specs import SPECS, Job
+from empirics.ppo import divergence  # pure numpy: no JAX at planning time
 
 __all__ = [
     "EXIT_DONE",
@@ -230,10 +232,6 @@ def adopt_run_records(run_dir: str | Path) -> list[dict[str, Any]]:
         ``records.json`` or a seed's parameter file is missing, or the file is not a list of
         records with an int ``seed`` each.
     """
-    import json
-
-    from empirics.ppo import divergence
-
     run_dir = Path(run_dir)
     source = run_dir / "records.json"
     if not source.is_file():
