@@ -23,6 +23,10 @@ COMMANDS: Mapping[str, tuple[str, str]] = {
     "train": ("empirics.ppo.commands", "train one condition on one arena over seeds"),
     "sweep": ("empirics.experiments.commands", "run or plan the paper's experiment specs"),
     "crossplay": ("empirics.analysis.crossplay_commands", "cross-play of a finished run's seeds"),
+    "transfer": (
+        "empirics.analysis.transfer_commands",
+        "a finished run's agents under fresh channels, before training",
+    ),
     "report": ("empirics.analysis.commands", "regenerate results/REPORT.md from the ledger"),
 }
 

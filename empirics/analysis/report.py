@@ -543,6 +543,65 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
     return lines, out
 
 
+def _warmstart_letters(records, n_boot) -> tuple[list[str], dict]:
+    """Our control of the warm start: the same transfer with the codebook started at the
+    engineered one-hot letters, so the inherited receiver hears the message form it was
+    trained on. The paper has no such run; every number here is ours."""
+    arena = SPECS["warmstart_letters"].arenas[0]
+    letters = seed_values(records, "warmstart_letters", arena, "vq_k4")
+    warm = seed_values(records, "warmstart", arena, "vq_k4")
+    cold = seed_values(records, "main", arena, "vq_k4")
+    eng = seed_values(records, "warmstart_letters", arena, "engineered")
+    sil = seed_values(records, "warmstart_letters", arena, "silence")
+    h = _holm(
+        {
+            "letters-warm": _contrast(letters, warm),
+            "letters-cold": _contrast(letters, cold),
+            "letters-silence": _contrast(letters, sil),
+            "engineered-letters": _contrast(eng, letters),
+        }
+    )
+    out = {"letters": _summary(letters, n_boot), "contrasts": h}
+    lines = [
+        "## Warm start with the codebook at the engineered letters (our control, not in the paper)",
+        "",
+        "The warm start above gives the inherited receiver fresh Gaussian codewords, a "
+        "message form it never heard; here the codebook starts at the one-hot letters the "
+        "engineered sender wrote (`init_codebook = letters`), and which letter a state gets "
+        "is still the fresh sender's choice.",
+        "",
+    ]
+    if _no_records(out["letters"]):
+        lines += ["No records of this control yet (spec `warmstart_letters`).", ""]
+        return lines, out
+    lines += _table(
+        ["condition", "n", "success"],
+        [["warm start, letters codebook", str(out["letters"]["n"]),
+          _pm(out["letters"]["mean"], out["letters"]["hw"])]],
+    )  # fmt: skip
+    rows = []
+    for name, key in (
+        ("letters − warm start (Gaussian codebook)", "letters-warm"),
+        ("letters − cold start (main)", "letters-cold"),
+        ("letters − silence", "letters-silence"),
+        ("engineered − letters", "engineered-letters"),
+    ):
+        c = h[key]
+        if c["n"] == 0:
+            rows.append([name, "0", "no paired seeds", "—", "—", "—", "—"])
+            continue
+        rows.append(
+            [name, str(c["n"]), _pm(c["mean"], c["hw"], True), _p(c["p_holm"]),
+             _f(c["dz"], 2), _upper_note(c), f"{c['improved']} / {c['worse']} / {c['tied']}"]
+        )  # fmt: skip
+    lines += _table(
+        ["contrast", "n paired", "mean", "p (Holm)", "d_z", "one-sided 95% upper (if n.s.)",
+         "better / worse / tied"],
+        rows,
+    )  # fmt: skip
+    return lines, out
+
+
 def contrast_history(
     a: SeedValues, b: SeedValues, checkpoints: Sequence[int] = (8, 12, 16, 20, 25)
 ) -> list[tuple[int, float, float]]:
@@ -1227,6 +1286,7 @@ def build_report(
         ("baselines", _baselines),
         ("estimator", _estimator),
         ("warmstart", _warmstart),
+        ("warmstart_letters", _warmstart_letters),
         ("mappo", _mappo),
         ("rate_sweep", lambda r, n: _rate_sweep(r, n, rates or {})),
         ("open_channel", _open_channel),

@@ -19,6 +19,16 @@ chosen by fewer than ``restart_below`` of the rollout's decisions is moved onto 
 uniformly from that rollout (the random restarts of Dhariwal et al., 2020, "Jukebox"), so
 the cells always split the heads the sender actually produces. The alphabet, and the
 charge, are unchanged; ``restart_below = 0`` switches restarts off.
+
+Codebook initialisation
+-----------------------
+``init_codebook = "normal"`` (the default, every ``vq_k*`` record) draws
+``E ~ init_scale * N(0, I)``. ``"letters"`` starts ``e_k`` at the one-hot letter
+``onehot(k)`` that the engineered sender writes into the same message slots, so a receiver
+trained on the engineered code hears messages in the form it learned, with a meaning the
+fresh sender has yet to choose; it needs ``K <= MESSAGE_SLOTS``. Nothing is inherited:
+which letter a head lands on is decided by the sender's own head,
+``argmin_k ||h - onehot(k)||^2 = argmax_k h_k``.
 """
 
 from __future__ import annotations
@@ -30,6 +40,9 @@ import jax.numpy as jnp
 
 from empirics.arenas.base import MESSAGE_SLOTS
 from empirics.channels.base import Channel, fixed_length_bits
+
+#: codebook initialisations of :class:`VQ` (module docstring)
+CODEBOOK_INITS: tuple[str, ...] = ("normal", "letters")
 
 
 def nearest_code(head: jax.Array, codebook: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -47,7 +60,8 @@ class VQ(Channel):
     codes : codebook size K (the alphabet); rate ``log2 K``.
     beta : commitment weight of the VQ-VAE loss.
     aux_coef : weight of the whole VQ loss in the training objective.
-    init_scale : codewords start as ``init_scale * N(0, I)``.
+    init_scale : ``"normal"`` codewords start as ``init_scale * N(0, I)``.
+    init_codebook : ``"normal"`` or ``"letters"`` (the engineered one-hot letters).
     restart_below : a codeword used by fewer than this many of a rollout's decisions is
         restarted on one of that rollout's heads (0: never restart).
     """
@@ -58,8 +72,21 @@ class VQ(Channel):
     aux_coef: float = 1.0
     init_scale: float = 1.0
     restart_below: float = 1.0
+    init_codebook: str = "normal"
 
     differentiable = True
+
+    def __post_init__(self) -> None:
+        if self.init_codebook not in CODEBOOK_INITS:
+            raise ValueError(
+                f"{self.name}: init_codebook must be one of {CODEBOOK_INITS}, "
+                f"got {self.init_codebook!r}"
+            )
+        if self.init_codebook == "letters" and self.codes > MESSAGE_SLOTS:
+            raise ValueError(
+                f"{self.name}: init_codebook='letters' needs codes <= {MESSAGE_SLOTS} "
+                f"(one one-hot letter per message slot), got codes={self.codes}"
+            )
 
     @property
     def rate_bits(self) -> float:
@@ -71,6 +98,8 @@ class VQ(Channel):
 
     def init(self, key, sender_obs_size):
         del sender_obs_size
+        if self.init_codebook == "letters":
+            return {"codebook": jnp.eye(self.codes, MESSAGE_SLOTS, dtype=jnp.float32)}
         book = self.init_scale * jax.random.normal(key, (self.codes, MESSAGE_SLOTS))
         return {"codebook": book.astype(jnp.float32)}
 

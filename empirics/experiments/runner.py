@@ -12,7 +12,8 @@ parameters for the same arena and seeds, found through the ``checkpoint`` field 
 ledger records, or the folder of that name under ``results/checkpoints`` where the recorded
 path is another machine's (a chunk whose seeds come from several source runs is split);
 ``reinit_codebook`` needs no action, because a session's warm start loads the agents'
-parameters only and the channel (its codebook) is always freshly initialised.
+parameters only and the channel (its codebook) is always freshly initialised;
+``channel_overrides`` -> ``TrainConfig.channel_overrides``.
 
 On the accelerator the ledger must come back through ``$OUT``::
 
@@ -157,6 +158,7 @@ def train_config(job: Job, overrides: Mapping[str, Any] | None = None):
         arena=job.arena,
         condition=job.condition,
         arena_overrides=tuple(job.arena_overrides),
+        channel_overrides=tuple(tuple(p) for p in opts.get("channel_overrides", ())),
         critic=str(opts.get("critic", "ippo")),
         total_steps=job.steps,
         **dict(overrides or {}),

@@ -150,7 +150,9 @@ class Spec:
     trainer
         Trainer options: ``critic`` (``"ippo"`` default, ``"mappo"``); ``warm_start``
         ``"<spec>/<condition>"`` -- start from the final parameters of that spec's run of the
-        same arena and seed; ``reinit_codebook`` -- re-initialise the channel's codebook.
+        same arena and seed; ``reinit_codebook`` -- re-initialise the channel's codebook;
+        ``channel_overrides`` -- ``((field, value), ...)`` replacing the channel's
+        configuration (``empirics.channels.load``) for every condition the spec trains.
     borrows
         ``((condition, spec), ...)``: conditions read from another spec's records.
     note
@@ -191,6 +193,13 @@ class Spec:
         for a in self.arena_overrides:
             if a not in self.arenas:
                 raise ValueError(f"spec {self.name!r}: overrides for arena {a!r} not in spec")
+        over = dict(self.trainer).get("channel_overrides", ())
+        if not isinstance(over, tuple) or not all(
+            isinstance(p, tuple) and len(p) == 2 and isinstance(p[0], str) for p in over
+        ):
+            raise ValueError(
+                f"spec {self.name!r}: channel_overrides must be ((field, value), ...), got {over!r}"
+            )
 
     @property
     def n_jobs(self) -> int:
@@ -287,6 +296,20 @@ SPECS: Mapping[str, Spec] = {
             trainer=(("warm_start", "main/engineered"), ("reinit_codebook", True)),
             borrows=(("engineered", "main"), ("silence", "main")),
             note="vq_k4 started from the engineered run's final parameters, same seed",
+        ),
+        Spec(
+            name="warmstart_letters",
+            paper="none: our control for Section 4.3 (the warm start's message format)",
+            arenas=("bimanual",),
+            conditions=("vq_k4",),
+            arena_overrides={"bimanual": _BLIND},
+            trainer=(
+                ("warm_start", "main/engineered"),
+                ("reinit_codebook", True),
+                ("channel_overrides", (("init_codebook", "letters"),)),
+            ),
+            borrows=(("engineered", "main"), ("silence", "main")),
+            note="the warm start with the codebook started at the engineered one-hot letters",
         ),
         Spec(
             name="mappo",

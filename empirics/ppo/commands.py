@@ -95,7 +95,8 @@ def apply_spec(args: argparse.Namespace) -> str | None:
 
     A run recorded under one of the paper's specs (``ratebound sweep list``) must be the run
     that spec describes: its arena and a condition it trains, its arena overrides (for
-    example ``partner_blind=false`` under ``open_channel``), its critic, and a warm start
+    example ``partner_blind=false`` under ``open_channel``), its channel overrides, its
+    critic, and a warm start
     exactly where the spec has one. Settings the command line leaves out are taken from the
     spec; one that contradicts it is refused. Returns the error message, or None. Other spec
     names (a CPU check, a test) are free-form and left alone.
@@ -127,6 +128,12 @@ def apply_spec(args: argparse.Namespace) -> str | None:
         given[field] = value
     args.arena_set = sorted(given.items())
     trainer = dict(spec.trainer)
+    given = dict(args.channel_set)
+    for field, value in trainer.get("channel_overrides", ()):
+        if field in given and given[field] != value:
+            return f"{where} sets the channel's {field}={json.dumps(value)}; got {given[field]!r}"
+        given[field] = value
+    args.channel_set = sorted(given.items())
     critic = trainer.get("critic", "ippo")
     if args.critic is not None and args.critic != critic:
         return f"{where} trains with the {critic} critic; got --critic {args.critic}"

@@ -41,6 +41,34 @@ def _chunk_size(num_updates: int, chunk: int) -> int:
     return best if 2 * best >= chunk else chunk
 
 
+def warm_start_state(trainer: Trainer, source: Path, seeds: list[int]):
+    """The initial state of a warm start: every seed's agents from ``source``'s
+    ``final_seed<s>.npz``, the channel fresh from the seed's own key (``Trainer.init_one``).
+
+    This is exactly the state a :class:`TrainSession` with ``warm_start=source`` begins
+    from (same keys, codebook and held-out episodes), so evaluating it reads the first point
+    of that run's learning curve.
+
+    Raises
+    ------
+    ValueError
+        A source seed's parameters are not finite (that seed diverged).
+    """
+    keys = seed_keys(seeds)
+    template = jax.vmap(trainer.init_params)(keys)
+    agents_t = {"sender": template["sender"], "receiver": template["receiver"]}
+    per_seed = []
+    for i, s in enumerate(seeds):
+        one = jax.tree.map(lambda x, i=i: x[i], agents_t)
+        path = Path(source) / f"final_seed{s}.npz"
+        tree, _ = checkpoint.load(path, one)
+        if not divergence.all_finite(jax.tree_util.tree_leaves(tree)):
+            raise ValueError(f"warm start {path} holds non-finite parameters (seed {s} diverged)")
+        per_seed.append(tree)
+    warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
+    return trainer.init(keys, warm_agents=warm)
+
+
 class TrainSession:
     """One resumable run of ``config`` over ``seeds``."""
 
@@ -95,23 +123,9 @@ class TrainSession:
         return 0 if self.state is None else int(np.asarray(self.state.update).reshape(-1)[0])
 
     def _fresh_state(self):
-        keys = seed_keys(self.seeds)
         if self.warm_start is None:
-            return self.trainer.init(keys)
-        template = jax.vmap(self.trainer.init_params)(keys)
-        agents_t = {"sender": template["sender"], "receiver": template["receiver"]}
-        per_seed = []
-        for i, s in enumerate(self.seeds):
-            one = jax.tree.map(lambda x, i=i: x[i], agents_t)
-            source = self.warm_start / f"final_seed{s}.npz"
-            tree, _ = checkpoint.load(source, one)
-            if not divergence.all_finite(jax.tree_util.tree_leaves(tree)):
-                raise ValueError(
-                    f"warm start {source} holds non-finite parameters (seed {s} diverged)"
-                )
-            per_seed.append(tree)
-        warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
-        return self.trainer.init(keys, warm_agents=warm)
+            return self.trainer.init(seed_keys(self.seeds))
+        return warm_start_state(self.trainer, self.warm_start, self.seeds)
 
     def _meta(self) -> dict[str, Any]:
         return {

@@ -33,8 +33,12 @@ PLANTED = {
     ("main", "bimanual", "vq_k4"): 0.50,
     ("main", "bimanual", "silence"): 0.48,
     ("warmstart", "bimanual", "vq_k4"): 0.85,
+    ("warmstart_letters", "bimanual", "vq_k4"): 0.70,
     ("baselines", "uav_ugv", "rial"): 0.90,
 }
+
+
+PLANTED_MAIN_ONLY = {k: v for k, v in PLANTED.items() if k[0] == "main"}
 
 
 def _records():
@@ -82,6 +86,25 @@ def test_warmstart_and_baselines_recovered(report):
     assert wc["improved"] >= 20
     b = report.tables["baselines"]["vs_ours"]["rial"]
     assert b["n"] == 25 and abs(b["mean"]) < 0.05
+
+
+def test_letters_warm_start_contrasts_recovered(report):
+    """The letters control's planted 0.70 is compared with the Gaussian-codebook warm start
+    (0.85), the cold start (0.50), silence (0.48) and engineered (0.90), paired by seed."""
+    t = report.tables["warmstart_letters"]
+    assert t["letters"]["n"] == 25 and t["letters"]["mean"] == pytest.approx(0.70, abs=0.04)
+    c = t["contrasts"]
+    assert c["letters-warm"]["mean"] == pytest.approx(-0.15, abs=0.05)
+    assert c["letters-cold"]["mean"] == pytest.approx(0.20, abs=0.05)
+    assert c["engineered-letters"]["mean"] == pytest.approx(0.20, abs=0.05)
+    assert all(v["n"] == 25 and v["p_holm"] < 0.001 for v in c.values())
+    assert "letters − cold start (main) | 25 |" in report.markdown
+
+
+def test_letters_warm_start_without_records_says_so():
+    empty = R.build_report(planted_ledger_records(PLANTED_MAIN_ONLY, seed=3), n_boot=200)
+    assert empty.tables["warmstart_letters"]["letters"] == {"n": 0}
+    assert "No records of this control yet" in empty.markdown
 
 
 def test_conditions_without_records_say_so(report):

@@ -140,6 +140,37 @@ def test_vq_quantises_to_nearest_codeword_and_reinitialises():
     assert not np.allclose(fresh["codebook"], book)
 
 
+def test_vq_letters_codebook_speaks_in_the_engineered_letters():
+    """init_codebook='letters' starts e_k at the engineered channel's one-hot letter k, for
+    every key (nothing is drawn); a head is sent as the letter of its largest first-K slot,
+    so the receiver sees exactly what the engineered sender would write for that symbol."""
+    ch = load("vq_k4", init_codebook="letters")
+    book = ch.init(jax.random.PRNGKey(0), OBS)["codebook"]
+    np.testing.assert_array_equal(book, np.eye(4, MESSAGE_SLOTS))
+    np.testing.assert_array_equal(ch.reinit({"codebook": book}, jax.random.PRNGKey(9), OBS)[
+        "codebook"], book)  # fmt: skip
+    n = 16
+    head = jax.random.normal(jax.random.PRNGKey(5), (n, MESSAGE_SLOTS))
+    keys = jax.random.split(jax.random.PRNGKey(6), n)
+    ctx = _context(n, jax.random.PRNGKey(7))
+    out = _encode(ch, {"codebook": book}, head, ctx, keys, False)
+    expected = np.argmax(np.asarray(head[:, :4]), 1)
+    np.testing.assert_array_equal(out.symbol, expected)
+    as_engineered = ChannelContext(expected, ctx.oracle, ctx.sender_obs)
+    eng = _encode(load("engineered"), {}, head, as_engineered, keys, False)
+    np.testing.assert_allclose(out.message, eng.message, atol=1e-6)
+    assert ch.rate_bits == load("vq_k4").rate_bits == 2.0
+
+
+def test_vq_codebook_initialisation_is_checked():
+    """An unknown initialisation, or letters for more codewords than slots, is refused."""
+    with pytest.raises(ValueError, match="init_codebook must be one of"):
+        load("vq_k4", init_codebook="uniform")
+    with pytest.raises(ValueError, match="needs codes <= 8"):
+        load("vq_k16", init_codebook="letters")
+    assert load("vq_k8", init_codebook="letters").alphabet == 8
+
+
 def test_vq_restart_moves_only_unused_codewords_onto_rollout_heads():
     """After a collapsed rollout (every symbol 0), codewords 1..K-1 land on valid heads.
 

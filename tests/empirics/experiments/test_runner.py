@@ -240,3 +240,20 @@ def test_adopt_refuses_a_folder_that_is_not_a_finished_run(tmp_path, finished_ru
     (run / "records.json").write_text('[{"seed": "0"}]')
     with pytest.raises(ValueError, match="int 'seed'"):
         runner.adopt_run_records(run)
+
+
+def test_spec_channel_overrides_configure_the_trained_channel(monkeypatch):
+    """A spec's ``channel_overrides`` trainer option becomes the TrainConfig's channel
+    overrides, so the trained channel is the one the spec names (here the letters codebook
+    of ``warmstart_letters``)."""
+    monkeypatch.undo()  # the real train_config
+    from empirics.experiments.specs import SPECS
+    from empirics.ppo.train import Trainer
+
+    job = SPECS["warmstart_letters"].jobs()[0]
+    config = runner.train_config(job, {"num_envs": 8, "rollout_len": 8, "hidden": (16,)})
+    assert config.channel_overrides == (("init_codebook", "letters"),)
+    assert config.arena_overrides == (("partner_blind", True),)
+    assert Trainer.for_config(config).channel.init_codebook == "letters"
+    plain = runner.train_config(SPECS["warmstart"].jobs()[0])
+    assert plain.channel_overrides == ()

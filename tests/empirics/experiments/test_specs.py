@@ -83,3 +83,18 @@ def test_bad_specs_rejected():
         S.Spec("x", "", ("uav_ugv",), ("vq_k4",), borrows=(("vq_k4", "main"),))
     with pytest.raises(ValueError, match="unknown spec"):
         S.get_spec("nope")
+    with pytest.raises(ValueError, match="channel_overrides must be"):
+        S.Spec("x", "", ("uav_ugv",), ("vq_k4",), trainer=(("channel_overrides", "letters"),))
+
+
+def test_letters_warm_start_differs_from_the_warm_start_only_by_its_codebook():
+    """warmstart_letters is the warm start (same arena, source, seeds, borrowed references)
+    with the channel's codebook started at the engineered letters; its hash is its own."""
+    ws, wl = S.SPECS["warmstart"], S.SPECS["warmstart_letters"]
+    assert (wl.arenas, wl.conditions, wl.seeds, wl.steps) == (
+        ws.arenas, ws.conditions, ws.seeds, ws.steps)  # fmt: skip
+    assert dict(wl.arena_overrides) == dict(ws.arena_overrides) and wl.borrows == ws.borrows
+    extra = dict(wl.trainer)
+    assert extra.pop("channel_overrides") == (("init_codebook", "letters"),)
+    assert extra == dict(ws.trainer)
+    assert wl.jobs()[0].config_hash() != ws.jobs()[0].config_hash()

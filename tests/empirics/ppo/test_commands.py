@@ -35,6 +35,17 @@ def test_spec_settings_merge_with_other_overrides():
     assert config.critic == "mappo"
 
 
+def test_spec_channel_overrides_reach_the_config():
+    """Under warmstart_letters the channel's codebook initialisation comes from the spec."""
+    args = _args(
+        "--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart_letters",
+        "--warm-start", "d",
+    )  # fmt: skip
+    assert commands.apply_spec(args) is None
+    config = commands.config_from_args(args)
+    assert config.channel_overrides == (("init_codebook", "letters"),)
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
@@ -49,6 +60,11 @@ def test_spec_settings_merge_with_other_overrides():
          "mappo critic"),
         (("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart"), "--warm-start"),
         (("--arena", "bimanual", "--condition", "vq_k4", "--warm-start", "d"), "not a warm start"),
+        (
+            ("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart_letters",
+             "--warm-start", "d", "--channel-set", "init_codebook=normal"),
+            "sets the channel's init_codebook=\"letters\"",
+        ),
     ],
 )  # fmt: skip
 def test_runs_that_contradict_their_spec_are_refused(argv, message, capsys):
