@@ -59,9 +59,11 @@ def run_cli(args: argparse.Namespace) -> int:
     """Evaluate and print; returns the exit status."""
     from empirics.analysis.crossplay_commands import run_seeds
     from empirics.analysis.transfer import parse_target, summarise, transfer_success
+    from empirics.arenas.commands import import_mjx_quietly
     from empirics.experiments.ledger import code_version
     from empirics.ppo import checkpoint
 
+    import_mjx_quietly()  # keeps MJX's backend notices off a --json stdout
     run_dir = Path(args.run_dir)
     try:
         if not run_dir.is_dir():

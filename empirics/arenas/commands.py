@@ -219,7 +219,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.set_defaults(func=_render)
 
 
-def _import_mjx_quietly() -> None:
+def import_mjx_quietly() -> None:
     """Import MJX with its optional-backend notices ("Failed to import warp") sent to stderr,
     so that ``--json`` output on stdout stays parseable."""
     import contextlib
@@ -233,7 +233,7 @@ def run_cli(args) -> int:
         from empirics import render
 
         render._gl_default()  # must precede MuJoCo's first import
-    _import_mjx_quietly()
+    import_mjx_quietly()
     try:
         return int(args.func(args) or 0)
     except ValueError as err:
