@@ -1052,6 +1052,42 @@ def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
     return lines, out
 
 
+def _transfer(root: Path | None) -> tuple[list[str], dict]:
+    """The inherited agents under fresh channels before any update (``results/transfer``,
+    written by ``ratebound transfer --json``): the first point of every warm start."""
+    import json
+
+    from empirics.analysis.transfer import summarise
+
+    lines = ["### Before any update: the inherited agents with fresh channels", ""]
+    paths = [] if root is None else sorted((Path(root) / "transfer").glob("*.json"))
+    if not paths:
+        lines += ["No measurement (`results/transfer/`, from `ratebound transfer --json`).", ""]
+        return lines, {}
+    out: dict[str, Any] = {}
+    rows = []
+    for path in paths:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        per = {lab: {int(s): v for s, v in seeds.items()} for lab, seeds in doc["per_seed"].items()}
+        out[path.stem] = {lab: summarise(v) for lab, v in per.items()}
+        for t in doc["targets"]:
+            sm = out[path.stem][t["label"]]
+            over = ", ".join(f"{k}={v}" for k, v in t["channel_overrides"]) or "—"
+            rows.append(
+                [f"`{doc['run_dir']}`", t["label"], t["condition"], over, str(sm["n"]),
+                 _pm(sm["mean"], sm["hw"])]
+            )  # fmt: skip
+    lines.append(
+        "Each source run's final agents, scored on its own held-out episodes with a channel "
+        "freshly initialised from each seed's key (the state a warm start begins from):"
+    )
+    lines.append("")
+    lines += _table(
+        ["source run", "target", "channel", "overrides", "n", "success before any update"], rows
+    )
+    return lines, out
+
+
 def _followers(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
     """Silent scripted followers beside learned silence, if ``results/follower.json`` exists.
 
@@ -1287,6 +1323,7 @@ def build_report(
         ("estimator", _estimator),
         ("warmstart", _warmstart),
         ("warmstart_letters", _warmstart_letters),
+        ("transfer", lambda r, n: _transfer(root)),
         ("mappo", _mappo),
         ("rate_sweep", lambda r, n: _rate_sweep(r, n, rates or {})),
         ("open_channel", _open_channel),

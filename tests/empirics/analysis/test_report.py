@@ -366,3 +366,30 @@ def test_diverged_seeds_are_named_and_stay_in_the_tables():
     assert R.curve_at([[1, 0.5], [2, None]], 2) is None
     means = R.seed_values(recs, "warmstart", "bimanual", "vq_k4")
     assert means[3] == 0.0 and np.mean(list(means.values())) == pytest.approx(0.375)
+
+
+def test_transfer_measurements_are_tabled(tmp_path):
+    """Every results/transfer/*.json (``ratebound transfer --json``) becomes rows of mean
+    success per target, with its channel overrides; without one the report says so."""
+    import json
+
+    doc = {
+        "run_dir": "main_bimanual_engineered_x",
+        "targets": [
+            {"label": "source", "condition": "engineered", "channel_overrides": []},
+            {"label": "letters", "condition": "vq_k4",
+             "channel_overrides": [["init_codebook", "letters"]]},
+        ],  # fmt: skip
+        "per_seed": {
+            "source": {"0": {"success": 1.0}, "1": {"success": 1.0}},
+            "letters": {"0": {"success": 0.25}, "1": {"success": 0.75}},
+        },
+    }
+    (tmp_path / "transfer").mkdir()
+    (tmp_path / "transfer" / "x.json").write_text(json.dumps(doc))
+    rep = R.build_report([], results_root=tmp_path, n_boot=100)
+    t = rep.tables["transfer"]["x"]
+    assert t["letters"]["n"] == 2 and t["letters"]["mean"] == 0.5
+    assert "| letters | vq_k4 | init_codebook=letters | 2 | 0.500 ±" in rep.markdown
+    assert "| source | engineered | — | 2 | 1.000 ± 0.000 |" in rep.markdown
+    assert "No measurement (`results/transfer/`" in R.build_report([], n_boot=100).markdown
