@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from empirics.ppo.commands import field_value  # stdlib only: importing it pulls in no JAX
+
 __all__ = ["Target", "parse_target", "target_config", "transfer_success", "summarise"]
 
 
@@ -52,8 +54,6 @@ def parse_target(text: str) -> Target:
     >>> parse_target("silence")
     Target(label='silence', condition='silence', channel_overrides=())
     """
-    import json
-
     label, eq, rest = text.partition("=")
     if not eq:
         label, rest = text, text
@@ -62,14 +62,13 @@ def parse_target(text: str) -> Target:
         raise ValueError(f"target {text!r} is not LABEL=CONDITION[:FIELD=VALUE,...]")
     over = []
     for item in filter(None, fields.split(",")):
-        field, eq, value = item.partition("=")
-        if not eq or not field:
-            raise ValueError(f"target {text!r}: channel override {item!r} is not FIELD=VALUE")
         try:
-            parsed = json.loads(value)
-        except json.JSONDecodeError:
-            parsed = value
-        over.append((field, parsed))
+            field, value = field_value(item)
+        except ValueError:
+            field = ""
+        if not field:
+            raise ValueError(f"target {text!r}: channel override {item!r} is not FIELD=VALUE")
+        over.append((field, value))
     return Target(label, condition, tuple(sorted(over)))
 
 
@@ -78,7 +77,7 @@ def target_config(source, target: Target, eval_episodes: int | None = None):
     number of held-out episodes); arena, overrides, networks and budget are the source's."""
     changes: dict[str, Any] = {
         "condition": target.condition,
-        "channel_overrides": tuple(target.channel_overrides),
+        "channel_overrides": target.channel_overrides,
     }
     if eval_episodes is not None:
         changes["eval_episodes"] = int(eval_episodes)

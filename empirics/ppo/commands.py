@@ -28,15 +28,36 @@ from typing import Any
 EXIT_PAUSED = 3
 
 
-def _kv(text: str) -> tuple[str, Any]:
+def field_value(text: str) -> tuple[str, Any]:
+    """``FIELD=VALUE`` as ``(field, value)``, the value read as JSON where it parses, else
+    kept as a string; ValueError without an ``=``."""
     if "=" not in text:
-        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
+        raise ValueError(f"expected FIELD=VALUE, got {text!r}")
     k, v = text.split("=", 1)
     try:
         value = json.loads(v)
     except json.JSONDecodeError:
         value = v
     return k, value
+
+
+def _kv(text: str) -> tuple[str, Any]:
+    try:
+        return field_value(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _fold(given: Any, fixed: Any) -> tuple[list, tuple[str, Any, Any] | None]:
+    """The command line's ``(field, value)`` pairs with a spec's ``fixed`` ones added,
+    sorted, and None; or ``[]`` and the first field both set differently, as
+    ``(field, spec's value, given value)``."""
+    merged = dict(given)
+    for field, value in fixed:
+        if field in merged and merged[field] != value:
+            return [], (field, value, merged[field])
+        merged[field] = value
+    return sorted(merged.items()), None
 
 
 def layout_argument(text: str):
@@ -121,19 +142,17 @@ def apply_spec(args: argparse.Namespace) -> str | None:
             + (f" (it reads {label!r} from spec {spec.source(label)!r})"
                if label in spec.all_conditions else "")
         )  # fmt: skip
-    given = dict(args.arena_set)
-    for field, value in spec.arena_overrides.get(args.arena, ()):
-        if field in given and given[field] != value:
-            return f"{where} sets {field}={json.dumps(value)} on {args.arena}; got {given[field]!r}"
-        given[field] = value
-    args.arena_set = sorted(given.items())
+    arena_set, clash = _fold(args.arena_set, spec.arena_overrides.get(args.arena, ()))
+    if clash:
+        field, value, got = clash
+        return f"{where} sets {field}={json.dumps(value)} on {args.arena}; got {got!r}"
+    args.arena_set = arena_set
     trainer = dict(spec.trainer)
-    given = dict(args.channel_set)
-    for field, value in trainer.get("channel_overrides", ()):
-        if field in given and given[field] != value:
-            return f"{where} sets the channel's {field}={json.dumps(value)}; got {given[field]!r}"
-        given[field] = value
-    args.channel_set = sorted(given.items())
+    channel_set, clash = _fold(args.channel_set, trainer.get("channel_overrides", ()))
+    if clash:
+        field, value, got = clash
+        return f"{where} sets the channel's {field}={json.dumps(value)}; got {got!r}"
+    args.channel_set = channel_set
     critic = trainer.get("critic", "ippo")
     if args.critic is not None and args.critic != critic:
         return f"{where} trains with the {critic} critic; got --critic {args.critic}"

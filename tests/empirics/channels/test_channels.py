@@ -147,8 +147,8 @@ def test_vq_letters_codebook_speaks_in_the_engineered_letters():
     ch = load("vq_k4", init_codebook="letters")
     book = ch.init(jax.random.PRNGKey(0), OBS)["codebook"]
     np.testing.assert_array_equal(book, np.eye(4, MESSAGE_SLOTS))
-    np.testing.assert_array_equal(ch.reinit({"codebook": book}, jax.random.PRNGKey(9), OBS)[
-        "codebook"], book)  # fmt: skip
+    again = ch.reinit({"codebook": book}, jax.random.PRNGKey(9), OBS)
+    np.testing.assert_array_equal(again["codebook"], book)
     n = 16
     head = jax.random.normal(jax.random.PRNGKey(5), (n, MESSAGE_SLOTS))
     keys = jax.random.split(jax.random.PRNGKey(6), n)
