@@ -209,6 +209,7 @@ def run_chunk(
             checkpoint_dir=Path(checkpoint_dir),
             chunk=checkpoint_every,
             warm_start=warm,
+            warm_fresh=tuple(dict(part[0].trainer).get("warm_fresh", ())),
             device_name=device_name,
         )
         if not session.train(max_wall_s=left, progress=progress):

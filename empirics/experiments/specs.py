@@ -28,6 +28,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from empirics.experiments.ledger import RecordKey, config_hash
+from empirics.ppo.warm_parts import check_warm_fresh
 
 __all__ = [
     "ARENAS",
@@ -152,7 +153,9 @@ class Spec:
         ``"<spec>/<condition>"`` -- start from the final parameters of that spec's run of the
         same arena and seed; ``reinit_codebook`` -- re-initialise the channel's codebook;
         ``channel_overrides`` -- ``((field, value), ...)`` replacing the channel's
-        configuration (``empirics.channels.load``) for every condition the spec trains.
+        configuration (``empirics.channels.load``) for every condition the spec trains;
+        ``warm_fresh`` -- parts of a warm start taken from the cold start instead
+        (``empirics.ppo.warm_parts``, sorted).
     borrows
         ``((condition, spec), ...)``: conditions read from another spec's records.
     note
@@ -200,6 +203,16 @@ class Spec:
             raise ValueError(
                 f"spec {self.name!r}: channel_overrides must be ((field, value), ...), got {over!r}"
             )
+        opts = dict(self.trainer)
+        if "warm_fresh" in opts:
+            if "warm_start" not in opts:
+                raise ValueError(f"spec {self.name!r}: warm_fresh needs a warm_start")
+            try:
+                fresh = check_warm_fresh(opts["warm_fresh"])
+            except ValueError as err:
+                raise ValueError(f"spec {self.name!r}: {err}") from None
+            if fresh != tuple(opts["warm_fresh"]):
+                raise ValueError(f"spec {self.name!r}: list warm_fresh sorted, as {fresh}")
 
     @property
     def n_jobs(self) -> int:

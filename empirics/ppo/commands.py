@@ -70,6 +70,16 @@ def layout_argument(text: str):
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def warm_fresh_argument(text: str) -> tuple[str, ...]:
+    """argparse type of ``--warm-fresh``: comma-separated part names, checked."""
+    from empirics.ppo.warm_parts import check_warm_fresh
+
+    try:
+        return check_warm_fresh([t.strip() for t in text.split(",") if t.strip()])
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     from empirics.ppo.train import TrainConfig
 
@@ -99,6 +109,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
     p.add_argument("--ledger", default=None, help="results ledger (default results/ledger.jsonl)")
     p.add_argument("--warm-start", default=None, help="run dir whose final params to load")
+    p.add_argument(
+        "--warm-fresh",
+        type=warm_fresh_argument,
+        default=None,
+        metavar="PART[,PART]",
+        help="parts of a warm start taken from the cold start instead: log_std, critics, "
+        "sender, receiver (default: the spec's, else none)",
+    )
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
     p.add_argument(
@@ -165,6 +183,13 @@ def apply_spec(args: argparse.Namespace) -> str | None:
         )
     if args.warm_start and not source:
         return f"{where} is not a warm start; drop --warm-start or name another --spec"
+    fresh = tuple(sorted(trainer.get("warm_fresh", ())))
+    if args.warm_fresh is not None and tuple(args.warm_fresh) != fresh:
+        return (
+            f"{where} takes {list(fresh)} fresh in its warm start; "
+            f"got --warm-fresh {','.join(args.warm_fresh)}"
+        )
+    args.warm_fresh = fresh
     return None
 
 
@@ -196,6 +221,8 @@ def run_cli(args: argparse.Namespace) -> int:
         print("--seeds must be >= 1", file=sys.stderr)
         return 2
     problem = apply_spec(args)
+    if problem is None and args.warm_fresh and not args.warm_start:
+        problem = "--warm-fresh names parts of a warm start; pass --warm-start too"
     if problem is not None:
         print(f"ratebound train: error: {problem}", file=sys.stderr)
         return 2
@@ -219,6 +246,7 @@ def run_cli(args: argparse.Namespace) -> int:
         checkpoint_dir=Path(args.checkpoint_dir),
         chunk=args.checkpoint_every,
         warm_start=Path(args.warm_start) if args.warm_start else None,
+        warm_fresh=args.warm_fresh or (),
         device_name=args.device_name,
         layout=args.layout,
     )

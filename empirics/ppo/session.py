@@ -25,6 +25,7 @@ import numpy as np
 
 from empirics.ppo import checkpoint, divergence
 from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
+from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 
 def device_label() -> str:
@@ -41,19 +42,41 @@ def _chunk_size(num_updates: int, chunk: int) -> int:
     return best if 2 * best >= chunk else chunk
 
 
-def warm_start_state(trainer: Trainer, source: Path, seeds: list[int]):
+def mix_agents(warm: Any, fresh: Any, parts: tuple[str, ...]) -> Any:
+    """``warm`` with every leaf that belongs to one of ``parts`` taken from ``fresh``.
+
+    Both are agent trees ``{"sender": ..., "receiver": ...}`` of one structure. A part names
+    a whole agent (``"sender"``, ``"receiver"``), both critics (``"critics"``) or both
+    actors' state-independent log standard deviations (``"log_std"``).
+    """
+    parts = check_warm_fresh(parts)
+
+    def pick(path, w, f):
+        names = tuple(str(getattr(k, "key", k)) for k in path)
+        return f if is_fresh_leaf(names, parts) else w
+
+    return jax.tree_util.tree_map_with_path(pick, warm, fresh)
+
+
+def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tuple[str, ...] = ()):
     """The initial state of a warm start: every seed's agents from ``source``'s
     ``final_seed<s>.npz``, the channel fresh from the seed's own key (``Trainer.init_one``).
 
-    This is exactly the state a :class:`TrainSession` with ``warm_start=source`` begins
-    from (same keys, codebook and held-out episodes), so evaluating it reads the first point
-    of that run's learning curve.
+    ``fresh`` names parts of the agents (:data:`WARM_FRESH_PARTS`) taken instead from the
+    cold start of the same seed, so that a part can be left out of the transfer: with
+    ``fresh=("log_std",)`` the inherited policies explore as widely as a cold start does.
+
+    This is exactly the state a :class:`TrainSession` with ``warm_start=source`` (and
+    ``warm_fresh=fresh``) begins from (same keys, codebook and held-out episodes), so
+    evaluating it reads the first point of that run's learning curve.
 
     Raises
     ------
     ValueError
-        A source seed's parameters are not finite (that seed diverged).
+        A source seed's parameters are not finite (that seed diverged), or ``fresh`` names
+        an unknown part.
     """
+    fresh = check_warm_fresh(fresh)
     keys = seed_keys(seeds)
     template = jax.vmap(trainer.init_params)(keys)
     agents_t = {"sender": template["sender"], "receiver": template["receiver"]}
@@ -66,6 +89,9 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int]):
             raise ValueError(f"warm start {path} holds non-finite parameters (seed {s} diverged)")
         per_seed.append(tree)
     warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
+    if fresh:
+        cold = trainer.init(keys).params
+        warm = mix_agents(warm, {"sender": cold["sender"], "receiver": cold["receiver"]}, fresh)
     return trainer.init(keys, warm_agents=warm)
 
 
@@ -82,6 +108,7 @@ class TrainSession:
         checkpoint_dir: Path = Path("checkpoints"),
         chunk: int = 50,
         warm_start: Path | None = None,
+        warm_fresh: tuple[str, ...] = (),
         device_name: str | None = None,
         devices: list | None = None,
         layout: ProgramLayout | None = None,
@@ -96,6 +123,9 @@ class TrainSession:
         self.spec = spec
         self.label = label or config.condition
         self.warm_start = Path(warm_start) if warm_start else None
+        self.warm_fresh = check_warm_fresh(warm_fresh)
+        if self.warm_fresh and self.warm_start is None:
+            raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
         self.device_name = device_name or device_label()
         if devices is None:
             self.trainer = Trainer.for_config(config, layout)
@@ -103,6 +133,8 @@ class TrainSession:
             self.trainer = Trainer(config, devices=devices, layout=layout)
         self.layout = self.trainer.layout
         hashed = {"train": config.to_dict(), "warm_start": str(self.warm_start or "")}
+        if self.warm_fresh:  # only when set, so every earlier run keeps its hash
+            hashed["warm_fresh"] = list(self.warm_fresh)
         self.config_hash = config_hash(hashed)
         seeds_txt = f"{self.seeds[0]}-{self.seeds[-1]}" if len(self.seeds) > 1 else f"{seeds[0]}"
         name = (
@@ -125,7 +157,7 @@ class TrainSession:
     def _fresh_state(self):
         if self.warm_start is None:
             return self.trainer.init(seed_keys(self.seeds))
-        return warm_start_state(self.trainer, self.warm_start, self.seeds)
+        return warm_start_state(self.trainer, self.warm_start, self.seeds, self.warm_fresh)
 
     def _meta(self) -> dict[str, Any]:
         return {
@@ -135,6 +167,7 @@ class TrainSession:
             "spec": self.spec,
             "label": self.label,
             "warm_start": str(self.warm_start or ""),
+            "warm_fresh": list(self.warm_fresh),
             "layout": self.layout.label,
             "updates_done": self.updates_done,
             "train_wall_s": self.train_wall_s,
@@ -283,6 +316,8 @@ class TrainSession:
                     for j in curve_idx
                 ],
             }
+            if self.warm_fresh:
+                rec["warm_fresh"] = list(self.warm_fresh)
             tput = self.throughput()
             if tput is not None:
                 rec["throughput_steps_per_s"] = round(tput, 1)

@@ -33,10 +33,11 @@ class FakeSession:
     made: list = []
 
     def __init__(
-        self, config, seeds, *, spec, label, checkpoint_dir, chunk, warm_start, device_name
-    ):
+        self, config, seeds, *, spec, label, checkpoint_dir, chunk, warm_start, warm_fresh,
+        device_name,
+    ):  # fmt: skip
         self.config, self.seeds, self.spec, self.label = config, seeds, spec, label
-        self.warm_start = warm_start
+        self.warm_start, self.warm_fresh = warm_start, warm_fresh
         FakeSession.made.append(self)
 
     def train(self, max_wall_s=None, progress=None):

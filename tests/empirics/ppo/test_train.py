@@ -247,6 +247,71 @@ def test_warm_start_loads_engineered_agents_and_reinitialises_codebook(tmp_path)
         poisoned.load_or_init()
 
 
+def _paths(tree):
+    return {
+        tuple(str(getattr(k, "key", k)) for k in path): leaf
+        for path, leaf in jax.tree_util.tree_leaves_with_path(tree)
+    }
+
+
+@pytest.mark.parametrize(
+    "fresh, fresh_leaf",
+    [
+        (("log_std",), lambda path: path[-1] == "log_std"),
+        (("critics",), lambda path: "critic" in path),
+        (("sender",), lambda path: path[0] == "sender"),
+        (("critics", "log_std"), lambda path: "critic" in path or path[-1] == "log_std"),
+    ],
+)
+def test_warm_fresh_takes_the_named_parts_from_the_cold_start(tmp_path, fresh, fresh_leaf):
+    """With ``warm_fresh`` a warm start's named parts equal the cold start of the same seed
+    leaf for leaf and every other agent leaf equals the source; at least one leaf of each
+    kind exists, so neither half of the claim is empty. The hash records the parts."""
+    eng = Trainer.for_config(tiny("engineered"))
+    base = eng.init_params(jax.random.PRNGKey(3))
+    trained = jax.tree.map(
+        lambda x: x + 0.5, {"sender": base["sender"], "receiver": base["receiver"]}
+    )
+    src = tmp_path / "engineered_run"
+    for seed in (0, 1):
+        checkpoint.save(src / f"final_seed{seed}.npz", trained, {"seed": seed})
+    kw = dict(warm_start=src, checkpoint_dir=tmp_path)
+    mixed = TrainSession(tiny("vq_k4"), [0, 1], warm_fresh=fresh, **kw)
+    plain = TrainSession(tiny("vq_k4"), [0, 1], **kw)
+    cold = TrainSession(tiny("vq_k4"), [0, 1], checkpoint_dir=tmp_path / "c")
+    for s in (mixed, cold):
+        s.load_or_init()
+    kinds = set()
+    for i in (0, 1):
+        got = _paths(jax.tree.map(lambda x, i=i: x[i], mixed.state.params))
+        ref_cold = _paths(jax.tree.map(lambda x, i=i: x[i], cold.state.params))
+        ref_warm = _paths({"sender": trained["sender"], "receiver": trained["receiver"]})
+        for path, leaf in got.items():
+            if path[0] == "channel":
+                continue
+            want = ref_cold[path] if fresh_leaf(path) else ref_warm[path]
+            kinds.add(fresh_leaf(path))
+            np.testing.assert_array_equal(np.asarray(leaf), np.asarray(want), err_msg=str(path))
+    assert kinds == {True, False}
+    assert mixed.config_hash != plain.config_hash
+    assert mixed._meta()["warm_fresh"] == list(fresh)
+
+
+def test_warm_fresh_is_checked():
+    """Unknown or repeated parts and a fresh part without a warm start are refused by name;
+    an empty ``warm_fresh`` leaves the run's hash as it was before the option existed."""
+    with pytest.raises(ValueError, match=r"unknown part\(s\) \['motor'\]"):
+        TrainSession(tiny("vq_k4"), [0], warm_start="x", warm_fresh=("motor",))
+    with pytest.raises(ValueError, match="names a part twice"):
+        TrainSession(tiny("vq_k4"), [0], warm_start="x", warm_fresh=("sender", "sender"))
+    with pytest.raises(ValueError, match="needs a warm start"):
+        TrainSession(tiny("vq_k4"), [0], warm_fresh=("log_std",))
+    from empirics.experiments.ledger import config_hash
+
+    session = TrainSession(tiny("vq_k4"), [0], warm_start="x")
+    assert session.config_hash == config_hash({"train": tiny("vq_k4").to_dict(), "warm_start": "x"})
+
+
 @pytest.mark.slow
 def test_make_train_equals_the_chunked_trainer():
     """``make_train(cfg)`` vmapped over seeds gives the same final state as the chunked
