@@ -85,6 +85,15 @@ def test_bad_specs_rejected():
         S.get_spec("nope")
     with pytest.raises(ValueError, match="channel_overrides must be"):
         S.Spec("x", "", ("uav_ugv",), ("vq_k4",), trainer=(("channel_overrides", "letters"),))
+    warm = ("warm_start", "main/engineered")
+    for trainer, message in [
+        ((("warm_fresh", ("log_std",)),), "warm_fresh needs a warm_start"),
+        ((warm, ("warm_fresh", ("motor",))), r"unknown part\(s\) \['motor'\]"),
+        ((warm, ("warm_fresh", "log_std")), "a list of part names"),
+        ((warm, ("warm_fresh", ("log_std", "critics"))), "list warm_fresh sorted"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            S.Spec("x", "", ("bimanual",), ("vq_k4",), trainer=trainer)
 
 
 def test_letters_warm_start_differs_from_the_warm_start_only_by_its_codebook():

@@ -65,6 +65,11 @@ def test_spec_channel_overrides_reach_the_config():
              "--warm-start", "d", "--channel-set", "init_codebook=normal"),
             "sets the channel's init_codebook=\"letters\"",
         ),
+        (
+            ("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart",
+             "--warm-start", "d", "--warm-fresh", "log_std"),
+            "takes [] fresh in its warm start; got --warm-fresh log_std",
+        ),
     ],
 )  # fmt: skip
 def test_runs_that_contradict_their_spec_are_refused(argv, message, capsys):
@@ -80,3 +85,18 @@ def test_free_form_specs_are_left_alone():
     args = _args("--arena", "toy", "--condition", "vq_k4", "--spec", "cpu_check")
     assert commands.apply_spec(args) is None
     assert args.critic == "ippo" and args.arena_set == []
+
+
+def test_warm_fresh_needs_a_warm_start_and_known_parts(capsys):
+    """A fresh part without a warm start is refused before training; an unknown part is an
+    argparse error that lists the known ones."""
+    args = _args(
+        "--arena", "toy", "--condition", "vq_k4", "--spec", "cpu", "--warm-fresh", "log_std"
+    )
+    assert commands.run_cli(args) == 2
+    assert "pass --warm-start too" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        _args("--arena", "toy", "--condition", "vq_k4", "--warm-fresh", "log_std,motor")
+    assert "unknown part(s) ['motor']; known: ['log_std'" in capsys.readouterr().err
+    args = _args("--arena", "toy", "--condition", "vq_k4", "--warm-fresh", "log_std, critics")
+    assert args.warm_fresh == ("critics", "log_std")
