@@ -27,6 +27,10 @@ COMMANDS: Mapping[str, tuple[str, str]] = {
         "empirics.analysis.transfer_commands",
         "a finished run's agents under fresh channels, before training",
     ),
+    "targets": (
+        "empirics.analysis.targets_commands",
+        "held-out episodes per target, and how many targets each seed solves",
+    ),
     "report": ("empirics.analysis.commands", "regenerate results/REPORT.md from the ledger"),
 }
 

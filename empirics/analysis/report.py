@@ -1146,6 +1146,54 @@ def _followers(records, root: Path | None, n_boot: int) -> tuple[list[str], dict
     return lines, out
 
 
+def _targets(records, root: Path | None) -> tuple[list[str], dict]:
+    """Held-out success decomposed target by target (``results/held_out_targets.json``,
+    written by ``ratebound targets``; :mod:`empirics.analysis.targets`)."""
+    from empirics.analysis.targets import summarise_conditions
+    from empirics.analysis.targets_commands import read_counts
+
+    lines = ["## Held-out success target by target on the contact-rich arenas", ""]
+    path = None if root is None else Path(root) / "held_out_targets.json"
+    if path is None or not path.exists():
+        lines += ["No counts (`results/held_out_targets.json`, from `ratebound targets`).", ""]
+        return lines, {}
+    budget = [
+        r for r in records
+        if (spec := SPECS.get(str(r["spec"]))) is not None and int(r["steps"]) == spec.steps
+    ]  # fmt: skip
+    summary = summarise_conditions(read_counts(path), budget)
+    if not summary:
+        lines += ["No record on an arena whose counts are stored.", ""]
+        return lines, {}
+    lines += [
+        "On these arenas a reset draws only the hidden target, the physics is deterministic "
+        "and the held-out evaluation is greedy, so a seed's held-out episodes are copies of "
+        "four episodes and its success is the share of episodes whose target the team "
+        "solves. `ratebound targets` draws each seed's held-out episodes as the trainer does "
+        "and checks that episodes of one target begin identically; every record below must "
+        "then equal the episode share of some set of targets (a record that does not is "
+        "counted *unexplained*). *Targets solved* weighs the four targets equally; a range "
+        "marks seeds whose success two sets of different sizes explain.",
+        "",
+    ]
+    rows = []
+    for (spec, arena, cond), sm in summary.items():
+        h = sm["histogram"]
+        lo, hi = sm["solved_share_low"], sm["solved_share_high"]
+        share = _f(lo) if lo == hi else f"{_f(lo)}–{_f(hi)}"
+        rows.append(
+            [spec, arena, cond, str(sm["n"]), _f(sm["success"]), share,
+             " / ".join(str(h[str(k)]) for k in range(5)),
+             str(h["ambiguous"]), str(h["unexplained"]), str(sm["diverged"])]
+        )  # fmt: skip
+    lines += _table(
+        ["spec", "arena", "condition", "n", "held-out success", "targets solved (share)",
+         "seeds solving 0 / 1 / 2 / 3 / 4", "ambiguous", "unexplained", "diverged (left out)"],
+        rows,
+    )  # fmt: skip
+    return lines, {"/".join(k): v for k, v in summary.items()}
+
+
 def _other_records(records) -> list[str]:
     """Records no table uses (unknown spec, or a step count other than the spec's budget)."""
     groups: dict[tuple, list[float]] = {}
@@ -1351,6 +1399,9 @@ def build_report(
     lines, t = _followers(records, root, n_boot)
     body += lines
     tables["followers"] = t
+    lines, t = _targets(records, root)
+    body += lines
+    tables["targets"] = t
     figures = {"outcomes": outcomes}
     return Report("\n".join(head + body) + "\n", tables, figures)
 

@@ -344,7 +344,7 @@ class Trainer:
         head included, and both critics) and takes the channel's parameters fresh from this
         run's key (the codebook is re-initialised); the optimiser state starts fresh.
         """
-        k_params, k_env, k_run, k_eval = jax.random.split(key, 4)
+        k_params, k_env, k_run, k_eval = split_seed_key(key)
         params = self.init_params(k_params)
         if warm_agents is not None:
             params = {
@@ -524,6 +524,13 @@ class Trainer:
         """``n_updates`` updates of one seed as a ``lax.scan``; metrics stacked ``[n]``."""
         return jax.lax.scan(lambda s, _: self.update_one(s), state, None, n_updates)
 
+    def held_out_start(self, eval_key: jax.Array) -> tuple[Any, jax.Array]:
+        """The first states of the ``eval_episodes`` held-out episodes of one seed, and the
+        key of the evaluation loop; ``eval_key`` is the seed's ``split_seed_key(key)[3]``."""
+        k_reset, k_loop = jax.random.split(eval_key)
+        keys = jax.random.split(k_reset, self.config.eval_episodes)
+        return jax.vmap(self.arena.reset)(keys), k_loop
+
     def evaluate_one(self, params: Any, eval_key: jax.Array) -> dict[str, jax.Array]:
         """Greedy held-out evaluation of one seed: one episode in each of ``eval_episodes``.
 
@@ -532,8 +539,7 @@ class Trainer:
         """
         a = self.arena
         n = self.config.eval_episodes
-        k_reset, k_loop = jax.random.split(eval_key)
-        env_state = jax.vmap(a.reset)(jax.random.split(k_reset, n))
+        env_state, k_loop = self.held_out_start(eval_key)
         zeros = jnp.zeros(n, jnp.bool_)
 
         def step(carry, k):
@@ -632,6 +638,13 @@ def _cached_trainer(config: TrainConfig, layout: ProgramLayout) -> Trainer:
     return Trainer(config, layout=layout)
 
 
+def split_seed_key(key: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """A seed's root key split into the keys of its parameters, training environments,
+    training loop and held-out evaluation, in that order."""
+    k_params, k_env, k_run, k_eval = jax.random.split(key, 4)
+    return k_params, k_env, k_run, k_eval
+
+
 def seed_keys(seeds: Any) -> jax.Array:
     """The root PRNG key of each seed: ``PRNGKey(seed)`` stacked ``[n, 2]``."""
     return jnp.stack([jax.random.PRNGKey(int(s)) for s in seeds])
@@ -699,4 +712,5 @@ __all__ = [
     "make_train",
     "physics_steps_per_second",
     "seed_keys",
+    "split_seed_key",
 ]

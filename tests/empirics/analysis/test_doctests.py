@@ -1,4 +1,5 @@
-"""The docstring examples of the experiments and analysis modules hold."""
+"""The docstring examples of the experiments and analysis modules (and the warm-start
+parts) hold."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ MODULES = [
     "empirics.analysis.stats",
     "empirics.analysis.crossplay",
     "empirics.analysis.semantics",
+    "empirics.analysis.targets",
+    "empirics.ppo.warm_parts",
 ]
 
 

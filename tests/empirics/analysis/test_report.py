@@ -377,8 +377,11 @@ def test_transfer_measurements_are_tabled(tmp_path):
         "run_dir": "main_bimanual_engineered_x",
         "targets": [
             {"label": "source", "condition": "engineered", "channel_overrides": []},
-            {"label": "letters", "condition": "vq_k4",
-             "channel_overrides": [["init_codebook", "letters"]]},
+            {
+                "label": "letters",
+                "condition": "vq_k4",
+                "channel_overrides": [["init_codebook", "letters"]],
+            },
         ],  # fmt: skip
         "per_seed": {
             "source": {"0": {"success": 1.0}, "1": {"success": 1.0}},
@@ -393,3 +396,27 @@ def test_transfer_measurements_are_tabled(tmp_path):
     assert "| letters | vq_k4 | init_codebook=letters | 2 | 0.500 ±" in rep.markdown
     assert "| source | engineered | — | 2 | 1.000 ± 0.000 |" in rep.markdown
     assert "No measurement (`results/transfer/`" in R.build_report([], n_boot=100).markdown
+
+
+def test_held_out_success_is_decomposed_by_target(tmp_path):
+    """With the counts file, each paper-budget record on a contact-rich arena is named by
+    the targets its team solves: planted sets give the planted histogram; records of other
+    budgets stay out; without the file the report says so."""
+    import json
+
+    counts = {"0": [32, 32, 32, 32], "1": [20, 30, 40, 38]}
+    (tmp_path / "held_out_targets.json").write_text(json.dumps({"bimanual": {"128": counts}}))
+    base = dict(spec="main", arena="bimanual", condition="silence", steps=15_000_000,
+                eval_episodes=128, config_hash="h", code_version="t", device="d", wall_s=1.0)  # fmt: skip
+    records = [
+        {**base, "seed": 0, "success": 64 / 128},  # two targets
+        {**base, "seed": 1, "success": 90 / 128},  # 20 + 30 + 40: three targets
+        {**base, "seed": 1, "steps": 16_384, "success": 0.0},
+    ]
+    rep = R.build_report(records, results_root=tmp_path, n_boot=100)
+    t = rep.tables["targets"]["main/bimanual/silence"]
+    assert t["n"] == 2 and t["histogram"]["2"] == 1 and t["histogram"]["3"] == 1
+    assert "| main | bimanual | silence | 2 | 0.602 | 0.625 | 0 / 0 / 1 / 1 / 0 | 0 | 0 | 0 |" in (
+        rep.markdown
+    )
+    assert "No counts (`results/held_out_targets.json`" in R.build_report([], n_boot=100).markdown

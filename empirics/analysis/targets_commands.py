@@ -1,0 +1,140 @@
+"""``ratebound targets``: held-out episodes per target, and what each record's success names.
+
+``ratebound targets --arena bimanual --seeds 0-24`` draws every seed's held-out episodes as
+the trainer does, checks that episodes of one target begin identically, and writes the
+per-target counts to ``results/held_out_targets.json`` (merged with what is there; a count
+that differs from a stored one is refused, never overwritten). With the ledger it then
+prints, per condition, how many targets each seed's team solves
+(:mod:`empirics.analysis.targets`). The report reads the same file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+DEFAULT_OUT = Path("results") / "held_out_targets.json"
+
+
+def configure_cli(parser: argparse.ArgumentParser) -> None:
+    """Add the ``targets`` options."""
+    parser.add_argument(
+        "--arena",
+        action="append",
+        default=None,
+        help="arena (repeatable; default: bimanual and bihumanoid)",
+    )
+    parser.add_argument("--seeds", default="0-24", help="e.g. 0-24 or 0,3,5 (default 0-24)")
+    parser.add_argument("--episodes", type=int, default=128, help="held-out episodes per seed")
+    parser.add_argument(
+        "--out", default=str(DEFAULT_OUT), help=f"counts file (default {DEFAULT_OUT})"
+    )
+    parser.add_argument(
+        "--ledger", default=None, help="ledger to decompose (default results/ledger.jsonl)"
+    )
+
+
+def merge_counts(
+    stored: dict[str, Any], arena: str, episodes: int, counts: dict[int, list[int]]
+) -> dict[str, Any]:
+    """``stored`` with ``counts`` of ``arena`` at ``episodes`` added.
+
+    Raises
+    ------
+    ValueError
+        A seed's stored counts differ from the new ones (the file is left as it was).
+    """
+    out = json.loads(json.dumps(stored))
+    entry = out.setdefault(arena, {}).setdefault(str(episodes), {})
+    for seed, c in counts.items():
+        old = entry.get(str(seed))
+        if old is not None and list(old) != list(c):
+            raise ValueError(
+                f"{arena} seed {seed} ({episodes} episodes): stored counts {old} differ from "
+                f"the ones drawn now {c}; the file is left as it was"
+            )
+        entry[str(seed)] = list(c)
+    out[arena][str(episodes)] = dict(sorted(entry.items(), key=lambda kv: int(kv[0])))
+    return out
+
+
+def read_counts(path: Path) -> dict[str, Any]:
+    """The counts file (``{arena: {episodes: {seed: [c_0, ...]}}}``), or ``{}``."""
+    if not path.exists():
+        return {}
+    with open(path, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected an object {{arena: {{episodes: {{seed: counts}}}}}}")
+    return doc
+
+
+def _write(path: Path, doc: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(doc, fh, indent=1, sort_keys=True)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """Draw, store and decompose; returns the exit status."""
+    from empirics.analysis.targets import held_out_counts
+    from empirics.analysis.transfer_commands import parse_seeds
+    from empirics.arenas.commands import import_mjx_quietly
+
+    try:
+        seeds = parse_seeds(args.seeds)
+    except ValueError as err:
+        print(f"ratebound targets: error: {err}", file=sys.stderr)
+        return 2
+    if args.episodes < 1:
+        print("ratebound targets: error: --episodes must be >= 1", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    try:
+        doc = read_counts(out)
+    except (ValueError, json.JSONDecodeError) as err:
+        print(f"ratebound targets: error: {out}: {err}", file=sys.stderr)
+        return 2
+    import_mjx_quietly()
+    for arena in args.arena or ["bimanual", "bihumanoid"]:
+        try:
+            counts = held_out_counts(arena, seeds, episodes=args.episodes)
+            doc = merge_counts(doc, arena, args.episodes, counts)
+        except (ValueError, KeyError) as err:
+            print(f"ratebound targets: error: {err}", file=sys.stderr)
+            return 2
+        print(f"{arena}: counts of {len(seeds)} seeds x {args.episodes} episodes")
+    _write(out, doc)
+    print(f"wrote {out}")
+    for line in decomposition_lines(doc, _records(args.ledger)):
+        print(line)
+    return 0
+
+
+def _records(ledger: str | None) -> list[dict[str, Any]]:
+    from empirics.experiments.ledger import Ledger, default_ledger_path
+
+    path = Path(ledger) if ledger else default_ledger_path()
+    return list(Ledger(path).records()) if path.exists() else []
+
+
+def decomposition_lines(doc: dict[str, Any], records: list[dict[str, Any]]) -> list[str]:
+    """One line per (spec, arena, condition): seeds by the number of targets solved."""
+    from empirics.analysis.targets import summarise_conditions
+
+    lines = []
+    for (spec, arena, cond), sm in summarise_conditions(doc, records).items():
+        hist = " ".join(f"{k}:{v}" for k, v in sm["histogram"].items())
+        lines.append(
+            f"{spec}/{arena}/{cond}: n {sm['n']}, success {sm['success']:.3f}, targets solved "
+            f"{sm['solved_share_low']:.3f}-{sm['solved_share_high']:.3f} of 4; seeds by |S| {hist}"
+        )
+    return lines
