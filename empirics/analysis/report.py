@@ -1052,11 +1052,41 @@ def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
     return lines, out
 
 
+def _solved_histogram(doc: Mapping[str, Any], arena: str, episodes: int, per_seed) -> str:
+    """``"a / b / c / d / e"``: seeds solving 0..4 targets (:mod:`empirics.analysis.targets`),
+    with ``+ k unexplained`` / ``+ k ambiguous`` appended; ``"—"`` without counts."""
+    from empirics.analysis.targets import counts_for, solved_targets
+
+    counts = counts_for(doc, arena, episodes)
+    if not counts or any(s not in counts for s in per_seed):
+        return "—"
+    hist = [0] * 5
+    odd = {"ambiguous": 0, "unexplained": 0}
+    for seed, v in per_seed.items():
+        rec = {"seed": seed, "success": v["success"], "eval_episodes": episodes}
+        try:
+            st = solved_targets(rec, counts[seed])
+        except ValueError:  # not a whole number of episodes: no target set explains it
+            odd["unexplained"] += 1
+            continue
+        if not st.explained:
+            odd["unexplained"] += 1
+        elif st.exact is None:
+            odd["ambiguous"] += 1
+        else:
+            hist[st.exact] += 1
+    extra = "".join(f" + {k} {name}" for name, k in odd.items() if k)
+    return " / ".join(map(str, hist)) + extra
+
+
 def _transfer(root: Path | None) -> tuple[list[str], dict]:
     """The inherited agents under fresh channels before any update (``results/transfer``,
-    written by ``ratebound transfer --json``): the first point of every warm start."""
+    written by ``ratebound transfer --json``): the first point of every warm start. Where
+    ``results/held_out_targets.json`` holds the source arena's counts, each row also says
+    how many targets each seed's team solves."""
     import json
 
+    from empirics.analysis.targets_commands import read_counts
     from empirics.analysis.transfer import summarise
 
     lines = ["### Before any update: the inherited agents with fresh channels", ""]
@@ -1064,18 +1094,22 @@ def _transfer(root: Path | None) -> tuple[list[str], dict]:
     if not paths:
         lines += ["No measurement (`results/transfer/`, from `ratebound transfer --json`).", ""]
         return lines, {}
+    counts_doc = read_counts(Path(root) / "held_out_targets.json")
     out: dict[str, Any] = {}
     rows = []
     for path in paths:
         doc = json.loads(path.read_text(encoding="utf-8"))
         per = {lab: {int(s): v for s, v in seeds.items()} for lab, seeds in doc["per_seed"].items()}
         out[path.stem] = {lab: summarise(v) for lab, v in per.items()}
+        config = doc.get("source", {}).get("config", {})
+        arena, episodes = config.get("arena", ""), int(config.get("eval_episodes", 128))
         for t in doc["targets"]:
             sm = out[path.stem][t["label"]]
             over = ", ".join(f"{k}={v}" for k, v in t["channel_overrides"]) or "—"
+            solved = _solved_histogram(counts_doc, arena, episodes, per[t["label"]])
             rows.append(
                 [f"`{doc['run_dir']}`", t["label"], t["condition"], over, str(sm["n"]),
-                 _pm(sm["mean"], sm["hw"])]
+                 _pm(sm["mean"], sm["hw"]), solved]
             )  # fmt: skip
     lines.append(
         "Each source run's final agents, scored on its own held-out episodes with a channel "
@@ -1083,8 +1117,10 @@ def _transfer(root: Path | None) -> tuple[list[str], dict]:
     )
     lines.append("")
     lines += _table(
-        ["source run", "target", "channel", "overrides", "n", "success before any update"], rows
-    )
+        ["source run", "target", "channel", "overrides", "n", "success before any update",
+         "seeds solving 0 / 1 / 2 / 3 / 4 targets"],
+        rows,
+    )  # fmt: skip
     return lines, out
 
 

@@ -406,8 +406,10 @@ def test_held_out_success_is_decomposed_by_target(tmp_path):
 
     counts = {"0": [32, 32, 32, 32], "1": [20, 30, 40, 38]}
     (tmp_path / "held_out_targets.json").write_text(json.dumps({"bimanual": {"128": counts}}))
-    base = dict(spec="main", arena="bimanual", condition="silence", steps=15_000_000,
-                eval_episodes=128, config_hash="h", code_version="t", device="d", wall_s=1.0)  # fmt: skip
+    base = dict(
+        spec="main", arena="bimanual", condition="silence", steps=15_000_000,
+        eval_episodes=128, config_hash="h", code_version="t", device="d", wall_s=1.0,
+    )  # fmt: skip
     records = [
         {**base, "seed": 0, "success": 64 / 128},  # two targets
         {**base, "seed": 1, "success": 90 / 128},  # 20 + 30 + 40: three targets
@@ -420,3 +422,22 @@ def test_held_out_success_is_decomposed_by_target(tmp_path):
         rep.markdown
     )
     assert "No counts (`results/held_out_targets.json`" in R.build_report([], n_boot=100).markdown
+
+
+def test_transfer_rows_name_the_targets_solved_where_counts_exist(tmp_path):
+    """A transfer measurement on an arena with stored counts gets, per target channel, the
+    seeds by number of targets solved; a success no target set explains is flagged."""
+    import json
+
+    (tmp_path / "transfer").mkdir()
+    doc = {
+        "run_dir": "r",
+        "source": {"config": {"arena": "bimanual", "eval_episodes": 128}},
+        "targets": [{"label": "silence", "condition": "silence", "channel_overrides": []}],
+        "per_seed": {"silence": {"0": {"success": 0.25}, "1": {"success": 33 / 128}}},
+    }
+    (tmp_path / "transfer" / "r.json").write_text(json.dumps(doc))
+    counts = {"bimanual": {"128": {"0": [32, 32, 32, 32], "1": [32, 32, 32, 32]}}}
+    (tmp_path / "held_out_targets.json").write_text(json.dumps(counts))
+    md = R.build_report([], results_root=tmp_path, n_boot=100).markdown
+    assert "| 0 / 1 / 0 / 0 / 0 + 1 unexplained |" in md
