@@ -1217,14 +1217,19 @@ def _targets(records, root: Path | None) -> tuple[list[str], dict]:
         h = sm["histogram"]
         lo, hi = sm["solved_share_low"], sm["solved_share_high"]
         share = _f(lo) if lo == hi else f"{_f(lo)}–{_f(hi)}"
+        by_target = " / ".join(
+            str(a) if a == b else f"{a}–{b}"
+            for a, b in zip(sm["per_target_low"], sm["per_target_high"])
+        )
         rows.append(
             [spec, arena, cond, str(sm["n"]), _f(sm["success"]), share,
-             " / ".join(str(h[str(k)]) for k in range(5)),
+             " / ".join(str(h[str(k)]) for k in range(5)), by_target,
              str(h["ambiguous"]), str(h["unexplained"]), str(sm["diverged"])]
         )  # fmt: skip
     lines += _table(
         ["spec", "arena", "condition", "n", "held-out success", "targets solved (share)",
-         "seeds solving 0 / 1 / 2 / 3 / 4", "ambiguous", "unexplained", "diverged (left out)"],
+         "seeds solving 0 / 1 / 2 / 3 / 4 targets", "seeds solving target 0 / 1 / 2 / 3",
+         "ambiguous", "unexplained", "diverged (left out)"],
         rows,
     )  # fmt: skip
     return lines, {"/".join(k): v for k, v in summary.items()}

@@ -223,8 +223,12 @@ def summarise_conditions(
         explained = [r for r in rows if r.explained]
         low = [r.fewest / k for r in explained]
         high = [r.most / k for r in explained]
+        surely = [sum(all(t in s for s in r.sets) for r in explained) for t in range(k)]
+        maybe = [sum(any(t in s for s in r.sets) for r in explained) for t in range(k)]
         out[key] = {
             "n": len(rows),
+            "per_target_low": surely,
+            "per_target_high": maybe,
             "diverged": diverged.get(key, 0),
             "success": float(np.mean([r.success for r in rows])),
             "solved_share_low": float(np.mean(low)) if low else float("nan"),

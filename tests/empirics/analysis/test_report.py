@@ -418,9 +418,11 @@ def test_held_out_success_is_decomposed_by_target(tmp_path):
     rep = R.build_report(records, results_root=tmp_path, n_boot=100)
     t = rep.tables["targets"]["main/bimanual/silence"]
     assert t["n"] == 2 and t["histogram"]["2"] == 1 and t["histogram"]["3"] == 1
-    assert "| main | bimanual | silence | 2 | 0.602 | 0.625 | 0 / 0 / 1 / 1 / 0 | 0 | 0 | 0 |" in (
-        rep.markdown
+    row = (
+        "| main | bimanual | silence | 2 | 0.602 | 0.625 | 0 / 0 / 1 / 1 / 0 "
+        "| 1–2 / 1–2 / 1–2 / 0–1 |"
     )
+    assert row in rep.markdown
     assert "No counts (`results/held_out_targets.json`" in R.build_report([], n_boot=100).markdown
 
 

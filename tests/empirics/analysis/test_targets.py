@@ -34,6 +34,8 @@ def test_planted_target_sets_are_recovered():
     for s, ks in planted.items():
         assert list(ks) in sm["per_seed"][s]
     assert sm["per_seed"][2] == [[0, 1], [0, 3]]  # 25 + 36 twice: both named
+    # target 0 in every seed's sets; 1 surely on seeds 0, 1 and maybe on 2; 3 likewise
+    assert sm["per_target_low"] == [2, 2, 1, 2] and sm["per_target_high"] == [2, 3, 1, 3]
     assert sm["histogram"] == {"0": 0, "1": 0, "2": 2, "3": 0, "4": 1,
                                "ambiguous": 0, "unexplained": 0}  # fmt: skip
     assert sm["solved_share_low"] == sm["solved_share_high"] == pytest.approx((2 + 4 + 2) / 12)
