@@ -543,48 +543,81 @@ def _warmstart(records, n_boot) -> tuple[list[str], dict]:
     return lines, out
 
 
-def _warmstart_letters(records, n_boot) -> tuple[list[str], dict]:
-    """Our control of the warm start: the same transfer with the codebook started at the
-    engineered one-hot letters, so the inherited receiver hears the message form it was
-    trained on. The paper has no such run; every number here is ours."""
-    arena = SPECS["warmstart_letters"].arenas[0]
-    letters = seed_values(records, "warmstart_letters", arena, "vq_k4")
+@dataclasses.dataclass(frozen=True)
+class WarmControl:
+    """One of our controls of the warm start: a spec that changes one thing about it."""
+
+    spec: str
+    short: str
+    title: str
+    explain: str
+
+
+#: our controls of the warm start (none is in the paper), in the report's order
+WARM_CONTROLS: tuple[WarmControl, ...] = (
+    WarmControl(
+        "warmstart_letters",
+        "letters",
+        "Warm start with the codebook at the engineered letters",
+        "The warm start above gives the inherited receiver fresh Gaussian codewords, a message "
+        "form it never heard; here the codebook starts at the one-hot letters the engineered "
+        "sender wrote (`init_codebook = letters`), and which letter a state gets is still the "
+        "fresh sender's choice.",
+    ),
+    WarmControl(
+        "warmstart_fresh_receiver",
+        "fresh receiver",
+        "Warm start with a fresh receiver",
+        "The warm start with the receiver taken from the cold start of the same seed "
+        "(`warm_fresh = receiver`): only the sender's motor policy and critic are inherited, "
+        "so a gain over the warm start locates its failure in the inherited listener.",
+    ),
+    WarmControl(
+        "warmstart_fresh_sender",
+        "fresh sender",
+        "Warm start with a fresh sender",
+        "The warm start with the sender taken from the cold start of the same seed "
+        "(`warm_fresh = sender`): a listener trained on the engineered letters and a new "
+        "speaker, the question the paper's warm start asks without the inherited sender's "
+        "motor policy.",
+    ),
+)
+
+
+def _warm_control(records, n_boot, control: WarmControl) -> tuple[list[str], dict]:
+    """One control of the warm start beside the warm start, the cold start, silence and the
+    engineered sender, paired by seed with Holm within the control. The paper has no such
+    run; every number here is ours."""
+    arena = SPECS[control.spec].arenas[0]
+    mine = seed_values(records, control.spec, arena, "vq_k4")
     warm = seed_values(records, "warmstart", arena, "vq_k4")
     cold = seed_values(records, "main", arena, "vq_k4")
-    eng = seed_values(records, "warmstart_letters", arena, "engineered")
-    sil = seed_values(records, "warmstart_letters", arena, "silence")
+    eng = seed_values(records, control.spec, arena, "engineered")
+    sil = seed_values(records, control.spec, arena, "silence")
     h = _holm(
         {
-            "letters-warm": _contrast(letters, warm),
-            "letters-cold": _contrast(letters, cold),
-            "letters-silence": _contrast(letters, sil),
-            "engineered-letters": _contrast(eng, letters),
+            "control-warm": _contrast(mine, warm),
+            "control-cold": _contrast(mine, cold),
+            "control-silence": _contrast(mine, sil),
+            "engineered-control": _contrast(eng, mine),
         }
     )
-    out = {"letters": _summary(letters, n_boot), "contrasts": h}
-    lines = [
-        "## Warm start with the codebook at the engineered letters (our control, not in the paper)",
-        "",
-        "The warm start above gives the inherited receiver fresh Gaussian codewords, a "
-        "message form it never heard; here the codebook starts at the one-hot letters the "
-        "engineered sender wrote (`init_codebook = letters`), and which letter a state gets "
-        "is still the fresh sender's choice.",
-        "",
-    ]
-    if _no_records(out["letters"]):
-        lines += ["No records of this control yet (spec `warmstart_letters`).", ""]
+    out = {"control": _summary(mine, n_boot), "contrasts": h}
+    lines = [f"## {control.title} (our control, not in the paper)", "", control.explain, ""]
+    if _no_records(out["control"]):
+        lines += [f"No records of this control yet (spec `{control.spec}`).", ""]
         return lines, out
     lines += _table(
         ["condition", "n", "success"],
-        [["warm start, letters codebook", str(out["letters"]["n"]),
-          _pm(out["letters"]["mean"], out["letters"]["hw"])]],
+        [[f"warm start, {control.short}", str(out["control"]["n"]),
+          _pm(out["control"]["mean"], out["control"]["hw"])]],
     )  # fmt: skip
     rows = []
     for name, key in (
-        ("letters − warm start (Gaussian codebook)", "letters-warm"),
-        ("letters − cold start (main)", "letters-cold"),
-        ("letters − silence", "letters-silence"),
-        ("engineered − letters", "engineered-letters"),
+        (f"{control.short} − warm start (Gaussian codebook)", "control-warm"),
+        (f"{control.short} − cold start (main)", "control-cold"),
+        (f"{control.short} − silence", "control-silence"),
+        (f"engineered − {control.short}", "engineered-control"),
     ):
         c = h[key]
         if c["n"] == 0:
@@ -1411,7 +1444,7 @@ def build_report(
         ("baselines", _baselines),
         ("estimator", _estimator),
         ("warmstart", _warmstart),
-        ("warmstart_letters", _warmstart_letters),
+        *[(c.spec, lambda r, n, c=c: _warm_control(r, n, c)) for c in WARM_CONTROLS],
         ("transfer", lambda r, n: _transfer(root)),
         ("mappo", _mappo),
         ("rate_sweep", lambda r, n: _rate_sweep(r, n, rates or {})),

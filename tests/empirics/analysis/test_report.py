@@ -34,6 +34,7 @@ PLANTED = {
     ("main", "bimanual", "silence"): 0.48,
     ("warmstart", "bimanual", "vq_k4"): 0.85,
     ("warmstart_letters", "bimanual", "vq_k4"): 0.70,
+    ("warmstart_fresh_receiver", "bimanual", "vq_k4"): 0.60,
     ("baselines", "uav_ugv", "rial"): 0.90,
 }
 
@@ -92,19 +93,29 @@ def test_letters_warm_start_contrasts_recovered(report):
     """The letters control's planted 0.70 is compared with the Gaussian-codebook warm start
     (0.85), the cold start (0.50), silence (0.48) and engineered (0.90), paired by seed."""
     t = report.tables["warmstart_letters"]
-    assert t["letters"]["n"] == 25 and t["letters"]["mean"] == pytest.approx(0.70, abs=0.04)
+    assert t["control"]["n"] == 25 and t["control"]["mean"] == pytest.approx(0.70, abs=0.04)
     c = t["contrasts"]
-    assert c["letters-warm"]["mean"] == pytest.approx(-0.15, abs=0.05)
-    assert c["letters-cold"]["mean"] == pytest.approx(0.20, abs=0.05)
-    assert c["engineered-letters"]["mean"] == pytest.approx(0.20, abs=0.05)
+    assert c["control-warm"]["mean"] == pytest.approx(-0.15, abs=0.05)
+    assert c["control-cold"]["mean"] == pytest.approx(0.20, abs=0.05)
+    assert c["engineered-control"]["mean"] == pytest.approx(0.20, abs=0.05)
     assert all(v["n"] == 25 and v["p_holm"] < 0.001 for v in c.values())
     assert "letters − cold start (main) | 25 |" in report.markdown
 
 
+def test_fresh_receiver_control_is_tabled_beside_the_warm_start(report):
+    """The fresh-receiver control's planted 0.60 against the warm start (0.85) and the cold
+    start (0.50), paired by seed, in its own section."""
+    c = report.tables["warmstart_fresh_receiver"]["contrasts"]
+    assert c["control-warm"]["mean"] == pytest.approx(-0.25, abs=0.05)
+    assert c["control-cold"]["mean"] == pytest.approx(0.10, abs=0.05)
+    assert "| fresh receiver − cold start (main) | 25 |" in report.markdown
+
+
 def test_letters_warm_start_without_records_says_so():
     empty = R.build_report(planted_ledger_records(PLANTED_MAIN_ONLY, seed=3), n_boot=200)
-    assert empty.tables["warmstart_letters"]["letters"] == {"n": 0}
-    assert "No records of this control yet" in empty.markdown
+    assert empty.tables["warmstart_letters"]["control"] == {"n": 0}
+    for spec in ("warmstart_letters", "warmstart_fresh_receiver", "warmstart_fresh_sender"):
+        assert f"No records of this control yet (spec `{spec}`)" in empty.markdown
 
 
 def test_conditions_without_records_say_so(report):

@@ -128,6 +128,20 @@ def test_warm_start_found_through_source_checkpoints(tmp_path):
     assert got == {run_a: list(range(10)), run_b: list(range(10, 15))}
 
 
+def test_a_specs_fresh_parts_reach_the_session(tmp_path):
+    """Under warmstart_fresh_receiver every session is built with warm_fresh=("receiver",);
+    under the plain warm start with none."""
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    run = _finals(tmp_path / "run", range(25))
+    for j in eng:
+        led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
+    FakeSession.made.clear()
+    for spec in ("warmstart_fresh_receiver", "warmstart"):
+        runner.run_chunk(SPECS[spec].jobs()[:2], led, session_factory=FakeSession, finals=())
+    assert [s.warm_fresh for s in FakeSession.made] == [("receiver",), ()]
+
+
 def test_warm_start_falls_back_to_the_committed_folder(tmp_path):
     """A source recorded at another machine's path is found by its folder name under finals."""
     led = Ledger(tmp_path / "l.jsonl")

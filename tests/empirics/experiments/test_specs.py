@@ -107,3 +107,17 @@ def test_letters_warm_start_differs_from_the_warm_start_only_by_its_codebook():
     assert extra.pop("channel_overrides") == (("init_codebook", "letters"),)
     assert extra == dict(ws.trainer)
     assert wl.jobs()[0].config_hash() != ws.jobs()[0].config_hash()
+
+
+@pytest.mark.parametrize("name, part", [("warmstart_fresh_receiver", "receiver"),
+                                        ("warmstart_fresh_sender", "sender")])  # fmt: skip
+def test_fresh_agent_controls_differ_from_the_warm_start_only_by_that_agent(name, part):
+    """Each control is the warm start (arena, source, seeds, borrowed references) with one
+    agent taken fresh; its hash is its own."""
+    ws, ctl = S.SPECS["warmstart"], S.SPECS[name]
+    assert (ctl.arenas, ctl.conditions, ctl.seeds, ctl.steps, ctl.borrows) == (
+        ws.arenas, ws.conditions, ws.seeds, ws.steps, ws.borrows)  # fmt: skip
+    extra = dict(ctl.trainer)
+    assert extra.pop("warm_fresh") == (part,)
+    assert extra == dict(ws.trainer)
+    assert ctl.jobs()[0].config_hash() != ws.jobs()[0].config_hash()
