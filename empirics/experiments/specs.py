@@ -279,6 +279,29 @@ _MAIN = Spec(
     note="success against silence on all three arenas; the matched-rate contrast",
 )
 
+_WARMSTART = Spec(
+    name="warmstart",
+    paper="Section 4.3 and Figure 4 (fig:warmstart)",
+    arenas=("bimanual",),
+    conditions=("vq_k4",),
+    arena_overrides={"bimanual": _BLIND},
+    trainer=(("warm_start", "main/engineered"), ("reinit_codebook", True)),
+    borrows=(("engineered", "main"), ("silence", "main")),
+    note="vq_k4 started from the engineered run's final parameters, same seed",
+)
+
+
+def _warm_control(name: str, question: str, note: str, *trainer: tuple[str, Any]) -> Spec:
+    """Our control of the warm start: the same spec with the ``trainer`` options added."""
+    return dataclasses.replace(
+        _WARMSTART,
+        name=name,
+        paper=f"none: our control for Section 4.3 ({question})",
+        trainer=_WARMSTART.trainer + trainer,
+        note=note,
+    )
+
+
 SPECS: Mapping[str, Spec] = {
     s.name: s
     for s in (
@@ -300,57 +323,24 @@ SPECS: Mapping[str, Spec] = {
             borrows=(("engineered", "main"), ("vq_k4", "main"), ("silence", "main")),
             note="the two stronger estimators carried to the partially coupled arena",
         ),
-        Spec(
-            name="warmstart",
-            paper="Section 4.3 and Figure 4 (fig:warmstart)",
-            arenas=("bimanual",),
-            conditions=("vq_k4",),
-            arena_overrides={"bimanual": _BLIND},
-            trainer=(("warm_start", "main/engineered"), ("reinit_codebook", True)),
-            borrows=(("engineered", "main"), ("silence", "main")),
-            note="vq_k4 started from the engineered run's final parameters, same seed",
+        _WARMSTART,
+        _warm_control(
+            "warmstart_letters",
+            "the warm start's message format",
+            "the warm start with the codebook started at the engineered one-hot letters",
+            ("channel_overrides", (("init_codebook", "letters"),)),
         ),
-        Spec(
-            name="warmstart_letters",
-            paper="none: our control for Section 4.3 (the warm start's message format)",
-            arenas=("bimanual",),
-            conditions=("vq_k4",),
-            arena_overrides={"bimanual": _BLIND},
-            trainer=(
-                ("warm_start", "main/engineered"),
-                ("reinit_codebook", True),
-                ("channel_overrides", (("init_codebook", "letters"),)),
-            ),
-            borrows=(("engineered", "main"), ("silence", "main")),
-            note="the warm start with the codebook started at the engineered one-hot letters",
+        _warm_control(
+            "warmstart_fresh_receiver",
+            "which inherited agent blocks discovery",
+            "the warm start with the receiver taken fresh: only the sender is inherited",
+            ("warm_fresh", ("receiver",)),
         ),
-        Spec(
-            name="warmstart_fresh_receiver",
-            paper="none: our control for Section 4.3 (which inherited agent blocks discovery)",
-            arenas=("bimanual",),
-            conditions=("vq_k4",),
-            arena_overrides={"bimanual": _BLIND},
-            trainer=(
-                ("warm_start", "main/engineered"),
-                ("reinit_codebook", True),
-                ("warm_fresh", ("receiver",)),
-            ),
-            borrows=(("engineered", "main"), ("silence", "main")),
-            note="the warm start with the receiver taken fresh: only the sender is inherited",
-        ),
-        Spec(
-            name="warmstart_fresh_sender",
-            paper="none: our control for Section 4.3 (a trained listener, a new speaker)",
-            arenas=("bimanual",),
-            conditions=("vq_k4",),
-            arena_overrides={"bimanual": _BLIND},
-            trainer=(
-                ("warm_start", "main/engineered"),
-                ("reinit_codebook", True),
-                ("warm_fresh", ("sender",)),
-            ),
-            borrows=(("engineered", "main"), ("silence", "main")),
-            note="the warm start with the sender taken fresh: only the receiver is inherited",
+        _warm_control(
+            "warmstart_fresh_sender",
+            "a trained listener, a new speaker",
+            "the warm start with the sender taken fresh: only the receiver is inherited",
+            ("warm_fresh", ("sender",)),
         ),
         Spec(
             name="mappo",

@@ -4,8 +4,10 @@ warm start (vq_k4_normal). Run from the repository root:
 
     .venv/bin/python results/logs/cpu_20261215_warm_pilot/summarise.py results/ledger.jsonl
 """
-import json, sys
-import numpy as np
+
+import json
+import sys
+
 from empirics.analysis import stats
 from empirics.analysis.targets import summarise_conditions
 
@@ -17,8 +19,15 @@ for r in recs:
     by.setdefault(r["condition"], {})[r["seed"]] = r["success"]
 targets = {k[2]: v for k, v in summarise_conditions(doc, recs).items()}
 ref = by["vq_k4_normal"]
-order = ["vq_k4_cold", "vq_k4_normal", "vq_k4_letters", "vq_k4_fresh_log_std",
-         "vq_k4_fresh_critics", "vq_k4_fresh_sender", "vq_k4_fresh_receiver"]
+order = [
+    "vq_k4_cold",
+    "vq_k4_normal",
+    "vq_k4_letters",
+    "vq_k4_fresh_log_std",
+    "vq_k4_fresh_critics",
+    "vq_k4_fresh_sender",
+    "vq_k4_fresh_receiver",
+]
 print("| label | seeds | held-out success | targets solved | minus plain warm start (paired) | p |")
 print("|---|---|---|---|---|---|")
 for lab in order:
@@ -31,5 +40,7 @@ for lab in order:
     else:
         diff, p = "—", "—"
     t = targets[lab]
-    print(f"| {lab} | {','.join(map(str, sorted(v)))} | {m.mean:.3f} ± {m.half_width:.3f} | "
-          f"{t['solved_share_low']:.3f} | {diff} | {p} |")
+    print(
+        f"| {lab} | {','.join(map(str, sorted(v)))} | {m.mean:.3f} ± {m.half_width:.3f} | "
+        f"{t['solved_share_low']:.3f} | {diff} | {p} |"
+    )
