@@ -1088,28 +1088,28 @@ def _floor(records, root: Path | None, n_boot: int) -> tuple[list[str], dict]:
 def _solved_histogram(doc: Mapping[str, Any], arena: str, episodes: int, per_seed) -> str:
     """``"a / b / c / d / e"``: seeds solving 0..4 targets (:mod:`empirics.analysis.targets`),
     with ``+ k unexplained`` / ``+ k ambiguous`` appended; ``"—"`` without counts."""
-    from empirics.analysis.targets import counts_for, solved_targets
+    from empirics.analysis.targets import (
+        SolvedTargets,
+        counts_for,
+        solved_histogram,
+        solved_targets,
+    )
 
     counts = counts_for(doc, arena, episodes)
     if not counts or any(s not in counts for s in per_seed):
         return "—"
-    hist = [0] * 5
-    odd = {"ambiguous": 0, "unexplained": 0}
+    rows = []
     for seed, v in per_seed.items():
         rec = {"seed": seed, "success": v["success"], "eval_episodes": episodes}
         try:
-            st = solved_targets(rec, counts[seed])
+            rows.append(solved_targets(rec, counts[seed]))
         except ValueError:  # not a whole number of episodes: no target set explains it
-            odd["unexplained"] += 1
-            continue
-        if not st.explained:
-            odd["unexplained"] += 1
-        elif st.exact is None:
-            odd["ambiguous"] += 1
-        else:
-            hist[st.exact] += 1
-    extra = "".join(f" + {k} {name}" for name, k in odd.items() if k)
-    return " / ".join(map(str, hist)) + extra
+            rows.append(SolvedTargets(seed, float(v["success"]), tuple(counts[seed]), ()))
+    hist = solved_histogram(rows)
+    extra = "".join(
+        f" + {hist[name]} {name}" for name in ("ambiguous", "unexplained") if hist[name]
+    )
+    return " / ".join(str(hist[str(k)]) for k in range(5)) + extra
 
 
 def _transfer(root: Path | None) -> tuple[list[str], dict]:
@@ -1480,7 +1480,9 @@ def build_report(
     return Report("\n".join(head + body) + "\n", tables, figures)
 
 
-def _atomic_text(path: Path, text: str) -> None:
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a synced temporary file and one rename, so a
+    reader sees the old file or the new one, never a part."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -1554,5 +1556,5 @@ def write_report(
         text += "## Figures\n\n" + "".join(
             f"![{p.stem}]({os.path.relpath(p, out.parent)})\n\n" for p in figs
         )
-    _atomic_text(out, text)
+    write_text_atomic(out, text)
     return out, figs

@@ -42,6 +42,7 @@ __all__ = [
     "consistent_sets",
     "counts_for",
     "held_out_counts",
+    "solved_histogram",
     "solved_targets",
     "summarise_conditions",
 ]
@@ -183,6 +184,22 @@ def counts_for(doc: Mapping[str, Any], arena: str, episodes: int) -> dict[int, l
     return {int(s): list(c) for s, c in entry.items()}
 
 
+def solved_histogram(rows: Sequence[SolvedTargets]) -> dict[str, int]:
+    """Seeds by ``|S|`` (keys ``"0"`` .. ``"<n_targets>"``), plus ``ambiguous`` (consistent
+    sets of different sizes) and ``unexplained`` (no consistent set)."""
+    k = len(rows[0].counts) if rows else 4
+    hist: dict[str, int] = {str(i): 0 for i in range(k + 1)}
+    hist.update(ambiguous=0, unexplained=0)
+    for r in rows:
+        if not r.explained:
+            hist["unexplained"] += 1
+        elif r.exact is None:
+            hist["ambiguous"] += 1
+        else:
+            hist[str(r.exact)] += 1
+    return hist
+
+
 def summarise_conditions(
     doc: Mapping[str, Any], records: Sequence[Mapping[str, Any]]
 ) -> dict[tuple[str, str, str], dict[str, Any]]:
@@ -211,15 +228,7 @@ def summarise_conditions(
     for key in sorted(groups):
         rows = sorted(groups[key], key=lambda r: r.seed)
         k = len(rows[0].counts)
-        hist: dict[str, int] = {str(i): 0 for i in range(k + 1)}
-        hist.update(ambiguous=0, unexplained=0)
-        for r in rows:
-            if not r.explained:
-                hist["unexplained"] += 1
-            elif r.exact is None:
-                hist["ambiguous"] += 1
-            else:
-                hist[str(r.exact)] += 1
+        hist = solved_histogram(rows)
         explained = [r for r in rows if r.explained]
         low = [r.fewest / k for r in explained]
         high = [r.most / k for r in explained]

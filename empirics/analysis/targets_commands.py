@@ -12,9 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -74,17 +72,9 @@ def read_counts(path: Path) -> dict[str, Any]:
     return doc
 
 
-def _write(path: Path, doc: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(doc, fh, indent=1, sort_keys=True)
-        fh.write("\n")
-    os.replace(tmp, path)
-
-
 def run_cli(args: argparse.Namespace) -> int:
     """Draw, store and decompose; returns the exit status."""
+    from empirics.analysis.report import write_text_atomic
     from empirics.analysis.targets import held_out_counts
     from empirics.analysis.transfer_commands import parse_seeds
     from empirics.arenas.commands import import_mjx_quietly
@@ -112,7 +102,7 @@ def run_cli(args: argparse.Namespace) -> int:
             print(f"ratebound targets: error: {err}", file=sys.stderr)
             return 2
         print(f"{arena}: counts of {len(seeds)} seeds x {args.episodes} episodes")
-    _write(out, doc)
+    write_text_atomic(out, json.dumps(doc, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
     for line in decomposition_lines(doc, _records(args.ledger)):
         print(line)

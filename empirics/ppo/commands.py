@@ -183,7 +183,7 @@ def apply_spec(args: argparse.Namespace) -> str | None:
         )
     if args.warm_start and not source:
         return f"{where} is not a warm start; drop --warm-start or name another --spec"
-    fresh = tuple(sorted(trainer.get("warm_fresh", ())))
+    fresh = tuple(trainer.get("warm_fresh", ()))  # sorted: Spec checks it
     if args.warm_fresh is not None and tuple(args.warm_fresh) != fresh:
         return (
             f"{where} takes {list(fresh)} fresh in its warm start; "

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from empirics.ppo import checkpoint, divergence
-from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
+from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys, split_seed_key
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 
@@ -89,8 +89,8 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
             raise ValueError(f"warm start {path} holds non-finite parameters (seed {s} diverged)")
         per_seed.append(tree)
     warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
-    if fresh:
-        cold = trainer.init(keys).params
+    if fresh:  # the parameters a cold start of the same seed begins from (Trainer.init_one)
+        cold = jax.vmap(lambda k: trainer.init_params(split_seed_key(k)[0]))(keys)
         warm = mix_agents(warm, {"sender": cold["sender"], "receiver": cold["receiver"]}, fresh)
     return trainer.init(keys, warm_agents=warm)
 

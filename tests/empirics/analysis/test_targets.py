@@ -75,11 +75,14 @@ def _spread(states, rows) -> float:
 
 
 def _held_out(seeds=(0, 1), episodes=16):
-    from empirics.ppo.train import TrainConfig, Trainer, seed_keys, split_seed_key
+    """The trainer and the first held-out states of each seed, from the evaluation key the
+    trainer's own initial state holds (not a re-derivation of it)."""
+    from empirics.ppo.train import TrainConfig, Trainer, seed_keys
 
-    trainer = Trainer(TrainConfig(arena="bimanual", condition="silence", eval_episodes=episodes))
-    keys = seed_keys(list(seeds))
-    return trainer, [trainer.held_out_start(split_seed_key(k)[3])[0] for k in keys]
+    config = TrainConfig(arena="bimanual", condition="silence", num_envs=2, eval_episodes=episodes)
+    trainer = Trainer(config)
+    eval_keys = trainer.init(seed_keys(list(seeds))).eval_key
+    return trainer, [trainer.held_out_start(k)[0] for k in eval_keys]
 
 
 def test_bimanual_counts_are_the_trainers_held_out_draw():
