@@ -182,16 +182,28 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     """`sweep plan --commands` packs an uncoupled chunk beside a contact-rich one and prints
     the JOBS line gpu_queue.sh takes; the jobs cover exactly the pending conditions."""
     led = Ledger(tmp_path / "l.jsonl")
-    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--commands",
-            "--steps-per-s", "uav_ugv=4.4e6", "--steps-per-s", "1.45e6"]
+    argv = [
+        "sweep",
+        "plan",
+        "--ledger",
+        str(led.path),
+        "--spec",
+        "main",
+        "--commands",
+        "--steps-per-s",
+        "uav_ugv=4.4e6",
+        "--steps-per-s",
+        "1.45e6",
+    ]
     assert main(argv) == 0
     out = capsys.readouterr().out
     jobs = [line.split('"')[1] for line in out.splitlines() if "JOBS=" in line]
     words = [w for line in jobs for w in line.split()]
     want = {f"{a}:{c}:main" for a in SPECS["main"].arenas for c in SPECS["main"].conditions}
     assert sorted(words) == sorted(want)
-    assert any("uav_ugv:" in line and ("bimanual:" in line or "bihumanoid:" in line)
-               for line in jobs)
+    assert any(
+        "uav_ugv:" in line and ("bimanual:" in line or "bihumanoid:" in line) for line in jobs
+    )
     assert f"{len(want)} chunks in {len(jobs)} accelerator commands" in out
 
 

@@ -63,13 +63,19 @@ def test_queue_records_each_job_and_returns_the_kept_finals(tmp_path):
     rows = [json.loads(x) for x in (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()]
     mine = [r for r in rows if r["spec"] == "queue_test"]
     assert sorted((r["condition"], r["seed"]) for r in mine) == [
-        ("silence", 0), ("silence", 1), ("vq_k4", 0), ("vq_k4", 1)
+        ("silence", 0),
+        ("silence", 1),
+        ("vq_k4", 0),
+        ("vq_k4", 1),
     ]
     out = tmp_path / "out"
     with tarfile.open(out / "r.tgz") as tar:
         names = set(tar.getnames())
-    assert {"./ledger.jsonl", "./logs/train_toy_vq_k4_queue_test.log",
-            "./logs/train_toy_silence_queue_test.log"} <= names
+    assert {
+        "./ledger.jsonl",
+        "./logs/train_toy_vq_k4_queue_test.log",
+        "./logs/train_toy_silence_queue_test.log",
+    } <= names
     finals = sorted(p.name for p in out.glob("f_*.tgz"))
     assert len(finals) == 1 and finals[0].startswith("f_queue_test_toy_vq_k4_seeds0-1_256_")
     with tarfile.open(out / finals[0]) as tar:
@@ -94,8 +100,13 @@ def _wheel(path: Path, members: list[str]) -> Path:
 
 def test_slimming_drops_exactly_the_unused_members(tmp_path):
     """Members under UNUSED_PREFIXES go, every other member stays byte for byte."""
-    kept = ["mujoco/__init__.py", "mujoco/libmujoco.so.3.17.0", "mujoco/mjx/_src/io.py",
-            "mujoco/plugin/libelasticity.so", "mujoco-3.17.0.dist-info/RECORD"]
+    kept = [
+        "mujoco/__init__.py",
+        "mujoco/libmujoco.so.3.17.0",
+        "mujoco/mjx/_src/io.py",
+        "mujoco/plugin/libelasticity.so",
+        "mujoco-3.17.0.dist-info/RECORD",
+    ]
     dropped = [p + "x.bin" for p in UNUSED_PREFIXES]
     wheel = _wheel(tmp_path / "mujoco-3.17.0-cp312-cp312-linux_x86_64.whl", kept + dropped)
     before, after = slim_wheel(wheel)
