@@ -26,7 +26,8 @@ def paired(v: dict, ref: dict) -> tuple[str, str]:
     if v is ref or len(common) < 2:
         return "—", "—"
     c = stats.paired_contrast([v[s] for s in common], [ref[s] for s in common])
-    return f"{c.mean:+.3f} ± {c.half_width:.3f} (n {len(common)})", f"{c.p:.3f}"
+    p = "<0.001" if c.p < 0.001 else f"{c.p:.3f}"
+    return f"{c.mean:+.3f} ± {c.half_width:.3f} (n {len(common)})", p
 
 
 order = [
