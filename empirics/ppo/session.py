@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from empirics.ppo import checkpoint, divergence
-from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys, split_seed_key
+from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 
@@ -78,8 +78,8 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
     """
     fresh = check_warm_fresh(fresh)
     keys = seed_keys(seeds)
-    template = jax.vmap(trainer.init_params)(keys)
-    agents_t = {"sender": template["sender"], "receiver": template["receiver"]}
+    cold = jax.vmap(trainer.seed_params)(keys)  # the template, and the source of fresh parts
+    agents_t = {"sender": cold["sender"], "receiver": cold["receiver"]}
     per_seed = []
     for i, s in enumerate(seeds):
         one = jax.tree.map(lambda x, i=i: x[i], agents_t)
@@ -89,9 +89,8 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
             raise ValueError(f"warm start {path} holds non-finite parameters (seed {s} diverged)")
         per_seed.append(tree)
     warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
-    if fresh:  # the parameters a cold start of the same seed begins from (Trainer.init_one)
-        cold = jax.vmap(lambda k: trainer.init_params(split_seed_key(k)[0]))(keys)
-        warm = mix_agents(warm, {"sender": cold["sender"], "receiver": cold["receiver"]}, fresh)
+    if fresh:
+        warm = mix_agents(warm, agents_t, fresh)
     return trainer.init(keys, warm_agents=warm)
 
 

@@ -337,6 +337,10 @@ class Trainer:
             "channel": self.channel.init(k_ch, self.obs_size_s),
         }
 
+    def seed_params(self, key: jax.Array) -> dict[str, Any]:
+        """The parameters a cold start of the seed with root ``key`` begins from."""
+        return self.init_params(split_seed_key(key)[0])
+
     def init_one(self, key: jax.Array, warm_agents: Any = None) -> RunnerState:
         """The initial state of one seed; ``warm_agents`` replaces the agents' parameters.
 
@@ -344,8 +348,8 @@ class Trainer:
         head included, and both critics) and takes the channel's parameters fresh from this
         run's key (the codebook is re-initialised); the optimiser state starts fresh.
         """
-        k_params, k_env, k_run, k_eval = split_seed_key(key)
-        params = self.init_params(k_params)
+        _, k_env, k_run, k_eval = split_seed_key(key)
+        params = self.seed_params(key)
         if warm_agents is not None:
             params = {
                 "sender": warm_agents["sender"],
