@@ -12,10 +12,12 @@ Table 2, the speed of discovery: a warm start could find the code sooner and sti
 the cold start ends. Each record's training-success curve (one point per logged update) is
 reduced to its mean over the run, the normalised area under the curve,
 ``AUC = (1/K) sum_k s_k`` for the K logged points, and to the first logged step at which
-training success reaches 0.9 (None if never). The AUC is paired against the cold start.
+training success reaches 0.9 (None if never; the median is over the seeds that reach it).
+The AUC is paired against the cold start.
 """
 
 import json
+import statistics
 import sys
 
 from empirics.analysis import stats
@@ -93,8 +95,8 @@ for lab in order:
     a = auc[lab]
     m = stats.mean_ci(list(a.values()))
     diff, p = paired(a, auc["vq_k4_cold"])
-    hits = sorted(t for t in first_90[lab].values() if t is not None)
-    median = f"{hits[len(hits) // 2]:,}" if hits else "—"
+    hits = [t for t in first_90[lab].values() if t is not None]
+    median = f"{statistics.median(hits):,.0f}" if hits else "—"
     print(
         f"| {lab} | {seeds(a)} | {m.mean:.3f} ± {m.half_width:.3f} | {diff} | {p} | "
         f"{len(hits)} / {len(a)} | {median} |"
