@@ -257,6 +257,39 @@ def _prepare(source, distortion, weights=None, mask=None) -> _Problem:
     )
 
 
+def _without_dominated(prob: _Problem) -> _Problem:
+    r"""The same problem with every dominated output letter masked out, per context.
+
+    Letter :math:`y'` is dominated in context :math:`u` by :math:`y` when
+    :math:`d(u,x,y) \le d(u,x,y')` for every :math:`x` of positive probability (forbidden
+    pairs count as :math:`+\infty`), strictly somewhere or with :math:`y` the lower index of
+    two equal columns. Sending :math:`y` wherever a code sends :math:`y'` costs no distortion
+    and, by data processing, no rate, so :math:`R(D)` and :math:`D(R)` are unchanged. The
+    certified lines stay valid for the full alphabet: with :math:`y'` carrying no output mass
+    the partition functions :math:`Z(x)` are the same, and
+    :math:`c(y') = \sum_x p(x) e^{-\beta d(x,y')}/Z(x) \le c(y)`, so the maximum of
+    :math:`c` is taken on a kept letter.
+
+    Why: Blahut–Arimoto moves mass off a nearly equal dominated letter at a per-iteration
+    ratio close to 1 (about :math:`1 - 10^{-6}` for columns differing by 0.002 in one row),
+    which stalls the certificate for millions of iterations.
+    """
+    live = prob.source > 0
+    d = np.where(prob.mask & live[:, :, None], prob.dist, np.inf)
+    d = np.where(live[:, :, None], d, 0.0)  # rows of probability 0 never decide
+    # no_worse[u, y, z]: y is at most z on every live row of context u
+    no_worse = np.all(d[:, :, :, None] <= d[:, :, None, :], axis=1)
+    equal = no_worse & np.swapaxes(no_worse, 1, 2)
+    n_y = d.shape[2]
+    lower_index = np.arange(n_y)[:, None] < np.arange(n_y)[None, :]
+    beats = no_worse & (~equal | lower_index[None])
+    dominated = beats.any(axis=1)  # (u, z): some letter beats z
+    if not dominated.any():
+        return prob
+    mask = prob.mask & ~dominated[:, None, :]
+    return _Problem(prob.weights, prob.source, np.where(mask, prob.dist, 0.0), mask, prob.squeeze)
+
+
 # --------------------------------------------------------------------------------------------
 # Blahut–Arimoto
 # --------------------------------------------------------------------------------------------
@@ -377,7 +410,7 @@ def blahut_arimoto(
     >>> round(res.distortion, 12), round(res.rate, 9)
     (0.1, 0.531004406)
     """
-    prob = _prepare(source, distortion, weights, mask)
+    prob = _without_dominated(_prepare(source, distortion, weights, mask))
     res = _ba(prob, float(beta), tol, max_iter)
     if res.gap > tol:
         raise RuntimeError(
@@ -467,7 +500,7 @@ def _argmin_mask(prob: _Problem, atol: float) -> np.ndarray:
 
 def _min_distortion(prob: _Problem, tol: float, max_iter: int, atol: float) -> RDResult:
     sub = _Problem(prob.weights, prob.source, prob.dist, _argmin_mask(prob, atol), prob.squeeze)
-    res = _ba(sub, 0.0, tol, max_iter)
+    res = _ba(_without_dominated(sub), 0.0, tol, max_iter)
     if res.gap > tol:
         raise RuntimeError(f"R(D_min) not certified to {tol} bits (gap {res.gap:.3g})")
     lower = max(res.line_bits(0.0), 0.0)
@@ -492,10 +525,18 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
     distortion, less rate) and ``hi`` are time-shared into a feasible code meeting the target
     exactly (the upper bound); the lower bound is the better of their certified lines. The
     bounds are valid whether or not an inner iteration has converged, so inner solves are
-    capped. Each step runs the midpoint slope from *both* bracketing output laws: on a linear
-    piece of the curve (a slope with a whole face of optimal codes, where Blahut–Arimoto slows
-    down critically) the two runs land on either side of the target at the same slope, and
-    the time-sharing of the two is optimal.
+    capped. Each step runs one slope from *both* bracketing output laws: on a linear piece of
+    the curve (a slope with a whole face of optimal codes, where Blahut–Arimoto slows down
+    critically) the two runs land on either side of the target at the same slope, and the
+    time-sharing of the two is optimal.
+
+    The slope tried is the chord's: :math:`\beta = \ln 2\,(R_{hi} - R_{lo}) / (D_{lo} -
+    D_{hi})` for the two codes whose time-sharing gives the upper bound. Its certified line
+    is parallel to that chord, so on a linear piece one step closes the gap, where halving
+    the slope bracket would need about :math:`\log_2(1/\text{tol})` steps, each slowed down
+    near the critical slope. A chord slope outside the bracket, or a second chord step that
+    moves the same end of the bracket (regula falsi's stall on a strictly convex piece), is
+    replaced by the bracket's geometric midpoint.
     """
     scale = prob.scale
     by_d = key == "distortion"
@@ -533,35 +574,63 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         if lo.beta < 1e-9 / scale:
             raise RuntimeError(f"no slope reaches {key} {target}: too close to rate 0")
         lo, hi = _ba(prob, lo.beta / 4.0, tol_inner, max_iter, init=lo.output), lo
+    def best_pair():
+        return min(
+            ((*upper_of(l_, h_), l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0]
+        )
+
+    def chord_slope(lo: BAResult, hi: BAResult) -> float:
+        span = lo.distortion - hi.distortion
+        return LN2 * (hi.rate - lo.rate) / span if span > 0 else math.nan
+
     beta_lo, beta_hi = lo.beta, hi.beta
     lows, highs = [lo], [hi]  # recent feasible codes on either side of the target
     lower = max(line(lo), line(hi), 0.0 if by_d else prob.d_min)
     iters = lo.iterations + hi.iterations
+    upper, mix, best_lo, best_hi = best_pair()
+    last_chord_moved = None  # which end the previous step moved, if it was a chord step
+    force_midpoint = False
     for _ in range(max_steps):
-        upper, mix = min((upper_of(l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0])
         if upper - lower <= tol:
             return upper, lower, mix, math.sqrt(beta_lo * beta_hi), iters
         inner = max(tol_inner, (upper - lower) / (32 if by_d else 32 * scale))
-        beta = math.sqrt(beta_lo * beta_hi)
+        beta = math.nan if force_midpoint else chord_slope(best_lo, best_hi)
+        chord = beta_lo < beta < beta_hi  # False for nan
+        if not chord:
+            beta = math.sqrt(beta_lo * beta_hi)
         cands = [_ba(prob, beta, inner, step_iter, init=r.output) for r in (lows[-1], highs[-1])]
         iters += sum(c.iterations for c in cands)
-        # Two loosely converged runs that land on opposite sides may both still be short of
-        # the optimum, and a wrong side leaves the bracket without the target's slope. Tighten
-        # them until they agree; on a linear piece they disagree down to tol_inner.
-        while inner > tol_inner and low_side(cands[0]) != low_side(cands[1]):
+        while True:
             lower = max(lower, *(line(c) for c in cands))
+            for c in cands:
+                (lows if low_side(c) else highs).append(c)
+            del lows[:-4], highs[:-4]
+            upper, mix, best_lo, best_hi = best_pair()
+            agree = low_side(cands[0]) == low_side(cands[1])
+            # Two loosely converged runs that land on opposite sides may both still be short
+            # of the optimum, and a wrong side leaves the bracket without the target's slope.
+            # At a midpoint, tighten them until they agree, unless their lines already close
+            # the gap (on a linear piece they disagree down to tol_inner). At a chord slope
+            # the disagreement is expected near a linear piece, and tightening there is the
+            # critically slow drift across the face: leave the bracket alone instead, and let
+            # the next chord come from the codes just found.
+            if agree or chord or upper - lower <= tol or inner <= tol_inner:
+                break
             inner = max(tol_inner, inner / 32)
             cands = [_ba(prob, beta, inner, step_iter, init=c.output) for c in cands]
             iters += sum(c.iterations for c in cands)
-        lower = max(lower, *(line(c) for c in cands))
-        for c in cands:
-            (lows if low_side(c) else highs).append(c)
-        del lows[:-4], highs[:-4]
+        if chord and not agree:
+            last_chord_moved = None
+            continue
         # The slope's side is decided by the better-converged of the two runs.
-        if low_side(min(cands, key=lambda r: r.gap)):
+        moved = "lo" if low_side(min(cands, key=lambda r: r.gap)) else "hi"
+        if moved == "lo":
             beta_lo = beta
         else:
             beta_hi = beta
+        # regula falsi stalls when one end never moves: after two such chord steps, bisect
+        force_midpoint = chord and moved == last_chord_moved
+        last_chord_moved = moved if chord else None
     raise RuntimeError(
         f"{key} target {target} not certified to {tol} in {max_steps} bisection steps "
         f"(gap {upper - lower:.3g})"
@@ -592,7 +661,7 @@ def rate_distortion(
     >>> abs(res.value - binary_hamming_rate(0.3, 0.1)) < 1e-10
     True
     """
-    prob = _prepare(source, distortion, weights, mask)
+    prob = _without_dominated(_prepare(source, distortion, weights, mask))
     D = float(D)
     d_min, d_max = prob.d_min, prob.d_max
     if D < d_min - 1e-12 * prob.scale:
@@ -642,7 +711,7 @@ def distortion_rate(
     >>> abs(uniform_hamming_rate(3, res.value) - 1.0) < 1e-9
     True
     """
-    prob = _prepare(source, distortion, weights, mask)
+    prob = _without_dominated(_prepare(source, distortion, weights, mask))
     R = float(R)
     if R < 0 or not np.isfinite(R):
         raise ValueError(f"rate must be finite and >= 0, got {R}")

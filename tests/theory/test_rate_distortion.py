@@ -82,6 +82,45 @@ def test_distortion_rate_survives_a_loosely_judged_slope():
     assert abs(ba.value - cv.value) < 1e-8
 
 
+def test_nearly_equal_dominated_letter_does_not_stall_the_certificate():
+    """A case hypothesis found: letter 1 is dominated by letter 2 but differs from it by only
+    0.0016 in one row. Blahut–Arimoto moves mass off it at a ratio of about 1 - 1e-6 per
+    iteration, so the certificate stalled near 1e-6 bits for millions of iterations. With
+    dominated letters masked, R(D) is certified to 1e-8 within 2,000 iterations a solve, and
+    D(R) likewise, both agreeing with Clarabel on the full alphabet."""
+    p = np.array([0.5005113400675665, 0.4994886599324335])
+    d = np.array(
+        [[0.16678165601454767, 1.3e-169, 2.4e-209], [0.0, 0.7739178958454482, 0.7723365721172022]]
+    )
+    D = 0.013922283888558045
+    ba = rd.rate_distortion(p, d, D, tol=1e-8, max_iter=2000, max_steps=60)
+    cv = rd.rate_distortion_cvxpy(p, d, D)
+    assert ba.upper - ba.lower <= 1e-8 and ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
+    assert ba.kernel[:, 1].max() == 0.0  # the dominated letter carries nothing
+    R = 0.5 * ba.value
+    dr = rd.distortion_rate(p, d, R, tol=1e-8, max_iter=2000, max_steps=60)
+    assert abs(dr.value - rd.distortion_rate_cvxpy(p, d, R).value) < 1e-8
+
+
+@settings(max_examples=8)
+@given(inst=rd_instances(max_source=3, max_output=3), extra=st.floats(0.0, 0.2), copy=st.booleans())
+def test_dominated_letters_are_masked_and_leave_the_curve_unchanged(inst, extra, copy):
+    """Appending a copy of letter 0 (``copy``) or a letter worse than it by ``extra`` in every
+    row masks the appended letter and leaves the original letters masked as before; R(D) on the
+    enlarged alphabet equals R(D) on the original to the certificate's tolerance."""
+    p, d, t = inst
+    d_min, d_max = float((p * d.min(axis=1)).sum()), float((p @ d).min())
+    D = d_min + t * (d_max - d_min)
+    worse = d[:, :1] + (0.0 if copy else extra)
+    big = np.concatenate([d, worse], axis=1)
+    pruned, before = (rd._without_dominated(rd._prepare(p, m)).mask[0] for m in (big, d))
+    assert not pruned[:, -1].any()
+    assert np.array_equal(pruned[:, :-1], before)
+    a, b = rd.rate_distortion(p, d, D, tol=1e-8), rd.rate_distortion(p, big, D, tol=1e-8)
+    assert abs(a.value - b.value) <= 1e-8
+    assert b.kernel[:, -1].max() == 0.0
+
+
 @settings(max_examples=4)
 @given(
     prob=decision_problems(max_contexts=2, max_states=3, max_observations=2, max_actions=2),
