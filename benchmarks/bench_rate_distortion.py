@@ -57,6 +57,35 @@ def _problems(seed: int = 0, n_random: int = 12):
     prob = family_t1.build()
     w, src, dist = prob.rd_form()
     yield "T1 family D(R), R=0.9", "D(R)", src[0], dist[0], 0.9, None
+    yield from _hard_cases()
+
+
+def _hard_cases():
+    """Instances hypothesis found slow (tests/theory/test_rate_distortion.py): a dominated
+    letter nearly equal to its dominator; a D(R) target on a linear piece of the curve; a
+    slope near where a third letter enters the support."""
+    p = np.array([0.5005113400675665, 0.4994886599324335])
+    d = np.array(
+        [[0.16678165601454767, 1.3e-169, 2.4e-209], [0.0, 0.77391789584545, 0.77233657211720]]
+    )
+    yield "near-duplicate dominated letter", "R(D)", p, d, 0.013922283888558045, None
+    p = np.array([0.5, 0.5])
+    d = np.array(
+        [
+            [0.80453144272884, 0.24050099663137, 0.14257096095688],
+            [6.1e-208, 0.24050099663137, 0.58056715851356],
+        ]
+    )
+    yield "target on a linear piece", "D(R)", p, d, 0.4092416880867056, None
+    p = np.array([0.3850757728894556, 0.48046089753967824, 0.13446332957086618])
+    d = np.array(
+        [
+            [0.03283275466044722, 4.3e-256, 1.7e-175],
+            [0.07377443933948681, 0.3572333618676114, 0.14204268224892494],
+            [0.5949568123633228, 0.04162584142471371, 0.31547709593606094],
+        ]
+    )
+    yield "near a support transition", "R(D)", p, d, 0.08579262986446293, None
 
 
 def _time(fn, repeat: int = 3):

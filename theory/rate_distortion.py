@@ -29,9 +29,10 @@ with :math:`Z_u(x) = \sum_y r_u(y) e^{-\beta d}` and
 feasible, so :math:`I(Q)` is an upper bound at its own distortion; the gap between the two at
 :math:`D' = D_Q` is :math:`\sum_u p(u)[\log\max_y c_u - \sum_y q_u(y)\log c_u(y)] \ge 0` and the
 iteration stops when it falls below the tolerance. :func:`rate_distortion` and
-:func:`distortion_rate` bisect on :math:`\beta` and certify the value at a *given* ``D`` (or
-``R``) by time-sharing the two bracketing test channels (feasible, by linearity of distortion
-and convexity of :math:`I`) against the better of the two lines.
+:func:`distortion_rate` search :math:`\beta` (chord steps safeguarded by bisection) and
+certify the value at a *given* ``D`` (or ``R``) by time-sharing the two bracketing test
+channels (feasible, by linearity of distortion and convexity of :math:`I`) against the better
+of the two lines.
 
 Method 2 — the same programs in cvxpy (:func:`rate_distortion_cvxpy`,
 :func:`distortion_rate_cvxpy`): the joint :math:`P(x,y\mid u)` is the variable, the rate is
@@ -45,12 +46,17 @@ optimum sits on the cone boundary) the solve is repeated once with
 :data:`CLARABEL_FALLBACK` (``1e-10``); any other status raises. Forbidden pairs are left out
 of the variables altogether.
 
-Known limitation of Blahut–Arimoto: it slows down critically where the curve changes
-character — on a linear piece (a slope with a whole face of optimal codes) and where an output
-letter enters or leaves the support. The active-set step in the inner loop removes most of the
-second; the first remains (e.g. the T1 family below its zero-loss rate, where :math:`V^*(R)` is
-linear: a tolerance of 1e-6 takes seconds, 1e-10 minutes). Bounds are valid regardless; only
-the time to close them suffers.
+Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
+critically where the curve changes character: on a linear piece (a slope with a whole face of
+optimal codes), where an output letter enters or leaves the support, and where a dominated
+letter nearly equals the letter that dominates it. Three measures keep it fast, none of which
+touches the bounds, which are valid for any iterate: dominated letters are masked first
+(:func:`_without_dominated`, exact); the slope search tries the chord's slope, which certifies
+a linear piece in one step (:func:`_certify`); and the inner loop takes Newton steps on the
+output law every 32 iterations, with an active set for letters that leave or re-enter the
+support. On the T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a
+tolerance of 1e-10 takes 0.05–3 s (before these measures: 30–43 s at 1e-6; at 1e-8 one
+solve had not finished after 227 s).
 
 The decision problem (:class:`DecisionProblem`): a sender sees :math:`(u, x)`, the receiver sees
 :math:`(u, y)` and the message and picks :math:`a`; value :math:`v(u,x,y,a)`. Maximising
@@ -365,8 +371,74 @@ def _ba(prob: _Problem, beta: float, tol_bits: float, max_iter: int, init=None) 
         back = (q == 0) & (c > 1.0 + 1e-12)
         q = np.where(drop, 0.0, np.where(back, 1e-3, q))
         q = q / q.sum(axis=1, keepdims=True)
+        if it % 32 == 0:
+            q = _newton_polish(negbd, src, q)
         logr = _safe_log(q)
     raise AssertionError("unreachable")
+
+
+def _newton_polish(negbd: np.ndarray, src: np.ndarray, q: np.ndarray, steps: int = 8):
+    r"""A few damped Newton steps on the output law, on its current support, per context.
+
+    Blahut–Arimoto is the EM iteration for :math:`\max_{r \in \Delta} \varphi(r)`,
+    :math:`\varphi(r) = \sum_x p(x) \log \sum_y r(y) A(x, y)` with
+    :math:`A = e^{-\beta d}`: its optimum is the optimal output law, where
+    :math:`c(y) = \partial\varphi / \partial r(y) = 1` on the support. EM is critically slow
+    where :math:`\varphi` is nearly flat, near a linear piece of the curve or a change of
+    support. On the support :math:`S`, in an orthonormal basis :math:`B` of
+    :math:`\{\delta : 1^\top\delta = 0\}`, the step is
+    :math:`\delta = B (-B^\top H B)^{+}_{\epsilon} B^\top \nabla\varphi` with
+    :math:`H = -\sum_x p(x)\, a_x a_x^\top / Z(x)^2`, its eigenvalues floored at
+    :math:`\epsilon = 10^{-12}` of the largest: along a flat direction :math:`\varphi` is
+    linear, and the step runs to the boundary, where a letter leaves the support. Steps stop
+    at the simplex's boundary and are halved until :math:`\varphi` does not decrease. Only
+    speed depends on this: the caller certifies whatever law results.
+    """
+    out = q.copy()
+    for u in range(q.shape[0]):
+        r = q[u].copy()
+        live = src[u] > 0
+        p, a_all = src[u][live], np.exp(negbd[u][live])
+
+        def phi(r_, p=p, a_all=a_all):
+            z = a_all @ r_
+            return -np.inf if np.any(z <= 0) else float(p @ np.log(z))
+
+        f = phi(r)
+        for _ in range(steps):
+            support = np.flatnonzero(r > 1e-12)
+            k = support.size
+            if k < 2 or k > 256:
+                break
+            a = a_all[:, support]
+            w = a / (a @ r[support])[:, None]
+            basis = np.linalg.svd(np.eye(k) - 1.0 / k)[0][:, : k - 1]
+            curv = basis.T @ ((w.T * p) @ w) @ basis  # -B^T H B, positive semidefinite
+            lam, vec = np.linalg.eigh(curv)
+            lam = np.maximum(lam, 1e-12 * max(float(lam.max()), 1e-300))
+            delta = basis @ (vec @ ((vec.T @ (basis.T @ (p @ w))) / lam))
+            shrinking = delta < 0
+            to_edge = (
+                float(np.min(r[support][shrinking] / -delta[shrinking]))
+                if shrinking.any()
+                else np.inf
+            )
+            alpha = min(1.0, to_edge)
+            while alpha > 1e-10:
+                trial = r.copy()
+                trial[support] = np.clip(r[support] + alpha * delta, 0.0, None)
+                trial /= trial.sum()
+                f_trial = phi(trial)
+                if f_trial >= f:
+                    break
+                alpha /= 2
+            else:
+                break
+            r, gain, f = trial, f_trial - f, f_trial
+            if gain <= 1e-15 * max(abs(f), 1.0) and alpha < to_edge:
+                break
+        out[u] = r
+    return out
 
 
 def _safe_log(x: np.ndarray) -> np.ndarray:
@@ -518,7 +590,7 @@ def _min_distortion(prob: _Problem, tol: float, max_iter: int, atol: float) -> R
 
 
 def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int, max_steps: int):
-    r"""Bisection on the slope with certified bounds at ``target``.
+    r"""A safeguarded search on the slope with certified bounds at ``target``.
 
     ``key="distortion"``: bound :math:`R(D)` at ``D = target`` (bits); ``key="rate"``: bound
     :math:`D(R)` at ``R = target`` (bits). The two bracketing iterates ``lo`` (low slope: more
@@ -574,10 +646,9 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         if lo.beta < 1e-9 / scale:
             raise RuntimeError(f"no slope reaches {key} {target}: too close to rate 0")
         lo, hi = _ba(prob, lo.beta / 4.0, tol_inner, max_iter, init=lo.output), lo
+
     def best_pair():
-        return min(
-            ((*upper_of(l_, h_), l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0]
-        )
+        return min(((*upper_of(l_, h_), l_, h_) for l_ in lows for h_ in highs), key=lambda t: t[0])
 
     def chord_slope(lo: BAResult, hi: BAResult) -> float:
         span = lo.distortion - hi.distortion

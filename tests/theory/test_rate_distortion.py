@@ -102,6 +102,79 @@ def test_nearly_equal_dominated_letter_does_not_stall_the_certificate():
     assert abs(dr.value - rd.distortion_rate_cvxpy(p, d, R).value) < 1e-8
 
 
+SLOW_FOR_PLAIN_BA = [
+    # (p, d, kind, target): hypothesis draws on which plain Blahut-Arimoto took 15-240 s
+    (  # a D(R) target on a linear piece of the curve
+        [0.5, 0.5],
+        [
+            [0.80453144272884, 0.24050099663137, 0.14257096095688],
+            [6.1e-208, 0.24050099663137, 0.58056715851356],
+        ],
+        "D(R)",
+        0.4092416880867056,
+    ),
+    (  # R(D) at a slope where a third letter enters the support
+        [0.3850757728894556, 0.48046089753967824, 0.13446332957086618],
+        [
+            [0.03283275466044722, 4.3e-256, 1.7e-175],
+            [0.07377443933948681, 0.3572333618676114, 0.14204268224892494],
+            [0.5949568123633228, 0.04162584142471371, 0.31547709593606094],
+        ],
+        "R(D)",
+        0.08579262986446293,
+    ),
+    (  # a D(R) slope just off a linear piece, one run starting mid-face
+        [0.7198698907762664, 0.2801301092237337],
+        [
+            [0.22475497152589125, 0.35115350224095626, 1.0],
+            [0.858195951720953, 0.3057264895604495, 7.7e-234],
+        ],
+        "D(R)",
+        0.28594497941093133,
+    ),
+]
+
+
+@pytest.mark.parametrize("p, d, kind, target", SLOW_FOR_PLAIN_BA)
+def test_nearly_flat_duals_certify_within_a_small_iteration_cap(p, d, kind, target):
+    """Where the dual is nearly flat (a linear piece, a change of support), EM-style
+    Blahut-Arimoto is critically slow: midpoint bisection with plain iterations spent 10^5
+    iterations and more on each of these. With chord slopes and Newton polishing each is
+    certified to 1e-8 within 1,500 iterations in all (without the polish: 364, 67,080 and
+    3,856), the bracket holding Clarabel's value."""
+    p, d = np.array(p), np.array(d)
+    if kind == "R(D)":
+        ba = rd.rate_distortion(p, d, target, tol=1e-8, max_iter=2000, max_steps=60)
+        cv = rd.rate_distortion_cvxpy(p, d, target)
+    else:
+        ba = rd.distortion_rate(p, d, target, tol=1e-8, max_iter=2000, max_steps=60)
+        cv = rd.distortion_rate_cvxpy(p, d, target)
+    assert ba.upper - ba.lower <= 1e-8 and ba.iterations <= 1500
+    assert ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
+
+
+@settings(max_examples=20)
+@given(inst=rd_instances(max_source=4, max_output=4), beta=st.floats(0.1, 30.0), data=st.data())
+def test_newton_polish_stays_in_the_simplex_and_never_lowers_the_dual(inst, beta, data):
+    """The polish maps an output law in the simplex to one in the simplex with phi(r) =
+    sum_x p(x) log sum_y r(y) exp(-beta d(x, y)) no lower, and leaves the optimum (the law
+    Blahut-Arimoto certifies to 1e-12 bits) where it is, up to 1e-11."""
+    p, d, _ = inst
+    prob = rd._prepare(p, d)
+    negbd = np.where(prob.mask, -beta * prob.dist, -np.inf)
+    start = np.array(data.draw(probability_vectors(d.shape[1])))[None]
+
+    def phi(r):
+        return float(p @ np.log(np.exp(negbd[0]) @ r[0]))
+
+    polished = rd._newton_polish(negbd, prob.source, start)
+    assert np.all(polished >= 0) and abs(polished.sum() - 1.0) < 1e-12
+    assert phi(polished) >= phi(start) - 1e-15
+    best = rd._ba(prob, beta, 1e-12, 200_000)
+    again = rd._newton_polish(negbd, prob.source, best.output)
+    assert phi(best.output) - 1e-15 <= phi(again) <= phi(best.output) + 1e-11
+
+
 @settings(max_examples=8)
 @given(inst=rd_instances(max_source=3, max_output=3), extra=st.floats(0.0, 0.2), copy=st.booleans())
 def test_dominated_letters_are_masked_and_leave_the_curve_unchanged(inst, extra, copy):
