@@ -47,12 +47,24 @@ def test_uniform_hamming_closed_form(k, t):
         assert abs(rd.distortion_rate_cvxpy(src, dist, exact).value - D) < 1e-8
 
 
-@settings(max_examples=5)
+@settings(max_examples=20)
 @given(inst=rd_instances(max_source=3, max_output=3))
 def test_ba_and_clarabel_agree_on_random_instances(inst):
     """On random sources and distortions, R(D) and D(R) by Blahut–Arimoto and by Clarabel agree
     to 1e-6, the Clarabel value lies in the certified bracket, and the returned codes are
     feasible."""
+    _check_ba_against_clarabel(inst)
+
+
+@pytest.mark.slow
+@settings(max_examples=300)
+@given(inst=rd_instances(max_source=5, max_output=5))
+def test_ba_and_clarabel_agree_on_many_larger_instances(inst):
+    """The same agreement on 300 draws of up to 5 source and 5 output letters."""
+    _check_ba_against_clarabel(inst)
+
+
+def _check_ba_against_clarabel(inst):
     p, d, t = inst
     d_min = float((p * d.min(axis=1)).sum())
     d_max = float((p @ d).min())
