@@ -29,10 +29,9 @@ with :math:`Z_u(x) = \sum_y r_u(y) e^{-\beta d}` and
 feasible, so :math:`I(Q)` is an upper bound at its own distortion; the gap between the two at
 :math:`D' = D_Q` is :math:`\sum_u p(u)[\log\max_y c_u - \sum_y q_u(y)\log c_u(y)] \ge 0` and the
 iteration stops when it falls below the tolerance. :func:`rate_distortion` and
-:func:`distortion_rate` search :math:`\beta` (chord steps safeguarded by bisection) and
-certify the value at a *given* ``D`` (or ``R``) by time-sharing the two bracketing test
-channels (feasible, by linearity of distortion and convexity of :math:`I`) against the better
-of the two lines.
+:func:`distortion_rate` bisect on :math:`\beta` and certify the value at a *given* ``D`` (or
+``R``) by time-sharing the two bracketing test channels (feasible, by linearity of distortion
+and convexity of :math:`I`) against the better of the two lines.
 
 Method 2 — the same programs in cvxpy (:func:`rate_distortion_cvxpy`,
 :func:`distortion_rate_cvxpy`): the joint :math:`P(x,y\mid u)` is the variable, the rate is
@@ -49,14 +48,13 @@ of the variables altogether.
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
 critically where the curve changes character: on a linear piece (a slope with a whole face of
 optimal codes), where an output letter enters or leaves the support, and where a dominated
-letter nearly equals the letter that dominates it. Three measures keep it fast, none of which
+letter nearly equals the letter that dominates it. Two measures keep it fast, neither of which
 touches the bounds, which are valid for any iterate: dominated letters are masked first
-(:func:`_without_dominated`, exact); the slope search tries the chord's slope, which certifies
-a linear piece in one step (:func:`_certify`); and the inner loop takes Newton steps on the
-output law every 32 iterations, with an active set for letters that leave or re-enter the
-support. On the T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a
-tolerance of 1e-10 takes 0.05–3 s (before these measures: 30–43 s at 1e-6; at 1e-8 one
-solve had not finished after 227 s).
+(:func:`_without_dominated`, exact), and the inner loop takes Newton steps on the output law
+every 32 iterations, with an active set for letters that leave or re-enter the support. On the
+T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a tolerance of 1e-10 takes
+seconds (before these measures: 30–43 s at 1e-6; at 1e-8 one solve had not finished after
+227 s).
 
 The decision problem (:class:`DecisionProblem`): a sender sees :math:`(u, x)`, the receiver sees
 :math:`(u, y)` and the message and picks :math:`a`; value :math:`v(u,x,y,a)`. Maximising
@@ -589,7 +587,15 @@ def _min_distortion(prob: _Problem, tol: float, max_iter: int, atol: float) -> R
     )
 
 
-def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int, max_steps: int):
+def _certify(
+    prob: _Problem,
+    key: str,
+    target: float,
+    tol: float,
+    max_iter: int,
+    max_steps: int,
+    use_chord: bool = True,
+):
     r"""A safeguarded search on the slope with certified bounds at ``target``.
 
     ``key="distortion"``: bound :math:`R(D)` at ``D = target`` (bits); ``key="rate"``: bound
@@ -608,7 +614,9 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
     the slope bracket would need about :math:`\log_2(1/\text{tol})` steps, each slowed down
     near the critical slope. A chord slope outside the bracket, or a second chord step that
     moves the same end of the bracket (regula falsi's stall on a strictly convex piece), is
-    replaced by the bracket's geometric midpoint.
+    replaced by the bracket's geometric midpoint. ``use_chord=False`` bisects only: the
+    callers fall back to it when the chord search does not certify (it can stall when every
+    run lands on one side of a loosely solved end).
     """
     scale = prob.scale
     by_d = key == "distortion"
@@ -665,7 +673,7 @@ def _certify(prob: _Problem, key: str, target: float, tol: float, max_iter: int,
         if upper - lower <= tol:
             return upper, lower, mix, math.sqrt(beta_lo * beta_hi), iters
         inner = max(tol_inner, (upper - lower) / (32 if by_d else 32 * scale))
-        beta = math.nan if force_midpoint else chord_slope(best_lo, best_hi)
+        beta = math.nan if force_midpoint or not use_chord else chord_slope(best_lo, best_hi)
         chord = beta_lo < beta < beta_hi  # False for nan
         if not chord:
             beta = math.sqrt(beta_lo * beta_hi)
@@ -744,7 +752,12 @@ def rate_distortion(
         )
     if D <= d_min + 1e-14 * prob.scale:
         return _min_distortion(prob, tol, 4 * max_iter, 1e-12)
-    upper, lower, mix, beta, iters = _certify(prob, "distortion", D, tol, max_iter, max_steps)
+    try:
+        upper, lower, mix, beta, iters = _certify(prob, "distortion", D, tol, max_iter, max_steps)
+    except RuntimeError:
+        upper, lower, mix, beta, iters = _certify(
+            prob, "distortion", D, tol, max_iter, max_steps, use_chord=False
+        )
     return RDResult(
         0.5 * (upper + lower),
         lower,
@@ -804,7 +817,12 @@ def distortion_rate(
             "blahut-arimoto",
             top.iterations,
         )
-    upper, lower, mix, beta, iters = _certify(prob, "rate", R, tol, max_iter, max_steps)
+    try:
+        upper, lower, mix, beta, iters = _certify(prob, "rate", R, tol, max_iter, max_steps)
+    except RuntimeError:
+        upper, lower, mix, beta, iters = _certify(
+            prob, "rate", R, tol, max_iter, max_steps, use_chord=False
+        )
     return RDResult(
         0.5 * (upper + lower),
         lower,

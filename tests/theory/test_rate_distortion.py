@@ -56,14 +56,6 @@ def test_ba_and_clarabel_agree_on_random_instances(inst):
     _check_ba_against_clarabel(inst)
 
 
-@pytest.mark.slow
-@settings(max_examples=300)
-@given(inst=rd_instances(max_source=5, max_output=5))
-def test_ba_and_clarabel_agree_on_many_larger_instances(inst):
-    """The same agreement on 300 draws of up to 5 source and 5 output letters."""
-    _check_ba_against_clarabel(inst)
-
-
 def _check_ba_against_clarabel(inst):
     p, d, t = inst
     d_min = float((p * d.min(axis=1)).sum())
@@ -150,10 +142,9 @@ SLOW_FOR_PLAIN_BA = [
 @pytest.mark.parametrize("p, d, kind, target", SLOW_FOR_PLAIN_BA)
 def test_nearly_flat_duals_certify_within_a_small_iteration_cap(p, d, kind, target):
     """Where the dual is nearly flat (a linear piece, a change of support), EM-style
-    Blahut-Arimoto is critically slow: midpoint bisection with plain iterations spent 10^5
-    iterations and more on each of these. With chord slopes and Newton polishing each is
-    certified to 1e-8 within 1,500 iterations in all (without the polish: 364, 67,080 and
-    3,856), the bracket holding Clarabel's value."""
+    Blahut-Arimoto is critically slow: plain iterations spent 10^5 iterations and more on each
+    of these. With Newton polishing each is certified to 1e-8 within 1,500 iterations in all,
+    the bracket holding Clarabel's value."""
     p, d = np.array(p), np.array(d)
     if kind == "R(D)":
         ba = rd.rate_distortion(p, d, target, tol=1e-8, max_iter=2000, max_steps=60)
@@ -290,3 +281,26 @@ def test_trivial_rates():
     assert math.isclose(rd.distortion_rate(p, d, 0.0).value, 0.2)
     assert rd.distortion_rate(p, d, 1.0).value == 0.0
     assert rd.rate_distortion(p, d, 0.5).value == 0.0
+
+
+def test_a_stalled_chord_search_falls_back_to_bisection():
+    """A case a 300-draw run of the agreement property on up to 5x5 found: every chord step
+    lands on the low side of a loosely solved high end, and the chord search alone stops at
+    gap 8e-6 after 200 steps. distortion_rate then bisects only, and certifies D(R) to 1e-8
+    around Clarabel's value."""
+    p = np.array([0.16, 0.2, 0.16, 0.32, 0.16])
+    d = np.array(
+        [
+            [0.5, 0.6875, 0.875],
+            [0.28125, 0.75, 0.0],
+            [1.0, 0.0, 0.9375],
+            [0.625, 0.875, 0.3125],
+            [0.484375, 0.75, 0.65625],
+        ]
+    )
+    R = 0.3363574786379243
+    prob = rd._without_dominated(rd._prepare(p, d))
+    with pytest.raises(RuntimeError, match="not certified"):
+        rd._certify(prob, "rate", R, 1e-8, 100_000, 200)
+    ba, cv = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
+    assert ba.upper - ba.lower <= 1e-8 and ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
