@@ -716,6 +716,14 @@ def _certify(
     )
 
 
+def _certify_or_bisect(prob: _Problem, key: str, target: float, tol, max_iter, max_steps):
+    """:func:`_certify` with chord steps; if that does not certify, bisection only."""
+    try:
+        return _certify(prob, key, target, tol, max_iter, max_steps)
+    except RuntimeError:
+        return _certify(prob, key, target, tol, max_iter, max_steps, use_chord=False)
+
+
 def rate_distortion(
     source,
     distortion,
@@ -752,12 +760,9 @@ def rate_distortion(
         )
     if D <= d_min + 1e-14 * prob.scale:
         return _min_distortion(prob, tol, 4 * max_iter, 1e-12)
-    try:
-        upper, lower, mix, beta, iters = _certify(prob, "distortion", D, tol, max_iter, max_steps)
-    except RuntimeError:
-        upper, lower, mix, beta, iters = _certify(
-            prob, "distortion", D, tol, max_iter, max_steps, use_chord=False
-        )
+    upper, lower, mix, beta, iters = _certify_or_bisect(
+        prob, "distortion", D, tol, max_iter, max_steps
+    )
     return RDResult(
         0.5 * (upper + lower),
         lower,
@@ -817,12 +822,7 @@ def distortion_rate(
             "blahut-arimoto",
             top.iterations,
         )
-    try:
-        upper, lower, mix, beta, iters = _certify(prob, "rate", R, tol, max_iter, max_steps)
-    except RuntimeError:
-        upper, lower, mix, beta, iters = _certify(
-            prob, "rate", R, tol, max_iter, max_steps, use_chord=False
-        )
+    upper, lower, mix, beta, iters = _certify_or_bisect(prob, "rate", R, tol, max_iter, max_steps)
     return RDResult(
         0.5 * (upper + lower),
         lower,
