@@ -63,7 +63,8 @@ def _problems(seed: int = 0, n_random: int = 12):
 def _hard_cases():
     """Instances hypothesis found slow (tests/theory/test_rate_distortion.py): a dominated
     letter nearly equal to its dominator; a D(R) target on a linear piece of the curve; a
-    slope near where a third letter enters the support."""
+    slope near where a third letter enters the support; and one where Clarabel needs a fallback
+    tier."""
     p = np.array([0.5005113400675665, 0.4994886599324335])
     d = np.array(
         [[0.16678165601454767, 1.3e-169, 2.4e-209], [0.0, 0.77391789584545, 0.77233657211720]]
@@ -86,6 +87,11 @@ def _hard_cases():
         ]
     )
     yield "near a support transition", "R(D)", p, d, 0.08579262986446293, None
+    # Clarabel's primal residual stalls near 1.6e-10 at the tight tolerances (a fallback tier)
+    p = np.array([0.0948905109489051, 0.583941605839416, 0.32116788321167883])
+    d = np.array([[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]])
+    d_min, d_max = float((p * d.min(1)).sum()), float((p @ d).min())
+    yield "Clarabel residual stalls", "R(D)", p, d, d_min + 0.125 * (d_max - d_min), None
 
 
 def _time(fn, repeat: int = 3):
@@ -97,13 +103,19 @@ def _time(fn, repeat: int = 3):
     return best, out
 
 
+def _tier(result) -> int:
+    """Which of Clarabel's settings solved it: an index into ``CLARABEL_TIERS``."""
+    return rd.CLARABEL_TIERS.index(result.extras["settings"])
+
+
 def run() -> str:
     lines = [
-        "Blahut-Arimoto (certified, tol 1e-10 bits) vs Clarabel (CLARABEL_SETTINGS) via cvxpy",
+        "Blahut-Arimoto (certified, tol 1e-10 bits) vs Clarabel via cvxpy (tier: index into"
+        " CLARABEL_TIERS, 0 = CLARABEL_SETTINGS)",
         f"machine: {platform.machine()} python {sys.version.split()[0]}, "
         f"{os.cpu_count()} cpus (shared)",
         f"{'problem':<32}{'kind':>6}{'BA s':>10}{'Clarabel s':>12}{'|BA-Cl|':>11}"
-        f"{'BA gap':>10}{'|BA-exact|':>12}{'|Cl-exact|':>12}",
+        f"{'BA gap':>10}{'|BA-exact|':>12}{'|Cl-exact|':>12}{'tier':>6}",
     ]
     worst = 0.0
     for name, kind, p, d, target, exact in _problems():
@@ -119,7 +131,7 @@ def run() -> str:
         ex_c = "" if exact is None else f"{abs(cv.value - exact):.1e}"
         lines.append(
             f"{name:<32}{kind:>6}{tb:>10.4f}{tc:>12.4f}{diff:>11.1e}{ba.gap:>10.1e}"
-            f"{ex_b:>12}{ex_c:>12}"
+            f"{ex_b:>12}{ex_c:>12}{_tier(cv):>6}"
         )
     lines.append(f"worst |BA - Clarabel| = {worst:.2e}")
     return "\n".join(lines) + "\n"

@@ -41,9 +41,13 @@ order :math:`10^{-8}` on these problems, which is not enough to match closed for
 :math:`10^{-8}`; :data:`CLARABEL_SETTINGS` tightens the gap and feasibility tolerances to
 :math:`10^{-12}` (measured: errors :math:`\sim 10^{-13}` on the Hamming closed forms). When
 Clarabel reports those as not quite reached (``optimal_inaccurate``, seen on programs whose
-optimum sits on the cone boundary) the solve is repeated once with
-:data:`CLARABEL_FALLBACK` (``1e-10``); any other status raises. Forbidden pairs are left out
-of the variables altogether.
+optimum sits on the cone boundary) the solve is repeated with each of
+:data:`CLARABEL_FALLBACKS` in turn (on some programs with an output letter nearly unused the
+primal residual stalls near ``1.6e-10`` unless the static regularisation is made smaller); any
+other status raises, and the settings that succeeded are reported in ``extras["settings"]``.
+On 3,000 draws of up to 5×5, 21% of the R(D) and 36% of the D(R) programs needed a fallback
+and none failed (with the single 1e-10 fallback of before, about 1 in 500 did).
+Forbidden pairs are left out of the variables altogether.
 
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
 critically where the curve changes character: on a linear piece (a slope with a whole face of
@@ -86,15 +90,26 @@ CLARABEL_SETTINGS: dict[str, float | int] = {
     "tol_ktratio": 1e-10,
     "max_iter": 400,
 }
-#: What :func:`_solve` loosens to when Clarabel reports the tight settings as not reached.
-CLARABEL_FALLBACK: dict[str, float] = {
-    "tol_gap_abs": 1e-10,
-    "tol_gap_rel": 1e-10,
-    "tol_feas": 1e-10,
-}
+_LOOSER = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+#: What :func:`_solve` changes, in turn, while Clarabel reports the settings before as not
+#: quite reached (``optimal_inaccurate``): first a smaller static regularisation (default
+#: 1e-8), which lets the primal residual fall below 1e-10 where an output letter is nearly
+#: unused; then tolerances 1e-10 with it and, last, without it.
+CLARABEL_FALLBACKS: tuple[dict[str, float], ...] = (
+    {"static_regularization_constant": 1e-10},
+    {"static_regularization_constant": 1e-10, **_LOOSER},
+    _LOOSER,
+)
+#: The full settings :func:`_solve` tries, in order; ``extras["settings"]`` is one of them.
+CLARABEL_TIERS: tuple[dict[str, float | int], ...] = (
+    CLARABEL_SETTINGS,
+    *({**CLARABEL_SETTINGS, **tier} for tier in CLARABEL_FALLBACKS),
+)
 
 __all__ = [
+    "CLARABEL_FALLBACKS",
     "CLARABEL_SETTINGS",
+    "CLARABEL_TIERS",
     "BAResult",
     "RDResult",
     "DecisionProblem",
@@ -867,13 +882,12 @@ def _cvx_program(prob: _Problem):
 
 
 def _solve(problem, what: str) -> dict:
-    """Solve with :data:`CLARABEL_SETTINGS`; if Clarabel reports the tight tolerances as not
-    quite reached (``optimal_inaccurate``), retry once with gap tolerances 1e-10 and
-    feasibility 1e-10. Anything but ``optimal`` at the end raises."""
+    """Solve with :data:`CLARABEL_SETTINGS`; while Clarabel reports the tolerances as not quite
+    reached (``optimal_inaccurate``), retry with the next of :data:`CLARABEL_TIERS`.
+    Anything but ``optimal`` at the end raises. Returns the settings that succeeded."""
     import cvxpy as cp
 
-    tiers = [CLARABEL_SETTINGS, {**CLARABEL_SETTINGS, **CLARABEL_FALLBACK}]
-    for settings in tiers:
+    for settings in CLARABEL_TIERS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             problem.solve(solver=cp.CLARABEL, **settings)

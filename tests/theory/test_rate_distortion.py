@@ -56,6 +56,16 @@ def test_ba_and_clarabel_agree_on_random_instances(inst):
     _check_ba_against_clarabel(inst)
 
 
+@pytest.mark.slow
+@settings(max_examples=300)
+@given(inst=rd_instances(max_source=5, max_output=5))
+def test_ba_and_clarabel_agree_on_many_larger_instances(inst):
+    """The same agreement on 300 draws of up to 5 source and 5 output letters (where both
+    solvers first met the instances that the chord fallback and Clarabel's fallback tiers
+    are for)."""
+    _check_ba_against_clarabel(inst)
+
+
 def _check_ba_against_clarabel(inst):
     p, d, t = inst
     d_min = float((p * d.min(axis=1)).sum())
@@ -304,3 +314,17 @@ def test_a_stalled_chord_search_falls_back_to_bisection():
         rd._certify(prob, "rate", R, 1e-8, 100_000, 200)
     ba, cv = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
     assert ba.upper - ba.lower <= 1e-8 and ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
+
+
+def test_clarabel_falls_back_when_its_residual_stalls():
+    """A case a search of the 3x3 strategy found: at the tight tolerances Clarabel's primal
+    residual stalls near 1.6e-10 (an output letter nearly unused) and it reports the solve as
+    not quite reached, also at 1e-10 (Clarabel 0.11.1). The fallback tiers (a smaller static
+    regularisation first) reach ``optimal``, and the value lies in Blahut-Arimoto's certified
+    bracket."""
+    p = np.array([0.0948905109489051, 0.583941605839416, 0.32116788321167883])
+    d = np.array([[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]])
+    D = float((p * d.min(axis=1)).sum()) + 0.125 * float((p @ d).min() - (p * d.min(axis=1)).sum())
+    cv, ba = rd.rate_distortion_cvxpy(p, d, D), rd.rate_distortion(p, d, D, tol=1e-10)
+    assert cv.extras["settings"] in rd.CLARABEL_TIERS  # with Clarabel 0.11.1: a fallback tier
+    assert ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
