@@ -45,8 +45,10 @@ optimum sits on the cone boundary) the solve is repeated with each of
 :data:`CLARABEL_FALLBACKS` in turn (on some programs with an output letter nearly unused the
 primal residual stalls near ``1.6e-10`` unless the static regularisation is made smaller); any
 other status raises, and the settings that succeeded are reported in ``extras["settings"]``.
-On 3,000 draws of up to 5×5, 21% of the R(D) and 36% of the D(R) programs needed a fallback
-and none failed (with the single 1e-10 fallback of before, about 1 in 500 did).
+Each tier is a fresh Clarabel solve (cvxpy's warm start would carry the last tier's settings
+and state into the next). On 3,000 draws of up to 5×5, 20% of the R(D) and 37% of the D(R)
+programs needed a fallback, 5 reached the last tier, and none failed (with the single 1e-10
+fallback of before, about 1 in 500 did).
 Forbidden pairs are left out of the variables altogether.
 
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
@@ -890,7 +892,9 @@ def _solve(problem, what: str) -> dict:
     for settings in CLARABEL_TIERS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=cp.CLARABEL, **settings)
+            # warm_start=False: cvxpy would otherwise update the cached solver of the last
+            # tier, whose settings and state then leak into this one.
+            problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
         if problem.status == cp.OPTIMAL:
             return dict(settings)
         if problem.status != cp.OPTIMAL_INACCURATE:

@@ -316,15 +316,39 @@ def test_a_stalled_chord_search_falls_back_to_bisection():
     assert ba.upper - ba.lower <= 1e-8 and ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
 
 
-def test_clarabel_falls_back_when_its_residual_stalls():
-    """A case a search of the 3x3 strategy found: at the tight tolerances Clarabel's primal
-    residual stalls near 1.6e-10 (an output letter nearly unused) and it reports the solve as
-    not quite reached, also at 1e-10 (Clarabel 0.11.1). The fallback tiers (a smaller static
-    regularisation first) reach ``optimal``, and the value lies in Blahut-Arimoto's certified
-    bracket."""
-    p = np.array([0.0948905109489051, 0.583941605839416, 0.32116788321167883])
-    d = np.array([[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]])
-    D = float((p * d.min(axis=1)).sum()) + 0.125 * float((p @ d).min() - (p * d.min(axis=1)).sum())
+CLARABEL_NEEDS_A_FALLBACK = [
+    # (p, d, t): R(D) at D = D_min + t (D_max - D_min); on both Clarabel 0.11.1 reports the
+    # tight tolerances as not quite reached
+    (
+        [0.0948905109489051, 0.583941605839416, 0.32116788321167883],
+        [[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]],
+        0.125,
+    ),
+    (  # found by .ci/run's 300-draw property; solved only by the third tier
+        [0.20725373800184918, 0.07105331312018474, 0.6454967216714038]
+        + [0.038098113603281095, 0.038098113603281095],
+        [
+            [0.991, 0.92390857475675348, 0.098901102095231536, 0.57017620299136629, 1.4e-45],
+            [0.141, 0.28119404016897792, 0.85350528927498304, 8.5e-200, 0.18152603025876649],
+            [0.24332004285921444, 0.76911919859078171, 0.58680671521257255]
+            + [0.30358958197124869, 0.30358958197124869],
+            [0.191, 0.38180647791233902, 4.96e-32, 0.34092500609533244, 0.9547806761614881],
+            [0.272, 0.093250434732896417, 0.84715050250652335, 0.036723027738234222, 1.4e-45],
+        ],
+        0.1,
+    ),
+]
+
+
+@pytest.mark.parametrize("p, d, t", CLARABEL_NEEDS_A_FALLBACK)
+def test_clarabel_falls_back_when_its_residual_stalls(p, d, t):
+    """Cases where, at the tight tolerances, Clarabel's primal residual stalls near 1e-10 (an
+    output letter nearly unused) and it reports the solve as not quite reached. The fallback
+    tiers (a smaller static regularisation first, each a fresh solve) reach ``optimal``, and
+    the value lies in Blahut-Arimoto's certified bracket to 2e-9 (the looser tiers stop at
+    feasibility 1e-10; the 5x5 case lands 8e-10 below the bracket)."""
+    p, d = np.array(p), np.array(d)
+    D = float((p * d.min(axis=1)).sum()) + t * float((p @ d).min() - (p * d.min(axis=1)).sum())
     cv, ba = rd.rate_distortion_cvxpy(p, d, D), rd.rate_distortion(p, d, D, tol=1e-10)
-    assert cv.extras["settings"] in rd.CLARABEL_TIERS  # with Clarabel 0.11.1: a fallback tier
-    assert ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
+    assert cv.extras["settings"] in rd.CLARABEL_TIERS
+    assert ba.lower - 2e-9 <= cv.value <= ba.upper + 2e-9
