@@ -47,9 +47,8 @@ primal residual stalls near ``1.6e-10`` unless the static regularisation is made
 other status raises, and the settings that succeeded are reported in ``extras["settings"]``.
 Each tier is a fresh Clarabel solve (cvxpy's warm start would carry the last tier's settings
 and state into the next). On 3,000 draws of up to 5×5, 20% of the R(D) and 37% of the D(R)
-programs needed a fallback, 5 reached the last tier, and none failed (with the single 1e-10
-fallback of before, about 1 in 500 did).
-Forbidden pairs are left out of the variables altogether.
+programs needed a fallback, 5 reached the last tier, and none failed; a single 1e-10 fallback
+failed on about 1 draw in 500. Forbidden pairs are left out of the variables altogether.
 
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
 critically where the curve changes character: on a linear piece (a slope with a whole face of
