@@ -29,9 +29,10 @@ with :math:`Z_u(x) = \sum_y r_u(y) e^{-\beta d}` and
 feasible, so :math:`I(Q)` is an upper bound at its own distortion; the gap between the two at
 :math:`D' = D_Q` is :math:`\sum_u p(u)[\log\max_y c_u - \sum_y q_u(y)\log c_u(y)] \ge 0` and the
 iteration stops when it falls below the tolerance. :func:`rate_distortion` and
-:func:`distortion_rate` bisect on :math:`\beta` and certify the value at a *given* ``D`` (or
-``R``) by time-sharing the two bracketing test channels (feasible, by linearity of distortion
-and convexity of :math:`I`) against the better of the two lines.
+:func:`distortion_rate` search :math:`\beta` (chord steps safeguarded by bisection, and
+bisection alone when the chord search does not certify) and certify the value at a *given*
+``D`` (or ``R``) by time-sharing the two bracketing test channels (feasible, by linearity of
+distortion and convexity of :math:`I`) against the better of the two lines.
 
 Method 2 — the same programs in cvxpy (:func:`rate_distortion_cvxpy`,
 :func:`distortion_rate_cvxpy`): the joint :math:`P(x,y\mid u)` is the variable, the rate is
@@ -41,8 +42,8 @@ order :math:`10^{-8}` on these problems, which is not enough to match closed for
 :math:`10^{-8}`; :data:`CLARABEL_SETTINGS` tightens the gap and feasibility tolerances to
 :math:`10^{-12}` (measured: errors :math:`\sim 10^{-13}` on the Hamming closed forms). When
 Clarabel reports those as not quite reached (``optimal_inaccurate``, seen on programs whose
-optimum sits on the cone boundary) the solve is repeated with each of
-:data:`CLARABEL_FALLBACKS` in turn (on some programs with an output letter nearly unused the
+optimum sits on the cone boundary) the solve is repeated with each later entry of
+:data:`CLARABEL_TIERS` in turn (on some programs with an output letter nearly unused the
 primal residual stalls near ``1.6e-10`` unless the static regularisation is made smaller); any
 other status raises, and the settings that succeeded are reported in ``extras["settings"]``.
 Each tier is a fresh Clarabel solve (cvxpy's warm start would carry the last tier's settings
@@ -53,10 +54,12 @@ failed on about 1 draw in 500. Forbidden pairs are left out of the variables alt
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
 critically where the curve changes character: on a linear piece (a slope with a whole face of
 optimal codes), where an output letter enters or leaves the support, and where a dominated
-letter nearly equals the letter that dominates it. Two measures keep it fast, neither of which
+letter nearly equals the letter that dominates it. Three measures keep it fast, none of which
 touches the bounds, which are valid for any iterate: dominated letters are masked first
-(:func:`_without_dominated`, exact), and the inner loop takes Newton steps on the output law
-every 32 iterations, with an active set for letters that leave or re-enter the support. On the
+(:func:`_without_dominated`, exact); the slope search tries the chord's slope, which certifies
+a linear piece in one step (:func:`_certify`); and the inner loop takes Newton steps on the
+output law every 32 iterations, with an active set for letters that leave or re-enter the
+support. On the
 T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a tolerance of 1e-10 takes
 seconds (before these measures: 30–43 s at 1e-6; at 1e-8 one solve had not finished after
 227 s).
@@ -92,23 +95,20 @@ CLARABEL_SETTINGS: dict[str, float | int] = {
     "max_iter": 400,
 }
 _LOOSER = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
-#: What :func:`_solve` changes, in turn, while Clarabel reports the settings before as not
-#: quite reached (``optimal_inaccurate``): first a smaller static regularisation (default
-#: 1e-8), which lets the primal residual fall below 1e-10 where an output letter is nearly
-#: unused; then tolerances 1e-10 with it and, last, without it.
-CLARABEL_FALLBACKS: tuple[dict[str, float], ...] = (
-    {"static_regularization_constant": 1e-10},
-    {"static_regularization_constant": 1e-10, **_LOOSER},
-    _LOOSER,
-)
-#: The full settings :func:`_solve` tries, in order; ``extras["settings"]`` is one of them.
+_SMALL_REGULARISATION = {"static_regularization_constant": 1e-10}  # Clarabel's default: 1e-8
+#: The settings :func:`_solve` tries, in order, while Clarabel reports the ones before as not
+#: quite reached (``optimal_inaccurate``); ``extras["settings"]`` is the one that succeeded.
+#: After :data:`CLARABEL_SETTINGS`: a smaller static regularisation, which lets the primal
+#: residual fall below 1e-10 where an output letter is nearly unused; then tolerances 1e-10
+#: with it and, last, without it.
 CLARABEL_TIERS: tuple[dict[str, float | int], ...] = (
     CLARABEL_SETTINGS,
-    *({**CLARABEL_SETTINGS, **tier} for tier in CLARABEL_FALLBACKS),
+    {**CLARABEL_SETTINGS, **_SMALL_REGULARISATION},
+    {**CLARABEL_SETTINGS, **_SMALL_REGULARISATION, **_LOOSER},
+    {**CLARABEL_SETTINGS, **_LOOSER},
 )
 
 __all__ = [
-    "CLARABEL_FALLBACKS",
     "CLARABEL_SETTINGS",
     "CLARABEL_TIERS",
     "BAResult",

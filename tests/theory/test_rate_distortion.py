@@ -153,8 +153,8 @@ SLOW_FOR_PLAIN_BA = [
 def test_nearly_flat_duals_certify_within_a_small_iteration_cap(p, d, kind, target):
     """Where the dual is nearly flat (a linear piece, a change of support), EM-style
     Blahut-Arimoto is critically slow: plain iterations spent 10^5 iterations and more on each
-    of these. With Newton polishing each is certified to 1e-8 within 1,500 iterations in all,
-    the bracket holding Clarabel's value."""
+    of these. With chord slopes and Newton polishing each is certified to 1e-8 within 1,500
+    iterations in all, the bracket holding Clarabel's value."""
     p, d = np.array(p), np.array(d)
     if kind == "R(D)":
         ba = rd.rate_distortion(p, d, target, tol=1e-8, max_iter=2000, max_steps=60)
