@@ -343,12 +343,56 @@ CLARABEL_NEEDS_A_FALLBACK = [
 @pytest.mark.parametrize("p, d, t", CLARABEL_NEEDS_A_FALLBACK)
 def test_clarabel_falls_back_when_its_residual_stalls(p, d, t):
     """Cases where, at the tight tolerances, Clarabel's primal residual stalls near 1e-10 (an
-    output letter nearly unused) and it reports the solve as not quite reached. The fallback
-    tiers (a smaller static regularisation first, each a fresh solve) reach ``optimal``, and
-    the value lies in Blahut-Arimoto's certified bracket to 2e-9 (the looser tiers stop at
-    feasibility 1e-10; the 5x5 case lands 8e-10 below the bracket)."""
+    output letter nearly unused) and it reports the solve as not quite reached. Whichever tier
+    solves them (a smaller static regularisation first, each a fresh solve; the tier logic
+    itself is checked on a scripted problem below), the value lies in Blahut-Arimoto's
+    certified bracket to 2e-9 (the looser tiers stop at feasibility 1e-10; the 5x5 case lands
+    8e-10 below the bracket)."""
     p, d = np.array(p), np.array(d)
     D = float((p * d.min(axis=1)).sum()) + t * float((p @ d).min() - (p * d.min(axis=1)).sum())
     cv, ba = rd.rate_distortion_cvxpy(p, d, D), rd.rate_distortion(p, d, D, tol=1e-10)
-    assert cv.extras["settings"] in rd.CLARABEL_TIERS
     assert ba.lower - 2e-9 <= cv.value <= ba.upper + 2e-9
+
+
+class _ScriptedProblem:
+    """Stands in for a cvxpy problem: each solve takes the next status of a script and records
+    the keyword arguments it was called with."""
+
+    def __init__(self, statuses):
+        self.statuses, self.calls, self.status = list(statuses), [], None
+
+    def solve(self, **kwargs):
+        self.calls.append(kwargs)
+        self.status = self.statuses.pop(0)
+
+
+@pytest.mark.parametrize("n_inaccurate", range(len(rd.CLARABEL_TIERS)))
+def test_solve_walks_the_tiers_in_order_each_from_a_fresh_start(n_inaccurate):
+    """While Clarabel says ``optimal_inaccurate``, :func:`_solve` moves to the next tier, never
+    warm-started from the one before, and returns the settings of the tier that succeeded.
+    (The tier logic is checked here on a scripted problem because which tier a real instance
+    needs depends on Clarabel's version.)"""
+    import cvxpy as cp
+
+    problem = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n_inaccurate + [cp.OPTIMAL])
+    used = rd._solve(problem, "R(D)")
+    assert used == rd.CLARABEL_TIERS[n_inaccurate]
+    assert len(problem.calls) == n_inaccurate + 1
+    for call, tier in zip(problem.calls, rd.CLARABEL_TIERS):
+        assert call.pop("warm_start") is False and call.pop("solver") == cp.CLARABEL
+        assert call == tier
+
+
+def test_solve_raises_when_every_tier_is_inaccurate_or_one_fails_outright():
+    """Inaccurate at every tier, or any status but optimal / optimal_inaccurate (which is not
+    retried), raises an error naming the program and the status."""
+    import cvxpy as cp
+
+    exhausted = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * len(rd.CLARABEL_TIERS))
+    with pytest.raises(RuntimeError, match=r"did not solve D\(R\).*optimal_inaccurate"):
+        rd._solve(exhausted, "D(R)")
+    assert len(exhausted.calls) == len(rd.CLARABEL_TIERS)
+    infeasible = _ScriptedProblem([cp.INFEASIBLE, cp.OPTIMAL])
+    with pytest.raises(RuntimeError, match="infeasible"):
+        rd._solve(infeasible, "R(D)")
+    assert len(infeasible.calls) == 1
