@@ -59,10 +59,9 @@ touches the bounds, which are valid for any iterate: dominated letters are maske
 (:func:`_without_dominated`, exact); the slope search tries the chord's slope, which certifies
 a linear piece in one step (:func:`_certify`); and the inner loop takes Newton steps on the
 output law every 32 iterations, with an active set for letters that leave or re-enter the
-support. On the
-T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a tolerance of 1e-10 takes
-seconds (before these measures: 30–43 s at 1e-6; at 1e-8 one solve had not finished after
-227 s).
+support. On the T1 family below its zero-loss rate, where :math:`V^*(R)` is linear, a tolerance
+of 1e-10 takes seconds (before these measures: 30–43 s at 1e-6; at 1e-8 one solve had not
+finished after 227 s).
 
 The decision problem (:class:`DecisionProblem`): a sender sees :math:`(u, x)`, the receiver sees
 :math:`(u, y)` and the message and picks :math:`a`; value :math:`v(u,x,y,a)`. Maximising
