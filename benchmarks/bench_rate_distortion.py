@@ -63,8 +63,8 @@ def _problems(seed: int = 0, n_random: int = 12):
 def _hard_cases():
     """Instances hypothesis found slow (tests/theory/test_rate_distortion.py): a dominated
     letter nearly equal to its dominator; a D(R) target on a linear piece of the curve; a
-    slope near where a third letter enters the support; and one where Clarabel needs a fallback
-    tier."""
+    slope near where a third letter enters the support; one where Clarabel needs a fallback
+    tier; and one where every tier ends not quite reached and a certificate decides."""
     p = np.array([0.5005113400675665, 0.4994886599324335])
     d = np.array(
         [[0.16678165601454767, 1.3e-169, 2.4e-209], [0.0, 0.77391789584545, 0.77233657211720]]
@@ -92,6 +92,20 @@ def _hard_cases():
     d = np.array([[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]])
     d_min, d_max = float((p * d.min(1)).sum()), float((p @ d).min())
     yield "Clarabel residual stalls", "R(D)", p, d, d_min + 0.125 * (d_max - d_min), None
+    # every tier ends optimal_inaccurate: the tightest certificate is kept (a .ci/run draw)
+    p = np.array([0.24179672949409758, 0.24594672757190245, 0.3047383973825022])
+    p = np.append(p, 0.20751814555149767)
+    d = np.array(
+        [
+            [0.6488812676501502, 0.7953633292548481, 0.5404823522665448],
+            [2.225073858507e-311, 0.09786918370965439, 0.8585589983321553],
+            [0.10824579479028443, 0.0003, 0.13074745819392478],
+            [0.0, 0.5883318397014502, 0.8089876470393054],
+        ]
+    )
+    d_min, d_max = float((p * d.min(1)).sum()), float((p @ d).min())
+    target = d_min + 0.17969322506267038 * (d_max - d_min)
+    yield "every tier inaccurate", "R(D)", p, d, target, None
 
 
 def _time(fn, repeat: int = 3):
@@ -103,19 +117,22 @@ def _time(fn, repeat: int = 3):
     return best, out
 
 
-def _tier(result) -> int:
-    """Which of Clarabel's settings solved it: an index into ``CLARABEL_TIERS``."""
-    return rd.CLARABEL_TIERS.index(result.extras["settings"])
+def _tier(result) -> str:
+    """Which of Clarabel's settings answered: an index into ``CLARABEL_TIERS``, starred when
+    it was kept on its certificate."""
+    star = "" if result.extras["status"] == "optimal" else "*"
+    return f"{rd.CLARABEL_TIERS.index(result.extras['settings'])}{star}"
 
 
 def run() -> str:
     lines = [
-        "Blahut-Arimoto (certified, tol 1e-10 bits) vs Clarabel via cvxpy (tier: index into"
-        " CLARABEL_TIERS, 0 = CLARABEL_SETTINGS)",
+        "Blahut-Arimoto (certified, tol 1e-10 bits) vs Clarabel via cvxpy, certified from its own"
+        " code and multiplier (tier: index into CLARABEL_TIERS, 0 = CLARABEL_SETTINGS; * kept"
+        " on its certificate after every tier ended optimal_inaccurate)",
         f"machine: {platform.machine()} python {sys.version.split()[0]}, "
         f"{os.cpu_count()} cpus (shared)",
         f"{'problem':<32}{'kind':>6}{'BA s':>10}{'Clarabel s':>12}{'|BA-Cl|':>11}"
-        f"{'BA gap':>10}{'|BA-exact|':>12}{'|Cl-exact|':>12}{'tier':>6}",
+        f"{'BA gap':>10}{'Cl gap':>10}{'|BA-exact|':>12}{'|Cl-exact|':>12}{'tier':>6}",
     ]
     worst = 0.0
     for name, kind, p, d, target, exact in _problems():
@@ -131,7 +148,7 @@ def run() -> str:
         ex_c = "" if exact is None else f"{abs(cv.value - exact):.1e}"
         lines.append(
             f"{name:<32}{kind:>6}{tb:>10.4f}{tc:>12.4f}{diff:>11.1e}{ba.gap:>10.1e}"
-            f"{ex_b:>12}{ex_c:>12}{_tier(cv):>6}"
+            f"{cv.gap:>10.1e}{ex_b:>12}{ex_c:>12}{_tier(cv):>6}"
         )
     lines.append(f"worst |BA - Clarabel| = {worst:.2e}")
     return "\n".join(lines) + "\n"

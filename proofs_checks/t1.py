@@ -95,11 +95,11 @@ def check_optimum_sufficiency(
 ) -> Check:
     r"""Claim (2): at a computed optimum with :math:`\lambda^* > 0`,
     :math:`I(X; M\mid\Psi,U)` vanishes within the certified tolerance
-    :math:`(V^{\mathrm{up}} - V)/\lambda^* + 10^{-9}` bits (the last term for float rounding;
-    with Clarabel, which has no certificate, ``tol`` stands in for the value gap)."""
+    :math:`(V^{\mathrm{up}} - V)/\lambda^* + 10^{-9}` bits (the last term for float rounding),
+    with the certified value gap of either method."""
     sol = optimal_value(problem, rate, method=method, tol=tol)
     cond = psi_conditional_information(problem, sol.kernel)
-    gap = sol.gap if method == "blahut-arimoto" else tol
+    gap = sol.gap
     numbers = {
         "rate": float(rate),
         "value": sol.value,

@@ -45,11 +45,23 @@ Clarabel reports those as not quite reached (``optimal_inaccurate``, seen on pro
 optimum sits on the cone boundary) the solve is repeated with each later entry of
 :data:`CLARABEL_TIERS` in turn (on some programs with an output letter nearly unused the
 primal residual stalls near ``1.6e-10`` unless the static regularisation is made smaller); any
-other status raises, and the settings that succeeded are reported in ``extras["settings"]``.
-Each tier is a fresh Clarabel solve (cvxpy's warm start would carry the last tier's settings
-and state into the next). On 3,000 draws of up to 5×5, 20% of the R(D) and 37% of the D(R)
-programs needed a fallback, 5 reached the last tier, and none failed; a single 1e-10 fallback
-failed on about 1 draw in 500. Forbidden pairs are left out of the variables altogether.
+other status raises. Each tier is a fresh Clarabel solve (cvxpy's warm start would carry the
+last tier's settings and state into the next).
+
+Clarabel's answers are certified too, from its own primal and dual, so neither method is taken
+on trust: its code bounds the value from above (time-shared with a least-distortion or a
+zero-rate code where it overshoots the budget by the solver's tolerance), and the certified
+line above bounds it from below, at the slope of Clarabel's multiplier (refined by maximising
+the bound within a factor e of it) and at Clarabel's output law after Newton steps on the dual
+(:func:`_line_intercept`; the line is first-order sensitive to the law, which Clarabel gives to
+about 1e-8). The objective is moved into that bracket. If every tier ends inaccurate, the solve
+with the tightest certificate is kept when its gap is at most :data:`CLARABEL_INACCURATE_GAP`;
+otherwise the solve raises. ``extras`` names the settings and the status. On 3,000 draws of up
+to 5×5 (``benchmarks/survey_clarabel.py``, ``results/benchmarks/clarabel_survey.txt``), 21% of
+the R(D) and 36% of the D(R) programs needed a fallback, 2 reached the last tier, none ended
+inaccurate at every tier, and the widest certificate was 8.1e-9 bits. A draw of ``.ci/run``'s
+property did end inaccurate at every tier; it is kept on a certificate of 6e-11 bits (the tests
+pin it). Forbidden pairs are left out of the variables altogether.
 
 Blahut–Arimoto is the EM iteration of the dual (see :func:`_newton_polish`) and slows down
 critically where the curve changes character: on a linear piece (a slope with a whole face of
@@ -106,10 +118,15 @@ CLARABEL_TIERS: tuple[dict[str, float | int], ...] = (
     {**CLARABEL_SETTINGS, **_SMALL_REGULARISATION, **_LOOSER},
     {**CLARABEL_SETTINGS, **_LOOSER},
 )
+#: When every tier ends ``optimal_inaccurate``, the solve with the tightest certificate is
+#: kept if that certificate's gap is at most this (bits for a rate, a share of the curve's
+#: distortion span for a distortion); otherwise the solve raises.
+CLARABEL_INACCURATE_GAP = 1e-8
 
 __all__ = [
     "CLARABEL_SETTINGS",
     "CLARABEL_TIERS",
+    "CLARABEL_INACCURATE_GAP",
     "BAResult",
     "RDResult",
     "DecisionProblem",
@@ -214,6 +231,14 @@ class _Problem:
         return float(
             np.dot(self.weights, np.einsum("ux,uxy,uxy->u", self.source, kernel, self.dist))
         )
+
+    def least_distortion_kernel(self) -> np.ndarray:
+        """A deterministic code sending each (u, x) to an allowed letter of least distortion
+        (distortion :attr:`d_min`)."""
+        best = np.where(self.mask, self.dist, np.inf).argmin(axis=2)
+        kernel = np.zeros_like(self.dist)
+        np.put_along_axis(kernel, best[:, :, None], 1.0, axis=2)
+        return kernel
 
     def zero_rate_kernel(self) -> np.ndarray:
         ok = np.all(self.mask | (self.source[:, :, None] == 0), axis=1)
@@ -411,7 +436,10 @@ def _newton_polish(negbd: np.ndarray, src: np.ndarray, q: np.ndarray, steps: int
     for u in range(q.shape[0]):
         r = q[u].copy()
         live = src[u] > 0
-        p, a_all = src[u][live], np.exp(negbd[u][live])
+        # each row scaled by its largest entry (phi moves by a constant, the step not at
+        # all): exp(-beta d) underflows to 0 for large slopes otherwise
+        rows = negbd[u][live]
+        p, a_all = src[u][live], np.exp(rows - rows.max(axis=1, keepdims=True))
 
         def phi(r_, p=p, a_all=a_all):
             z = a_all @ r_
@@ -437,7 +465,9 @@ def _newton_polish(negbd: np.ndarray, src: np.ndarray, q: np.ndarray, steps: int
                 else np.inf
             )
             alpha = min(1.0, to_edge)
-            while alpha > 1e-10:
+            # a letter within 1e-10 of leaving still gets its step to the edge, where it
+            # leaves the support (else a law with a stray 1e-11 never moves)
+            while alpha > min(1e-10, 0.5 * to_edge):
                 trial = r.copy()
                 trial[support] = np.clip(r[support] + alpha * delta, 0.0, None)
                 trial /= trial.sum()
@@ -527,13 +557,19 @@ class RDResult:
     Attributes
     ----------
     value : the certified quantity (:math:`R(D)` in bits, or :math:`D(R)`); the midpoint of
-        ``[lower, upper]`` for Blahut–Arimoto, the solver objective for cvxpy.
-    lower, upper : certified bounds (equal to ``value`` for cvxpy, which has no certificate).
+        ``[lower, upper]`` for Blahut–Arimoto, the solver objective moved into
+        ``[lower, upper]`` for Clarabel.
+    lower, upper : certified bounds (for Clarabel, from its own code and multiplier; see the
+        module docstring).
     rate : rate of ``kernel`` in bits. distortion : distortion of ``kernel``.
     kernel : a feasible code attaining ``upper`` (for :math:`R(D)`) or ``upper`` (for
         :math:`D(R)`): its distortion is ``<= D`` (resp. rate ``<= R``).
-    beta : the slope (nats per unit distortion) at the solution; ``inf`` at minimum distortion.
+    beta : the slope (nats per unit distortion) at the solution (for Clarabel, the slope of
+        the certified line); ``inf`` at minimum distortion.
     method : ``"blahut-arimoto"`` or ``"clarabel"``.
+    extras : for Clarabel, ``settings`` (the entry of :data:`CLARABEL_TIERS` that answered)
+        and ``status`` (``"optimal"``, or ``"optimal_inaccurate"`` for an answer kept on its
+        certificate).
     """
 
     value: float
@@ -881,23 +917,55 @@ def _cvx_program(prob: _Problem):
     return joints, sum(rates), sum(dists), cons
 
 
-def _solve(problem, what: str) -> dict:
-    """Solve with :data:`CLARABEL_SETTINGS`; while Clarabel reports the tolerances as not quite
-    reached (``optimal_inaccurate``), retry with the next of :data:`CLARABEL_TIERS`.
-    Anything but ``optimal`` at the end raises. Returns the settings that succeeded."""
+@dataclass(frozen=True)
+class _Certified:
+    """Clarabel's answer with its certificate: ``lower <= truth <= upper`` by construction,
+    ``kernel`` a feasible code attaining ``upper``, ``value`` the objective clipped to the
+    bracket, ``beta`` the slope of the certified line (nats per unit distortion)."""
+
+    value: float
+    lower: float
+    upper: float
+    kernel: np.ndarray
+    beta: float
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+
+def _solve(problem, what: str, certify, gap_tol: float) -> tuple[_Certified, dict, str]:
+    """Solve with each of :data:`CLARABEL_TIERS` in turn while Clarabel reports the tolerances
+    as not quite reached (``optimal_inaccurate``), certifying every solve with ``certify()``.
+
+    Returns the certified answer, the settings that produced it and the final status. The
+    first ``optimal`` solve is returned as it is; if every tier ends inaccurate, the solve with
+    the tightest certificate is returned when its gap is at most ``gap_tol``. Any other status,
+    or a wider gap, raises."""
     import cvxpy as cp
 
+    best = None
     for settings in CLARABEL_TIERS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             # warm_start=False: cvxpy would otherwise update the cached solver of the last
             # tier, whose settings and state then leak into this one.
             problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
+        if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            raise RuntimeError(f"Clarabel did not solve {what}: status {problem.status}")
+        answer = certify()
         if problem.status == cp.OPTIMAL:
-            return dict(settings)
-        if problem.status != cp.OPTIMAL_INACCURATE:
-            break
-    raise RuntimeError(f"Clarabel did not solve {what} to optimality: status {problem.status}")
+            return answer, dict(settings), cp.OPTIMAL
+        if best is None or answer.gap < best[0].gap:
+            best = (answer, dict(settings))
+    answer, settings = best
+    if answer.gap <= gap_tol:
+        return answer, settings, cp.OPTIMAL_INACCURATE
+    raise RuntimeError(
+        f"Clarabel did not solve {what} to optimality: status optimal_inaccurate at every "
+        f"tier, and the tightest certificate leaves a gap of {answer.gap:.3g} "
+        f"(more than {gap_tol:.3g})"
+    )
 
 
 def _kernel_from_joints(prob: _Problem, joints) -> np.ndarray:
@@ -911,13 +979,87 @@ def _kernel_from_joints(prob: _Problem, joints) -> np.ndarray:
     return kern
 
 
+def _line_intercept(prob: _Problem, beta: float, law: np.ndarray) -> float:
+    r""":math:`a(\beta, r)` in nats of the certified line :math:`R(D') \ge (a - \beta D')/\ln 2`
+    (module docstring), at an output law :math:`r` near ``law`` (Clarabel's, per context).
+
+    The line holds for every :math:`r`, but it is first-order sensitive to it and Clarabel's
+    law is good to about 1e-8 (measured: lines 4e-8 bits short of the code's rate), so
+    :math:`r` is ``law`` after Newton steps on Blahut's dual at this slope
+    (:func:`_newton_polish`), floored at 1e-15 to keep :math:`Z(x) > 0`. The intercept is that
+    of one Blahut–Arimoto step from :math:`r`, whose certificate is computed before any
+    update."""
+    negbd = np.where(prob.mask, -beta * prob.dist, -np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        polished = _newton_polish(negbd, prob.source, law)
+    # a law that leaves some state no allowed letter has no Newton step: keep it as it is
+    r = np.maximum(polished if np.isfinite(polished).all() else law, 1e-15)
+    r /= r.sum(axis=1, keepdims=True)
+    return _ba(prob, beta, math.inf, 1, init=r).intercept
+
+
+def _output_law(prob: _Problem, kernel: np.ndarray) -> np.ndarray:
+    return np.einsum("ux,uxy->uy", prob.source, kernel)
+
+
+def _best_line(bound, beta0: float) -> tuple[float, float]:
+    """The best of the certified lower bounds ``bound(beta)`` over slopes within a factor e of
+    Clarabel's multiplier ``beta0``, with its slope. Every slope gives a valid bound, but a
+    multiplier solved loosely gives a loose one (measured: gaps of 1e-6 bits where the
+    primal code is good to 1e-9), so the bound is maximised over the slope."""
+    from scipy.optimize import minimize_scalar
+
+    best = (bound(beta0), beta0)
+    if not 0 < beta0 < math.inf:
+        return best
+    log0 = math.log(beta0)
+    found = minimize_scalar(
+        lambda s: -bound(math.exp(s)),
+        bounds=(log0 - 1.0, log0 + 1.0),
+        method="bounded",
+        options={"xatol": 1e-10},
+    )
+    return (-found.fun, math.exp(found.x)) if -found.fun > best[0] else best
+
+
+def _slope(dual) -> float:
+    """A multiplier as a finite slope >= 0 (0 when the solver gives none)."""
+    value = math.nan if dual is None else float(dual)
+    return max(value, 0.0) if np.isfinite(value) else 0.0
+
+
+def _feasible_at_distortion(prob: _Problem, kernel: np.ndarray, D: float) -> np.ndarray:
+    """``kernel`` if its distortion is at most ``D``; else its time-sharing with a least-
+    distortion code that meets ``D`` exactly (feasible, by linearity of distortion)."""
+    dk = prob.distortion_of(kernel)
+    if dk <= D:
+        return kernel
+    theta = (dk - D) / (dk - prob.d_min)
+    return (1.0 - theta) * kernel + theta * prob.least_distortion_kernel()
+
+
+def _feasible_at_rate(prob: _Problem, kernel: np.ndarray, R: float) -> np.ndarray:
+    """``kernel`` if its rate is at most ``R`` bits; else its time-sharing with a zero-rate code,
+    weighted so that the rate is at most ``R`` by convexity of :math:`I` in the channel."""
+    rk = _cond_mi_nats(prob.weights, prob.source, kernel) / LN2
+    if rk <= R:
+        return kernel
+    keep = R / rk
+    return keep * kernel + (1.0 - keep) * prob.zero_rate_kernel()
+
+
 def rate_distortion_cvxpy(source, distortion, D: float, *, weights=None, mask=None) -> RDResult:
-    r""":math:`R(D)` in bits as an exponential-cone program solved by Clarabel.
+    r""":math:`R(D)` in bits as an exponential-cone program solved by Clarabel, certified.
 
     Minimise :math:`\sum_u p(u)\sum_{x,y}\mathrm{rel\_entr}(P_u(x,y), p(x\mid u) q_u(y))/\ln 2`
     over joints :math:`P_u \ge 0` with :math:`\sum_y P_u(x,y) = p(x\mid u)`,
     :math:`q_u = \sum_x P_u(x,\cdot)`, subject to :math:`\sum_u p(u)\langle P_u, d_u\rangle \le D`.
-    The slope ``beta`` reported is the distortion constraint's multiplier, in nats.
+    The slope ``beta`` reported is that of the certified line, the distortion constraint's
+    multiplier (in nats) refined by maximising the line.
+
+    The bracket is Clarabel's own: ``upper`` is the rate of its code (time-shared with a
+    least-distortion code where it overshoots ``D``), ``lower`` the certified line at
+    ``beta`` through the code's output law.
 
     >>> res = rate_distortion_cvxpy([0.3, 0.7], 1 - np.eye(2), 0.1)
     >>> abs(res.value - binary_hamming_rate(0.3, 0.1)) < 1e-9
@@ -932,29 +1074,33 @@ def rate_distortion_cvxpy(source, distortion, D: float, *, weights=None, mask=No
     joints, rate, dist, cons = _cvx_program(prob)
     budget = dist <= D
     problem = cp.Problem(cp.Minimize(rate), [*cons, budget])
-    used = _solve(problem, f"R({D})")
-    kern = _kernel_from_joints(prob, joints)
-    value = max(float(problem.value), 0.0)
-    beta = float(budget.dual_value) * LN2 if budget.dual_value is not None else math.nan
-    return RDResult(
-        value,
-        value,
-        value,
-        _cond_mi_nats(prob.weights, prob.source, kern) / LN2,
-        prob.distortion_of(kern),
-        prob.out(kern),
-        beta,
-        "clarabel",
-        extras={"settings": used},
-    )
+
+    def certify() -> _Certified:
+        solved = _kernel_from_joints(prob, joints)
+        law = _output_law(prob, solved)
+        kern = _feasible_at_distortion(prob, solved, D)
+        upper = _cond_mi_nats(prob.weights, prob.source, kern) / LN2
+        line, beta = _best_line(
+            lambda b: (_line_intercept(prob, b, law) - b * D) / LN2,
+            _slope(budget.dual_value) * LN2,
+        )
+        lower = min(max(line, 0.0), upper)
+        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, beta)
+
+    answer, used, status = _solve(problem, f"R({D})", certify, CLARABEL_INACCURATE_GAP)
+    return _rd_result(prob, answer, answer.upper, used, status)
 
 
 def distortion_rate_cvxpy(source, distortion, R: float, *, weights=None, mask=None) -> RDResult:
-    r""":math:`D(R)` as an exponential-cone program solved by Clarabel (``R`` in bits).
+    r""":math:`D(R)` as an exponential-cone program solved by Clarabel (``R`` in bits), certified.
 
     Minimise :math:`\sum_u p(u)\langle P_u, d_u\rangle` subject to the rate of
-    :func:`rate_distortion_cvxpy` being at most ``R``. ``beta`` is :math:`\ln 2` over the rate
-    constraint's multiplier (the slope in nats per unit distortion), ``inf`` when it is 0.
+    :func:`rate_distortion_cvxpy` being at most ``R``. ``upper`` is the distortion of
+    Clarabel's code (time-shared with a zero-rate code where it overshoots ``R``), ``lower`` is
+    :math:`(a - R\ln 2)/\beta` from the certified line at slope ``beta`` (nats per unit
+    distortion): :math:`\ln 2` over the rate constraint's multiplier, refined by maximising
+    the bound; ``lower`` is :math:`D_{\min}` and ``beta`` is ``inf`` when the multiplier
+    is 0. ``extras["multiplier"]`` is :math:`\ln 2/\beta`.
 
     >>> res = distortion_rate_cvxpy(np.ones(3) / 3, 1 - np.eye(3), 1.0)
     >>> abs(uniform_hamming_rate(3, res.value) - 1.0) < 1e-8
@@ -969,28 +1115,33 @@ def distortion_rate_cvxpy(source, distortion, R: float, *, weights=None, mask=No
     joints, rate, dist, cons = _cvx_program(prob)
     budget = rate <= R
     problem = cp.Problem(cp.Minimize(dist), [*cons, budget])
-    used = _solve(problem, f"D({R})")
-    kern = _kernel_from_joints(prob, joints)
-    mult = float(budget.dual_value) if budget.dual_value is not None else 0.0
-    beta = LN2 / mult if mult > 0 else math.inf
-    value = float(problem.value)
-    return RDResult(
-        value,
-        value,
-        value,
-        _cond_mi_nats(prob.weights, prob.source, kern) / LN2,
-        prob.distortion_of(kern),
-        prob.out(kern),
-        beta,
-        "clarabel",
-        extras={"multiplier": mult, "settings": used},
-    )
+
+    def certify() -> _Certified:
+        mult = _slope(budget.dual_value)
+        solved = _kernel_from_joints(prob, joints)
+        law = _output_law(prob, solved)
+        kern = _feasible_at_rate(prob, solved, R)
+        upper = prob.distortion_of(kern)
+        lower, beta = prob.d_min, math.inf
+        if mult > 0:
+            line, beta = _best_line(
+                lambda b: (_line_intercept(prob, b, law) - R * LN2) / b, LN2 / mult
+            )
+            lower = max(lower, line)
+        lower = min(lower, upper)
+        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, beta)
+
+    answer, used, status = _solve(problem, f"D({R})", certify, CLARABEL_INACCURATE_GAP * prob.scale)
+    result = _rd_result(prob, answer, None, used, status)
+    result.extras["multiplier"] = LN2 / answer.beta if np.isfinite(answer.beta) else 0.0
+    return result
 
 
 def minimum_distortion_rate_cvxpy(
     source, distortion, *, weights=None, mask=None, atol: float = 1e-12
 ) -> RDResult:
-    r""":math:`R(D_{\min})` in bits by Clarabel: minimum rate over the argmin support.
+    r""":math:`R(D_{\min})` in bits by Clarabel: minimum rate over the argmin support, certified
+    by the line at slope 0 on that support (as :func:`minimum_distortion_rate`).
 
     >>> res = minimum_distortion_rate_cvxpy([0.25, 0.25, 0.5], [[0, 1], [0, 1], [1, 0]])
     >>> round(res.value, 8)
@@ -1002,19 +1153,37 @@ def minimum_distortion_rate_cvxpy(
     sub = _Problem(prob.weights, prob.source, prob.dist, _argmin_mask(prob, atol), prob.squeeze)
     joints, rate, _, cons = _cvx_program(sub)
     problem = cp.Problem(cp.Minimize(rate), cons)
-    used = _solve(problem, "R(D_min)")
-    kern = _kernel_from_joints(sub, joints)
-    value = max(float(problem.value), 0.0)
+
+    def certify() -> _Certified:
+        kern = _kernel_from_joints(sub, joints)
+        upper = _cond_mi_nats(sub.weights, sub.source, kern) / LN2
+        lower = min(max(_line_intercept(sub, 0.0, _output_law(sub, kern)) / LN2, 0.0), upper)
+        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, math.inf)
+
+    answer, used, status = _solve(problem, "R(D_min)", certify, CLARABEL_INACCURATE_GAP)
+    return _rd_result(prob, answer, answer.upper, used, status)
+
+
+def _clip(value, lower: float, upper: float) -> float:
+    """The solver's objective, moved into the certified bracket (it can stray by its own
+    tolerance)."""
+    return min(max(float(value), lower), upper)
+
+
+def _rd_result(prob: _Problem, answer: _Certified, rate, settings: dict, status: str):
+    """An :class:`RDResult` from a certified Clarabel answer (``rate`` in bits, or ``None`` to
+    compute it from the code)."""
+    kern = answer.kernel
     return RDResult(
-        value,
-        value,
-        value,
-        _cond_mi_nats(sub.weights, sub.source, kern) / LN2,
+        answer.value,
+        answer.lower,
+        answer.upper,
+        _cond_mi_nats(prob.weights, prob.source, kern) / LN2 if rate is None else rate,
         prob.distortion_of(kern),
         prob.out(kern),
-        math.inf,
+        answer.beta,
         "clarabel",
-        extras={"settings": used},
+        extras={"settings": settings, "status": status},
     )
 
 
@@ -1190,7 +1359,7 @@ class DecisionSolution:
     ----------
     rate : the budget :math:`R` (bits).
     value : the value of ``kernel`` (a feasible code: a certified lower bound on :math:`V^*(R)`).
-    upper : a certified upper bound on :math:`V^*(R)` (``value`` for Clarabel).
+    upper : a certified upper bound on :math:`V^*(R)`, from either method's certificate.
     kernel : the optimal code over receiver decision rules, shape ``(n_u, n_x, n_f)``.
     multiplier : :math:`\lambda^* = \partial V^*/\partial R` at the solution, value per bit;
         0 when the rate does not bind.
@@ -1217,7 +1386,7 @@ def optimal_value(
     r"""Maximise expected value subject to :math:`I(X; M \mid U) \le R` (``rate`` in bits).
 
     Solved as :math:`V^*(R) = -D(R)` for the distortion :math:`-v'` over decision rules
-    (see the module docstring), by Blahut–Arimoto (certified bracket) or Clarabel.
+    (see the module docstring), by Blahut–Arimoto or Clarabel (each with a certified bracket).
 
     >>> prob = DecisionProblem.simple([0.5, 0.5], [[1.0, 0.0], [0.0, 1.0]])
     >>> sol = optimal_value(prob, 1.0)
@@ -1238,7 +1407,7 @@ def optimal_value(
     else:
         mult = LN2 / res.beta if res.beta > 0 else math.inf
     value = problem.code_value(kern)
-    upper = -res.lower if res.method == "blahut-arimoto" else value
+    upper = -res.lower
     return DecisionSolution(
         float(rate),
         value,

@@ -51,8 +51,8 @@ def test_uniform_hamming_closed_form(k, t):
 @given(inst=rd_instances(max_source=3, max_output=3))
 def test_ba_and_clarabel_agree_on_random_instances(inst):
     """On random sources and distortions, R(D) and D(R) by Blahut–Arimoto and by Clarabel agree
-    to 1e-6, the Clarabel value lies in the certified bracket, and the returned codes are
-    feasible."""
+    to 1e-6, the Clarabel value lies in Blahut-Arimoto's certified bracket, the two certified
+    brackets overlap, and the returned codes are feasible."""
     _check_ba_against_clarabel(inst)
 
 
@@ -75,13 +75,21 @@ def _check_ba_against_clarabel(inst):
     cv = rd.rate_distortion_cvxpy(p, d, D)
     assert abs(ba.value - cv.value) < 1e-6
     assert ba.lower - 1e-8 <= cv.value <= ba.upper + 1e-8
-    assert ba.distortion <= D + 1e-12
+    assert ba.distortion <= D + 1e-12 and cv.distortion <= D + 1e-12
+    _assert_brackets_meet(ba, cv, 1e-12)
     if ba.value < 0.1:
         return
     R = 0.5 * ba.value
     dr, dc = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
     assert abs(dr.value - dc.value) < 1e-6
-    assert dr.rate <= R + 1e-12
+    assert dr.rate <= R + 1e-12 and dc.rate <= R + 1e-12
+    _assert_brackets_meet(dr, dc, 1e-12)
+
+
+def _assert_brackets_meet(ba, cv, slack):
+    """Blahut-Arimoto's bracket and Clarabel's are certified independently (each from its own
+    code and its own line), so both hold the true value and must overlap."""
+    assert cv.lower <= ba.upper + slack and ba.lower <= cv.upper + slack
 
 
 def test_distortion_rate_survives_a_loosely_judged_slope():
@@ -324,6 +332,17 @@ CLARABEL_NEEDS_A_FALLBACK = [
         [[0.0, 1.0, 0.046875], [1.0, 0.515625, 0.609375], [1.0, 0.0, 0.0]],
         0.125,
     ),
+    (  # found by .ci/run's 300-draw property; every tier ends not quite reached on Clarabel
+        # 0.11.1, and the tightest certificate (the second tier's) closes to 6e-11 bits
+        [0.24179672949409758, 0.24594672757190245, 0.3047383973825022, 0.20751814555149767],
+        [
+            [0.6488812676501502, 0.7953633292548481, 0.5404823522665448],
+            [2.225073858507e-311, 0.09786918370965439, 0.8585589983321553],
+            [0.10824579479028443, 0.0003, 0.13074745819392478],
+            [0.0, 0.5883318397014502, 0.8089876470393054],
+        ],
+        0.17969322506267038,
+    ),
     (  # found by .ci/run's 300-draw property; solved only by the third tier
         [0.20725373800184918, 0.07105331312018474, 0.6454967216714038]
         + [0.038098113603281095, 0.038098113603281095],
@@ -344,14 +363,18 @@ CLARABEL_NEEDS_A_FALLBACK = [
 def test_clarabel_falls_back_when_its_residual_stalls(p, d, t):
     """Cases where, at the tight tolerances, Clarabel's primal residual stalls near 1e-10 (an
     output letter nearly unused) and it reports the solve as not quite reached. Whichever tier
-    solves them (a smaller static regularisation first, each a fresh solve; the tier logic
-    itself is checked on a scripted problem below), the value lies in Blahut-Arimoto's
-    certified bracket to 2e-9 (the looser tiers stop at feasibility 1e-10; the 5x5 case lands
-    8e-10 below the bracket)."""
+    answers them (a smaller static regularisation first, each a fresh solve; or, where every
+    tier ends not quite reached, the tightest certificate if it closes to
+    CLARABEL_INACCURATE_GAP; the tier logic itself is checked on a scripted problem below),
+    the value lies in Blahut-Arimoto's certified bracket to 2e-9 (the looser tiers stop at
+    feasibility 1e-10), and the two certified brackets overlap."""
     p, d = np.array(p), np.array(d)
     D = float((p * d.min(axis=1)).sum()) + t * float((p @ d).min() - (p * d.min(axis=1)).sum())
     cv, ba = rd.rate_distortion_cvxpy(p, d, D), rd.rate_distortion(p, d, D, tol=1e-10)
     assert ba.lower - 2e-9 <= cv.value <= ba.upper + 2e-9
+    _assert_brackets_meet(ba, cv, 1e-12)
+    if cv.extras["status"] != "optimal":
+        assert cv.gap <= rd.CLARABEL_INACCURATE_GAP
 
 
 class _ScriptedProblem:
@@ -366,16 +389,25 @@ class _ScriptedProblem:
         self.status = self.statuses.pop(0)
 
 
+def _scripted_certificates(gaps):
+    """A ``certify`` callable handing out answers with the given gaps, in order."""
+    answers = [rd._Certified(1.0, 1.0 - g, 1.0, np.eye(2)[None], 1.0) for g in gaps]
+    return lambda: answers.pop(0)
+
+
 @pytest.mark.parametrize("n_inaccurate", range(len(rd.CLARABEL_TIERS)))
 def test_solve_walks_the_tiers_in_order_each_from_a_fresh_start(n_inaccurate):
     """While Clarabel says ``optimal_inaccurate``, :func:`_solve` moves to the next tier, never
-    warm-started from the one before, and returns the settings of the tier that succeeded.
-    (The tier logic is checked here on a scripted problem because which tier a real instance
-    needs depends on Clarabel's version.)"""
+    warm-started from the one before, and returns the first optimal solve with the settings
+    of its tier, even where an inaccurate one before it certified tighter. (The tier logic is
+    checked here on a scripted problem because which tier a real instance needs depends on
+    Clarabel's version.)"""
     import cvxpy as cp
 
     problem = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n_inaccurate + [cp.OPTIMAL])
-    used = rd._solve(problem, "R(D)")
+    gaps = [1e-12] * n_inaccurate + [1e-3]
+    answer, used, status = rd._solve(problem, "R(D)", _scripted_certificates(gaps), 1e-8)
+    assert status == cp.OPTIMAL and answer.gap == pytest.approx(1e-3)
     assert used == rd.CLARABEL_TIERS[n_inaccurate]
     assert len(problem.calls) == n_inaccurate + 1
     for call, tier in zip(problem.calls, rd.CLARABEL_TIERS):
@@ -383,16 +415,33 @@ def test_solve_walks_the_tiers_in_order_each_from_a_fresh_start(n_inaccurate):
         assert call == tier
 
 
-def test_solve_raises_when_every_tier_is_inaccurate_or_one_fails_outright():
-    """Inaccurate at every tier, or any status but optimal / optimal_inaccurate (which is not
-    retried), raises an error naming the program and the status."""
+def test_solve_keeps_the_tightest_inaccurate_solve_only_when_its_certificate_closes():
+    """Inaccurate at every tier: the solve with the smallest certified gap is returned, with its
+    tier's settings and the status, when that gap is at most the tolerance; otherwise the
+    error names the program, the status and the gap."""
     import cvxpy as cp
 
-    exhausted = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * len(rd.CLARABEL_TIERS))
-    with pytest.raises(RuntimeError, match=r"did not solve D\(R\).*optimal_inaccurate"):
-        rd._solve(exhausted, "D(R)")
-    assert len(exhausted.calls) == len(rd.CLARABEL_TIERS)
+    n = len(rd.CLARABEL_TIERS)
+    gaps = [3e-8, 5e-9, 2e-8, 1e-7][:n]
+    answer, used, status = rd._solve(
+        _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n), "R(D)", _scripted_certificates(gaps), 1e-8
+    )
+    assert status == cp.OPTIMAL_INACCURATE and answer.gap == pytest.approx(min(gaps))
+    assert used == rd.CLARABEL_TIERS[int(np.argmin(gaps))]
+    exhausted = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n)
+    with pytest.raises(
+        RuntimeError, match=r"did not solve D\(R\).*optimal_inaccurate.*gap of 5e-09"
+    ):
+        rd._solve(exhausted, "D(R)", _scripted_certificates(gaps), 1e-9)
+    assert len(exhausted.calls) == n
+
+
+def test_solve_raises_at_once_when_a_solve_fails_outright():
+    """Any status but optimal / optimal_inaccurate raises, naming it, without a retry and
+    without a certificate."""
+    import cvxpy as cp
+
     infeasible = _ScriptedProblem([cp.INFEASIBLE, cp.OPTIMAL])
     with pytest.raises(RuntimeError, match="infeasible"):
-        rd._solve(infeasible, "R(D)")
+        rd._solve(infeasible, "R(D)", _scripted_certificates([]), 1e-8)
     assert len(infeasible.calls) == 1
