@@ -1032,9 +1032,10 @@ def _feasible_at_distortion(prob: _Problem, kernel: np.ndarray, D: float) -> np.
     """``kernel`` if its distortion is at most ``D``; else its time-sharing with a least-
     distortion code that meets ``D`` exactly (feasible, by linearity of distortion)."""
     dk = prob.distortion_of(kernel)
-    if dk <= D:
+    if dk <= D or dk <= prob.d_min:
         return kernel
-    theta = (dk - D) / (dk - prob.d_min)
+    # at most 1: a D within rounding below D_min (which the callers let through) gets D_min
+    theta = min((dk - D) / (dk - prob.d_min), 1.0)
     return (1.0 - theta) * kernel + theta * prob.least_distortion_kernel()
 
 
