@@ -25,7 +25,7 @@ def test_binary_hamming_closed_form(p, t):
     ba = rd.rate_distortion([p, 1 - p], rd.hamming_distortion(2), D)
     cv = rd.rate_distortion_cvxpy([p, 1 - p], rd.hamming_distortion(2), D)
     assert abs(ba.value - exact) < 1e-8 and ba.lower <= exact + 1e-12 <= ba.upper + 2e-12
-    assert abs(cv.value - exact) < 1e-8
+    assert abs(cv.value - exact) < 1e-8 and cv.lower - 1e-12 <= exact <= cv.upper + 1e-12
     if exact > 0.05:
         dr = rd.distortion_rate([p, 1 - p], rd.hamming_distortion(2), exact)
         dc = rd.distortion_rate_cvxpy([p, 1 - p], rd.hamming_distortion(2), exact)
@@ -90,6 +90,30 @@ def _assert_brackets_meet(ba, cv, slack):
     """Blahut-Arimoto's bracket and Clarabel's are certified independently (each from its own
     code and its own line), so both hold the true value and must overlap."""
     assert cv.lower <= ba.upper + slack and ba.lower <= cv.upper + slack
+
+
+def test_clarabel_certificate_pieces_on_the_binary_hamming_source():
+    """The pieces of Clarabel's certificate, on a source with a closed form (p = 0.3, D = 0.1):
+    a code that overshoots D (or R) is time-shared back to exactly D (to at most R); and the
+    line at the optimal slope ln((1 - D)/D) through the optimal output law
+    q(1) = (p - D)/(1 - 2D) touches the curve, R(D) = h(p) - h(D), to 1e-12 bits."""
+    p, D = 0.3, 0.1
+    prob = rd._prepare([p, 1 - p], rd.hamming_distortion(2))
+    exact = rd.binary_hamming_rate(p, D)
+    silent = prob.zero_rate_kernel()  # distortion 0.3, rate 0
+    time_shared = rd._feasible_at_distortion(prob, silent, D)
+    assert abs(prob.distortion_of(time_shared) - D) < 1e-15
+    assert rd._feasible_at_distortion(prob, time_shared, D) is time_shared
+    identity = np.eye(2)[None]  # distortion 0, rate h(p) = 0.88 bits
+    at_rate = rd._feasible_at_rate(prob, identity, 0.5)
+    assert rd._cond_mi_nats(prob.weights, prob.source, at_rate) / rd.LN2 <= 0.5 + 1e-15
+    beta = math.log((1 - D) / D)
+    q1 = (p - D) / (1 - 2 * D)
+    line = (rd._line_intercept(prob, beta, np.array([[q1, 1 - q1]])) - beta * D) / rd.LN2
+    assert abs(line - exact) < 1e-12
+    # a slope off the optimum gives a valid bound, strictly below the curve
+    off = (rd._line_intercept(prob, 1.5 * beta, np.array([[q1, 1 - q1]])) - 1.5 * beta * D) / rd.LN2
+    assert off < exact - 1e-6
 
 
 def test_distortion_rate_survives_a_loosely_judged_slope():
