@@ -1060,7 +1060,8 @@ def rate_distortion_cvxpy(source, distortion, D: float, *, weights=None, mask=No
 
     The bracket is Clarabel's own: ``upper`` is the rate of its code (time-shared with a
     least-distortion code where it overshoots ``D``), ``lower`` the certified line at
-    ``beta`` through the code's output law.
+    ``beta`` through the code's output law after Newton steps on the dual
+    (:func:`_line_intercept`).
 
     >>> res = rate_distortion_cvxpy([0.3, 0.7], 1 - np.eye(2), 0.1)
     >>> abs(res.value - binary_hamming_rate(0.3, 0.1)) < 1e-9
