@@ -1086,11 +1086,10 @@ def rate_distortion_cvxpy(source, distortion, D: float, *, weights=None, mask=No
             lambda b: (_line_intercept(prob, b, law) - b * D) / LN2,
             _slope(budget.dual_value) * LN2,
         )
-        lower = min(max(line, 0.0), upper)
-        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, beta)
+        return _certified(problem.value, max(line, 0.0), upper, kern, beta)
 
     answer, used, status = _solve(problem, f"R({D})", certify, CLARABEL_INACCURATE_GAP)
-    return _rd_result(prob, answer, answer.upper, used, status)
+    return _rd_result(prob, answer, used, status)
 
 
 def distortion_rate_cvxpy(source, distortion, R: float, *, weights=None, mask=None) -> RDResult:
@@ -1130,13 +1129,11 @@ def distortion_rate_cvxpy(source, distortion, R: float, *, weights=None, mask=No
                 lambda b: (_line_intercept(prob, b, law) - R * LN2) / b, LN2 / mult
             )
             lower = max(lower, line)
-        lower = min(lower, upper)
-        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, beta)
+        return _certified(problem.value, lower, upper, kern, beta)
 
     answer, used, status = _solve(problem, f"D({R})", certify, CLARABEL_INACCURATE_GAP * prob.scale)
-    result = _rd_result(prob, answer, None, used, status)
-    result.extras["multiplier"] = LN2 / answer.beta if np.isfinite(answer.beta) else 0.0
-    return result
+    multiplier = LN2 / answer.beta if np.isfinite(answer.beta) else 0.0
+    return _rd_result(prob, answer, used, status, multiplier=multiplier)
 
 
 def minimum_distortion_rate_cvxpy(
@@ -1159,33 +1156,34 @@ def minimum_distortion_rate_cvxpy(
     def certify() -> _Certified:
         kern = _kernel_from_joints(sub, joints)
         upper = _cond_mi_nats(sub.weights, sub.source, kern) / LN2
-        lower = min(max(_line_intercept(sub, 0.0, _output_law(sub, kern)) / LN2, 0.0), upper)
-        return _Certified(_clip(problem.value, lower, upper), lower, upper, kern, math.inf)
+        line = _line_intercept(sub, 0.0, _output_law(sub, kern)) / LN2
+        return _certified(problem.value, max(line, 0.0), upper, kern, math.inf)
 
     answer, used, status = _solve(problem, "R(D_min)", certify, CLARABEL_INACCURATE_GAP)
-    return _rd_result(prob, answer, answer.upper, used, status)
+    return _rd_result(prob, answer, used, status)
 
 
-def _clip(value, lower: float, upper: float) -> float:
-    """The solver's objective, moved into the certified bracket (it can stray by its own
-    tolerance)."""
-    return min(max(float(value), lower), upper)
+def _certified(objective, lower: float, upper: float, kernel, beta: float) -> _Certified:
+    """The bracket ``[min(lower, upper), upper]`` (a line above the code only by rounding), with
+    the solver's objective moved into it (it can stray by the solver's own tolerance)."""
+    lower = min(lower, upper)
+    return _Certified(min(max(float(objective), lower), upper), lower, upper, kernel, beta)
 
 
-def _rd_result(prob: _Problem, answer: _Certified, rate, settings: dict, status: str):
-    """An :class:`RDResult` from a certified Clarabel answer (``rate`` in bits, or ``None`` to
-    compute it from the code)."""
+def _rd_result(prob: _Problem, answer: _Certified, settings: dict, status: str, **extras):
+    """An :class:`RDResult` from a certified Clarabel answer; ``extras`` join the settings
+    and the status."""
     kern = answer.kernel
     return RDResult(
         answer.value,
         answer.lower,
         answer.upper,
-        _cond_mi_nats(prob.weights, prob.source, kern) / LN2 if rate is None else rate,
+        _cond_mi_nats(prob.weights, prob.source, kern) / LN2,
         prob.distortion_of(kern),
         prob.out(kern),
         answer.beta,
         "clarabel",
-        extras={"settings": settings, "status": status},
+        extras={"settings": settings, "status": status, **extras},
     )
 
 
