@@ -381,8 +381,9 @@ def evaluate(
     at the episode's first ``done`` (later steps belong to the auto-reset episode). The
     symbol handed to the policy is :func:`engineered_symbol` of the sender's observation.
     A Python loop over one jitted batched tick keeps compilation small (it is the arena's
-    ``step`` once, not a scanned horizon). Episodes run ``chunk`` at a time; each keeps its
-    own key, so the outcomes do not depend on ``chunk``. Returns ``success``
+    ``step`` once, not a scanned horizon). Episodes run ``chunk`` at a time (the last chunk
+    padded to the same shape, so the tick compiles once); each keeps its own key, so the
+    outcomes do not depend on ``chunk``. Returns ``success``
     (bool[episodes]), ``return`` (float32[episodes]), ``length`` (int32[episodes]), ``drop``
     (bool[episodes]) and ``reached`` (int32[episodes], from the policy memory where it keeps
     that count, else 0).
@@ -423,12 +424,16 @@ def evaluate(
     start_b = jax.jit(jax.vmap(start))
     tick_b = jax.jit(jax.vmap(tick))
     keys = jax.random.split(key, episodes)
+    batch = min(chunk, episodes)
     parts = []
-    for lo in range(0, episodes, chunk):
-        carry = start_b(keys[lo : lo + chunk])
+    for lo in range(0, episodes, batch):
+        # A short last chunk is padded with copies of its last key and trimmed afterwards,
+        # so every chunk has one shape and the tick compiles once.
+        idx = jnp.minimum(jnp.arange(lo, lo + batch), episodes - 1)
+        carry = start_b(keys[idx])
         for _ in range(arena.horizon):
             carry = tick_b(*carry)
-        parts.append(carry[-1])
+        parts.append({k: v[: episodes - lo] for k, v in carry[-1].items()})
     out = {k: jnp.concatenate([p[k] for p in parts]) for k in parts[0]}
     out.pop("ended")
     return out

@@ -210,7 +210,7 @@ def test_follower_solves_bihumanoid():
 
 def test_evaluate_outcomes_do_not_depend_on_the_chunk(uav):
     """Episodes keep their own keys when evaluated in chunks: 10 episodes in chunks of 4
-    (4, 4, 2) give exactly the outcomes of one batch of 10."""
+    (4, 4 and a last 2 padded to 4) give exactly the outcomes of one batch of 10."""
     policy = scripted.floor_policy(uav)
     whole = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=10)
     parts = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=4)

@@ -52,6 +52,7 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@pytest.mark.slow  # two fresh JAX processes that each compile a trainer: about 50 s on 2 cores
 def test_queue_records_each_job_and_returns_the_kept_finals(tmp_path):
     """Two toy jobs: 2 records each in the queue's ledger copy, results/ledger.jsonl untouched,
     r.tgz holding that ledger and a log per job, and final parameters for vq_k4 alone."""
