@@ -175,8 +175,11 @@ class TrainSession:
         }
 
     def load_or_init(self) -> None:
-        """Resume from ``run_dir/state.npz`` if present, else initialise."""
-        fresh = self._fresh_state()
+        """Resume from ``run_dir/state.npz`` if present, else initialise.
+
+        A checkpoint of another configuration, seeds or program layout is refused before
+        anything is compiled.
+        """
         path = self.run_dir / "state.npz"
         if path.exists():
             meta = checkpoint.read_meta(path)
@@ -188,7 +191,7 @@ class TrainSession:
                     f"checkpoint {path} was written under program layout {written}, this "
                     f"session runs {self.layout.label}: resume with --layout {written}"
                 )
-            self.state, meta = checkpoint.load(path, fresh)
+            self.state, meta = checkpoint.load(path, self._fresh_state())
             self.train_wall_s = float(meta.get("train_wall_s", 0.0))
             self.compute_s = float(meta.get("compute_s", 0.0))
             self.compute_updates = int(meta.get("compute_updates", 0))
@@ -197,7 +200,7 @@ class TrainSession:
                 with np.load(hist, allow_pickle=False) as h:
                     self.history = {k: h[k] for k in h.files}
         else:
-            self.state = fresh
+            self.state = self._fresh_state()
 
     def save(self) -> None:
         checkpoint.save(self.run_dir / "state.npz", self.state, self._meta())
