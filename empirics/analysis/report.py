@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -87,6 +88,17 @@ def _paper_pm(pair: Any, sign: bool = False) -> str:
     if pair is None:
         return "—"
     return _pm(float(pair[0]), float(pair[1]), sign)
+
+
+def _natural_key(key: tuple) -> tuple:
+    """Sort key reading each run of digits in a string as a number, so ``vq_k2`` comes
+    before ``vq_k16`` (a plain string sort puts it after)."""
+    return tuple(
+        tuple(int(part) if part.isdigit() else part for part in re.split(r"(\d+)", k))
+        if isinstance(k, str)
+        else (k,)
+        for k in key
+    )
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -1282,7 +1294,9 @@ def _other_records(records) -> list[str]:
     if not groups:
         return lines + ["None: every record is used above.", ""]
     rows = []
-    for (spec, arena, cond, steps, why), vals in sorted(groups.items()):
+    for (spec, arena, cond, steps, why), vals in sorted(
+        groups.items(), key=lambda kv: _natural_key(kv[0])
+    ):
         m = stats.mean_ci(vals)
         rows.append([spec, arena, cond, f"{steps:,}", str(m.n), _pm(m.mean, m.half_width), why])
     lines.append("Listed so that nothing in the ledger is silently ignored; not used in any table.")
@@ -1330,7 +1344,7 @@ def _learning_curves(records) -> tuple[list[str], dict]:
         "",
     ]
     rows = []
-    for (spec, arena, cond), rs in sorted(groups.items()):
+    for (spec, arena, cond), rs in sorted(groups.items(), key=lambda kv: _natural_key(kv[0])):
         for name, field in (
             ("train success", "train_success_curve"),
             ("perplexity", "perplexity_curve"),

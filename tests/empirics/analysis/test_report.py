@@ -308,6 +308,19 @@ def test_records_outside_the_tables_are_listed(report):
     assert "spec not in the paper's" in other
 
 
+def test_records_outside_the_tables_sort_codebook_sizes_by_number():
+    """``vq_k2`` < ``vq_k4`` < ``vq_k8`` < ``vq_k16``: numbers in names sort as numbers."""
+    conds = ("vq_k16", "vq_k2", "vq_k8", "vq_k4")
+    md = R.build_report(
+        planted_ledger_records({("pilot", "bimanual", c): 0.5 for c in conds}, seeds=(0, 1)),
+        n_boot=50,
+    ).markdown
+    section = md[md.index("## Records outside the paper's tables") :]
+    order = ("vq_k2", "vq_k4", "vq_k8", "vq_k16")
+    at = [section.index(f"| pilot | bimanual | {c} |") for c in order]
+    assert at == sorted(at)
+
+
 def test_learning_curves_read_each_seed_at_or_before_the_step():
     """The learning-curve table averages, over seeds, each record's last reading at or
     before every step count; a curve that starts later reads '—' there."""
