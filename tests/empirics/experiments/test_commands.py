@@ -21,7 +21,7 @@ def _record(job):
         success=0.5,
         config_hash=job.config_hash(),
         code_version="t",
-        device="cpu",
+        device="gpu:test x1",
         wall_s=1.0,
     )
 
@@ -134,12 +134,17 @@ def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
 
 
 def test_plan_uses_measured_throughput(tmp_path, capsys):
-    """Without --steps-per-s the plan uses the ledger's recorded throughput per arena."""
+    """Without --steps-per-s the plan uses the ledger's recorded throughput per arena, the
+    median over records trained on an accelerator: CPU pilots, however many, do not count."""
     from empirics.experiments.commands import measured_throughput
 
     led = Ledger(tmp_path / "l.jsonl")
     jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][:3]
     led.extend([{**_record(j), "throughput_steps_per_s": v} for j, v in zip(jobs, (1e4, 3e4, 2e4))])
+    pilots = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][3:8]
+    for j, device in zip(pilots, ("cpu:cpu x1", "cpu:2-core sandbox", "cpu", "cpu:x", "cpu")):
+        pilot = {**_record(j), "spec": "cpu_pilot", "device": device}
+        led.append({**pilot, "throughput_steps_per_s": 50.0})
     assert measured_throughput(led) == {"bimanual": 2e4}
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--json"])
     assert rc == 0
