@@ -15,7 +15,8 @@ import json
 import sys
 from pathlib import Path
 
-from empirics.analysis.stats import PairedContrast, holm_family, iqm, mean_ci, paired_contrast
+from empirics.analysis.pilot_lines import contrast_line, seed_line
+from empirics.analysis.stats import PairedContrast, holm_family, paired_contrast
 
 PILOT_SPECS = ("cpu_rate_1M", "cpu_est_1M")  # silence and vq_k4 come from the rate pilot
 ESTIMATORS = ("rial", "stdru_b2")
@@ -31,34 +32,13 @@ def load(path: Path) -> dict[str, dict[int, dict]]:
     return out
 
 
-def describe(condition: str, by_seed: dict[int, dict]) -> str:
-    seeds = sorted(by_seed)
-    s = [by_seed[k]["success"] for k in seeds]
-    ci = mean_ci(s)
-    first = by_seed[seeds[0]]
-    perplexity = sum(by_seed[k].get("perplexity_eval", 1.0) for k in seeds) / len(seeds)
-    return (
-        f"{first['spec']:12s} {condition:11s} n={len(s)} "
-        f"success={[round(x, 3) for x in s]} mean={ci.mean:.3f}±{ci.half_width:.3f} "
-        f"iqm={iqm(s):.3f} wall={first['wall_s']} steps/s={first.get('throughput_steps_per_s')} "
-        f"eval perplexity={perplexity:.2f} code={first['code_version']}"
-    )
-
-
-def show(name: str, c: PairedContrast, holm_p: float | None = None) -> str:
-    holm = "" if holm_p is None else f" Holm={holm_p:.4f}"
-    return (
-        f"{name:24s} {c.mean:+.3f} ± {c.half_width:.3f} p={c.p:.4f}{holm} d_z={c.dz:.2f} "
-        f"upper={c.upper:+.3f} improved/worse/tied={c.improved}/{c.worse}/{c.tied}"
-    )
-
-
 def main(extra: list[str]) -> None:
     records = load(Path("results/ledger.jsonl"))
     for path in extra:
         records.update(load(Path(path)))
     for condition in sorted(records):
-        print(describe(condition, records[condition]))
+        spec = next(iter(records[condition].values()))["spec"]
+        print(seed_line(f"{spec:12s} {condition:11s}", records[condition]))
     success = {c: [records[c][k]["success"] for k in sorted(records[c])] for c in records}
 
     family: dict[str, PairedContrast] = {}
@@ -67,13 +47,13 @@ def main(extra: list[str]) -> None:
         family[f"engineered - {e}"] = paired_contrast(success["engineered"], success[e])
     adjusted = holm_family({name: c.p for name, c in family.items()})
     for name, c in family.items():
-        print(show(name, c, adjusted[name]))
+        print(contrast_line(f"{name:24s}", c, adjusted[name]))
 
     print("--- outside the family")
     others = [("vq_k4", e) for e in (*ESTIMATORS, "engineered")]
     others += [("engineered", "silence"), ("rial", "stdru_b2")]
     for a, b in others:
-        print(show(f"{a} - {b}", paired_contrast(success[a], success[b])))
+        print(contrast_line(f"{a + ' - ' + b:24s}", paired_contrast(success[a], success[b])))
 
 
 if __name__ == "__main__":

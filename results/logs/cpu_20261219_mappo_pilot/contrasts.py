@@ -17,7 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from empirics.analysis.stats import PairedContrast, holm_family, iqm, mean_ci, paired_contrast
+from empirics.analysis.pilot_lines import contrast_line, seed_line
+from empirics.analysis.stats import holm_family, paired_contrast
 
 LEARNERS = {"cpu_rate_1M": "ippo", "cpu_mappo_1M": "mappo"}
 CONDITIONS = ("vq_k4", "silence")
@@ -40,34 +41,12 @@ def load(path: Path) -> dict[tuple[str, str], dict[int, dict]]:
     return out
 
 
-def describe(key: tuple[str, str], by_seed: dict[int, dict]) -> str:
-    seeds = sorted(by_seed)
-    s = [by_seed[k]["success"] for k in seeds]
-    ci = mean_ci(s)
-    first = by_seed[seeds[0]]
-    perplexity = sum(by_seed[k].get("perplexity_eval", 1.0) for k in seeds) / len(seeds)
-    return (
-        f"{key[0]:5s} {key[1]:7s} n={len(s)} success={[round(x, 3) for x in s]} "
-        f"mean={ci.mean:.3f}±{ci.half_width:.3f} iqm={iqm(s):.3f} wall={first['wall_s']} "
-        f"steps/s={first.get('throughput_steps_per_s')} eval perplexity={perplexity:.2f} "
-        f"code={first['code_version']}"
-    )
-
-
-def show(name: str, c: PairedContrast, holm_p: float | None = None) -> str:
-    holm = "" if holm_p is None else f" Holm={holm_p:.4f}"
-    return (
-        f"{name:28s} {c.mean:+.3f} ± {c.half_width:.3f} p={c.p:.4f}{holm} d_z={c.dz:.2f} "
-        f"upper={c.upper:+.3f} improved/worse/tied={c.improved}/{c.worse}/{c.tied}"
-    )
-
-
 def main(extra: list[str]) -> None:
     records = load(Path("results/ledger.jsonl"))
     for path in extra:
         records.update(load(Path(path)))
     for key in sorted(records):
-        print(describe(key, records[key]))
+        print(seed_line(f"{key[0]:5s} {key[1]:7s}", records[key]))
     success = {k: [v[s]["success"] for s in sorted(v)] for k, v in records.items()}
 
     family = {
@@ -76,12 +55,12 @@ def main(extra: list[str]) -> None:
     }
     adjusted = holm_family({name: c.p for name, c in family.items()})
     for name, c in family.items():
-        print(show(name, c, adjusted[name]))
+        print(contrast_line(f"{name:28s}", c, adjusted[name]))
 
     print("--- outside the family")
     for critic in LEARNERS.values():
         contrast = paired_contrast(success[critic, "vq_k4"], success[critic, "silence"])
-        print(show(f"{critic}: vq_k4 - silence", contrast))
+        print(contrast_line(f"{critic + ': vq_k4 - silence':28s}", contrast))
 
 
 if __name__ == "__main__":
