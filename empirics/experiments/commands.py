@@ -33,7 +33,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from empirics.experiments.ledger import Ledger, default_ledger_path
+from empirics.experiments.ledger import Ledger, code_version, default_ledger_path
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import (
     COMMAND_BUDGET_S,
@@ -180,13 +180,20 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     commands = pack_commands(chunks, budget_s=budget_s)
     total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
+    # the machine's git view can lag, so the queue takes the version from here
+    version = code_version()
+    if version.endswith("+dirty") or version == "unknown":
+        print(f"  note: the checkout is {version}; commit first so the records name their code")
     for i, cmd in enumerate(commands):
         jobs = queue_jobs(cmd)
         seg = f" x {cmd[0].segments} segments" if cmd[0].segments > 1 else ""
         print(f"  [{i}] ~{command_seconds(cmd):.0f} s{seg}")
         for c in cmd:
             print(f"      {c.describe()}")
-        print(f'      JOBS="{jobs}"' if jobs else "      (not a queue job: ratebound sweep run)")
+        if jobs:
+            print(f'      RATEBOUND_CODE_VERSION={version} JOBS="{jobs}"')
+        else:
+            print("      (not a queue job: ratebound sweep run)")
 
 
 def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:

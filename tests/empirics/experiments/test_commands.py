@@ -6,7 +6,7 @@ import json
 
 from empirics.cli import main
 from empirics.experiments.commands import parse_throughput
-from empirics.experiments.ledger import Ledger
+from empirics.experiments.ledger import Ledger, code_version
 from empirics.experiments.specs import SPECS
 from empirics.experiments.sweep import Throughput
 
@@ -202,7 +202,10 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     ]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    jobs = [line.split('"')[1] for line in out.splitlines() if "JOBS=" in line]
+    job_lines = [line for line in out.splitlines() if "JOBS=" in line]
+    # each line pins the checkout's version, since the machine's git view can lag
+    assert all(f"RATEBOUND_CODE_VERSION={code_version()} " in line for line in job_lines)
+    jobs = [line.split('"')[1] for line in job_lines]
     words = [w for line in jobs for w in line.split()]
     want = {f"{a}:{c}:main" for a in SPECS["main"].arenas for c in SPECS["main"].conditions}
     assert sorted(words) == sorted(want)

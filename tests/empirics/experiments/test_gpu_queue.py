@@ -22,10 +22,13 @@ from empirics.experiments.slim_wheels import UNUSED_PREFIXES, main, slim_wheel
 
 ROOT = Path(__file__).resolve().parents[3]
 QUEUE = ROOT / "empirics" / "experiments" / "gpu_queue.sh"
+PINNED = "queue-test-version"  # what a launcher passes; the machine's git view may lag
 TINY = "--num-envs 8 --rollout-len 4 --epochs 1 --minibatches 2 --hidden 16 --eval-episodes 8"
 
 
-def _run_queue(tmp_path: Path, jobs: str, deadline: int) -> subprocess.CompletedProcess:
+def _run_queue(
+    tmp_path: Path, jobs: str, deadline: int, version: str = PINNED
+) -> subprocess.CompletedProcess:
     out = tmp_path / "out"
     out.mkdir()
     env = dict(
@@ -42,6 +45,7 @@ def _run_queue(tmp_path: Path, jobs: str, deadline: int) -> subprocess.Completed
         DEADLINE=str(deadline),
         KEEP_FINALS="vq_k4",
         JOBS=jobs,
+        RATEBOUND_CODE_VERSION=version,
     )
     return subprocess.run(
         ["bash", str(QUEUE)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
@@ -63,6 +67,7 @@ def test_queue_records_each_job_and_returns_the_kept_finals(tmp_path):
     assert _digest(ledger) == before
     rows = [json.loads(x) for x in (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()]
     mine = [r for r in rows if r["spec"] == "queue_test"]
+    assert {r["code_version"] for r in mine} == {PINNED}
     assert sorted((r["condition"], r["seed"]) for r in mine) == [
         ("silence", 0),
         ("silence", 1),
@@ -90,6 +95,20 @@ def test_queue_skips_a_job_that_cannot_finish(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "skip toy:vq_k4:queue_test" in proc.stdout
     assert not (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_test.log").exists()
+
+
+def test_queue_says_the_code_version_its_records_carry(tmp_path):
+    """The version passed in is the one the queue pins, prints and writes to code.txt; a
+    dirty or unknown one draws a warning."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100)
+    assert f"records carry code version {PINNED}" in proc.stdout
+    assert (tmp_path / "r" / "code.txt").read_text().strip() == PINNED
+    assert "warning" not in proc.stdout
+    dirty = tmp_path / "dirty"
+    dirty.mkdir()
+    proc = _run_queue(dirty, "toy:vq_k4:queue_test", 100, version="abc1234+dirty")
+    assert proc.returncode == 0, proc.stderr
+    assert "warning: pass RATEBOUND_CODE_VERSION" in proc.stdout
 
 
 def _wheel(path: Path, members: list[str]) -> Path:
