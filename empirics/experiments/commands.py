@@ -33,7 +33,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from empirics.experiments.ledger import Ledger, code_version, default_ledger_path
+from empirics.experiments.ledger import Ledger, code_version, default_ledger_path, names_a_commit
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import (
     COMMAND_BUDGET_S,
@@ -182,7 +182,7 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
     # the machine's git view can lag, so the queue takes the version from here
     version = code_version()
-    if version.endswith("+dirty") or version == "unknown":
+    if not names_a_commit(version):
         print(f"  note: the checkout is {version}; commit first so the records name their code")
     for i, cmd in enumerate(commands):
         jobs = queue_jobs(cmd)

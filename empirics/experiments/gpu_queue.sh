@@ -58,9 +58,10 @@ print(code_version())') || exit 1
 export RATEBOUND_CODE_VERSION
 echo "$RATEBOUND_CODE_VERSION" > "$R/code.txt"
 echo "records carry code version $RATEBOUND_CODE_VERSION"
-case $RATEBOUND_CODE_VERSION in
-  *+dirty|unknown) echo "warning: pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands)" ;;
-esac
+if ! "$PYTHON" -c 'import sys; from empirics.experiments.ledger import names_a_commit
+sys.exit(not names_a_commit(sys.argv[1]))' "$RATEBOUND_CODE_VERSION"; then
+  echo "warning: pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands)"
+fi
 rb() { "$PYTHON" -c 'import sys; from empirics.cli import main; sys.exit(main(sys.argv[1:]))' "$@"; }
 py_warm_start_dir() {
   "$PYTHON" -c 'import sys

@@ -74,6 +74,7 @@ __all__ = [
     "validate_record",
     "record_key",
     "code_version",
+    "names_a_commit",
     "config_hash",
     "default_ledger_path",
 ]
@@ -503,3 +504,12 @@ def code_version(repo: str | os.PathLike[str] | None = None) -> str:
         return "unknown"
     version = out.stdout.strip()
     return version if out.returncode == 0 and version else "unknown"
+
+
+def names_a_commit(version: str) -> bool:
+    """Whether a :func:`code_version` answer names committed code (neither dirty nor unknown).
+
+    >>> [names_a_commit(v) for v in ("5b217a9", "5b217a9+dirty", "unknown")]
+    [True, False, False]
+    """
+    return version != "unknown" and not version.endswith("+dirty")

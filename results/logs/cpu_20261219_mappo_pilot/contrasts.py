@@ -71,7 +71,6 @@ def main(extra: list[str]) -> None:
             success[critic, "engineered"], success[critic, "vq_k4"]
         )
         for critic in CRITICS
-        if (critic, "engineered") in success
     }
     gap_adjusted = holm_family({name: c.p for name, c in gap.items()})
     for name, c in gap.items():

@@ -199,3 +199,10 @@ def test_code_version_env_override(monkeypatch, tmp_path):
     assert L.code_version(tmp_path) == "unknown"
     v = L.code_version()
     assert v and isinstance(v, str)
+
+
+def test_names_a_commit_rejects_dirty_and_unknown_versions():
+    """Only a clean describe answer names committed code; a dirty tree or no git does not."""
+    assert L.names_a_commit("5b217a9") and L.names_a_commit("v0.1-3-g5b217a9")
+    assert not L.names_a_commit("5b217a9+dirty")
+    assert not L.names_a_commit("unknown")
