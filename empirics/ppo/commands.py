@@ -120,6 +120,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
     p.add_argument(
+        "--all-cores",
+        action="store_true",
+        help="keep every CPU core even where the known XLA CPU hang was seen (default: such a "
+        "CPU run is pinned to one core; empirics.ppo.host_cores)",
+    )
+    p.add_argument(
         "--layout",
         type=layout_argument,
         default=None,
@@ -213,6 +219,29 @@ def config_from_args(args: argparse.Namespace):
     )
 
 
+def avoid_cpu_hang(arena: str, envs_per_program: int, args: argparse.Namespace) -> None:
+    """Pin a CPU run to one core where the known XLA CPU hang was seen, unless told not to."""
+    import jax
+
+    from empirics.ppo import host_cores
+
+    platform, cores = jax.default_backend(), len(host_cores.usable_cores())
+    if not host_cores.cpu_hang_likely(arena, envs_per_program, platform, cores):
+        return
+    if args.all_cores:
+        print(
+            f"warning: {arena} at {envs_per_program} environments per program on {cores} CPU "
+            f"cores may hang (see {host_cores.HANG_NOTES}); --all-cores keeps every core"
+        )
+        return
+    core = host_cores.pin_threads_to_one_core()
+    print(
+        f"note: pinned to CPU core {core} of {cores}: {arena} at {envs_per_program} "
+        f"environments per program hangs at random on several cores (see "
+        f"{host_cores.HANG_NOTES}); --all-cores keeps every core"
+    )
+
+
 def run_cli(args: argparse.Namespace) -> int:
     from empirics.experiments.ledger import Ledger, default_ledger_path
     from empirics.ppo.session import TrainSession
@@ -238,6 +267,7 @@ def run_cli(args: argparse.Namespace) -> int:
     if not seeds:
         print("nothing to do: every seed is recorded")
         return 0
+    avoid_cpu_hang(args.arena, len(seeds) * max(config.num_envs, config.eval_episodes), args)
     session = TrainSession(
         config,
         seeds,

@@ -1,5 +1,5 @@
-"""The docstring examples of the experiments and analysis modules (and the warm-start
-parts) hold."""
+"""The docstring examples of the experiments and analysis modules (and of the warm-start
+parts and the CPU-hang guard) hold."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ MODULES = [
     "empirics.analysis.semantics",
     "empirics.analysis.targets",
     "empirics.ppo.warm_parts",
+    "empirics.ppo.host_cores",
 ]
 
 
