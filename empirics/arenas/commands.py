@@ -134,6 +134,22 @@ def _follower(args) -> int:
     return 0
 
 
+def warn_of_cpu_hang(name: str, envs: int) -> None:
+    """Warn (on stderr) before a benchmark the known XLA CPU hang may stop. A benchmark is not
+    pinned to one core, as `ratebound train` is, since that would change what it measures."""
+    import jax
+
+    from empirics.ppo import host_cores
+
+    cores = len(host_cores.usable_cores())
+    if host_cores.cpu_hang_likely(name, envs, jax.default_backend(), cores):
+        print(
+            f"warning: {name} at {envs} environments on {cores} CPU cores may hang (see "
+            f"{host_cores.HANG_NOTES}); run under `taskset -c 0` to use one core",
+            file=sys.stderr,
+        )
+
+
 def _bench(args) -> int:
     from empirics import arenas
     from empirics.arenas import bench as bench_arenas
@@ -142,6 +158,7 @@ def _bench(args) -> int:
     records = []
     for name in names:
         for n in args.envs:
+            warn_of_cpu_hang(name, n)
             rec = bench_arenas.measure(name, n, steps=args.steps, seed=args.seed)
             records.append(rec)
             if not args.json:

@@ -97,3 +97,13 @@ def test_other_runs_are_left_alone(two_cpu_cores, capsys):
     commands.avoid_cpu_hang("bimanual", 8 * 512, _args("--arena", "bimanual"))
     commands.avoid_cpu_hang("bihumanoid", 128, _args("--arena", "bihumanoid"))
     assert two_cpu_cores == [] and capsys.readouterr().out == ""
+
+
+def test_arena_bench_warns_before_a_run_that_may_hang(two_cpu_cores, capsys):
+    """`ratebound arena bench` warns but does not pin: pinning would change what it measures."""
+    from empirics.arenas import commands as arena_commands
+
+    arena_commands.warn_of_cpu_hang("bihumanoid", 256)
+    arena_commands.warn_of_cpu_hang("bimanual", 4096)
+    err = capsys.readouterr().err
+    assert two_cpu_cores == [] and err.count("may hang") == 1 and "bihumanoid" in err
