@@ -26,8 +26,13 @@ T0=$(date +%s)
 DEADLINE=${DEADLINE:-560}
 KEEP_FINALS=${KEEP_FINALS:-"engineered vq_k4"}
 SEEDS=${SEEDS:-25} STEPS=${STEPS:-15000000} PYTHON=${PYTHON:-python3}  # tests shrink these
+# part of a job's seeds, where too little device time is left for all of them: SEEDS=13 now,
+# SEED_OFFSET=13 SEEDS=12 later (every seed starts from its own key whatever the split; only
+# floating point may differ with the batch); NEED then overrides a job's assumed seconds
+SEED_OFFSET=${SEED_OFFSET:-0} NEED=${NEED:-}
 read -r -a TRAIN_ARGS <<< "${TRAIN_ARGS:-}"  # more `ratebound train` options, e.g. --num-envs 8
-RUN="seeds0-$((SEEDS - 1))_${STEPS}"
+LAST=$((SEED_OFFSET + SEEDS - 1))
+if [ "$SEEDS" -gt 1 ]; then RUN="seeds${SEED_OFFSET}-${LAST}_${STEPS}"; else RUN="seeds${SEED_OFFSET}_${STEPS}"; fi
 export PYTHONUNBUFFERED=1
 : "${OUT:?set OUT to the folder that comes back}"
 
@@ -82,14 +87,15 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC] ...\"}; do
   IFS=: read -r a c s <<< "$job"; s=${s:-main}
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s)
-  need=380; [ "$a" = uav_ugv ] && need=150
+  need=380; [ "$a" = uav_ugv ] && need=150; need=${NEED:-$need}
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   # a warm-start spec's source run, as the ledger records it (empty for other specs)
   if ! src=$(py_warm_start_dir "$s" "$a"); then echo "skip $job: no warm-start source"; continue; fi
   extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
   log="$R/logs/train_${a}_${c}_${s}.log"
   echo "== $job ($left s left) ${extra[*]:-}"
-  rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --steps "$STEPS" --spec "$s" \
+  rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET" \
+     --steps "$STEPS" --spec "$s" \
      --checkpoint-dir "$CK" --ledger "$R/ledger.jsonl" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
   echo "rc $? after $(( $(date +%s) - T0 )) s"; tail -3 "$log"

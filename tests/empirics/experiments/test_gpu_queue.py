@@ -27,7 +27,7 @@ TINY = "--num-envs 8 --rollout-len 4 --epochs 1 --minibatches 2 --hidden 16 --ev
 
 
 def _run_queue(
-    tmp_path: Path, jobs: str, deadline: int, version: str = PINNED
+    tmp_path: Path, jobs: str, deadline: int, version: str = PINNED, **more: str
 ) -> subprocess.CompletedProcess:
     out = tmp_path / "out"
     out.mkdir()
@@ -46,6 +46,7 @@ def _run_queue(
         KEEP_FINALS="vq_k4",
         JOBS=jobs,
         RATEBOUND_CODE_VERSION=version,
+        **more,
     )
     return subprocess.run(
         ["bash", str(QUEUE)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
@@ -95,6 +96,25 @@ def test_queue_skips_a_job_that_cannot_finish(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "skip toy:vq_k4:queue_test" in proc.stdout
     assert not (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_test.log").exists()
+
+
+def test_need_overrides_the_assumed_job_time(tmp_path):
+    """NEED replaces the ~380 s a job is assumed to take: 1000 s do not fit in 2000 - 30."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 1000, NEED="1000")
+    assert proc.returncode == 0, proc.stderr
+    assert "needs ~1000" in proc.stdout
+
+
+@pytest.mark.slow  # one fresh JAX process that compiles a trainer: about 25 s on 2 cores
+def test_queue_trains_part_of_the_seeds(tmp_path):
+    """SEED_OFFSET=3 SEEDS=2 records seeds 3 and 4 only, and their kept finals come back
+    under the run's own name; NEED lets the job start with 100 s to the deadline."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100, SEED_OFFSET="3", NEED="20")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = [json.loads(x) for x in (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()]
+    assert sorted(r["seed"] for r in rows if r["spec"] == "queue_test") == [3, 4]
+    finals = [p.name for p in (tmp_path / "out").glob("f_*.tgz")]
+    assert len(finals) == 1 and finals[0].startswith("f_queue_test_toy_vq_k4_seeds3-4_256_")
 
 
 def test_queue_says_the_code_version_its_records_carry(tmp_path):
