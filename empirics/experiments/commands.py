@@ -176,6 +176,26 @@ def queue_jobs(command: Sequence[Chunk]) -> str | None:
     return " ".join(words)
 
 
+def queue_seed_range(command: Sequence[Chunk]) -> tuple[int, int] | None:
+    """``(first seed, number of seeds)`` where every chunk of ``command`` trains the same
+    unbroken run of seeds, the form the queue's ``SEED_OFFSET`` and ``SEEDS`` take; else None.
+
+    >>> from empirics.experiments.specs import SPECS
+    >>> tp = Throughput(steps_per_s=4e6, overhead_s=90.0)
+    >>> queue_seed_range(plan_chunks(SPECS["baselines"].jobs()[10:25], tp))
+    (10, 15)
+    >>> queue_seed_range(plan_chunks([SPECS["baselines"].jobs()[i] for i in (0, 2)], tp)) is None
+    True
+    """
+    ranges = set()
+    for c in command:
+        first = c.seeds[0]
+        if c.seeds != tuple(range(first, first + len(c.seeds))):
+            return None
+        ranges.add((first, len(c.seeds)))
+    return ranges.pop() if len(ranges) == 1 else None
+
+
 def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     commands = pack_commands(chunks, budget_s=budget_s)
     total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
@@ -185,13 +205,15 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     if not names_a_commit(version):
         print(f"  note: the checkout is {version}; commit first so the records name their code")
     for i, cmd in enumerate(commands):
-        jobs = queue_jobs(cmd)
+        jobs, seeds = queue_jobs(cmd), queue_seed_range(cmd)
         seg = f" x {cmd[0].segments} segments" if cmd[0].segments > 1 else ""
         print(f"  [{i}] ~{command_seconds(cmd):.0f} s{seg}")
         for c in cmd:
             print(f"      {c.describe()}")
-        if jobs:
-            print(f'      RATEBOUND_CODE_VERSION={version} JOBS="{jobs}"')
+        if jobs and seeds:
+            # the queue's default is all 25 seeds; a part left over names its range
+            part = "" if seeds == (0, QUEUE_SEEDS) else f"SEED_OFFSET={seeds[0]} SEEDS={seeds[1]} "
+            print(f'      RATEBOUND_CODE_VERSION={version} {part}JOBS="{jobs}"')
         else:
             print("      (not a queue job: ratebound sweep run)")
 

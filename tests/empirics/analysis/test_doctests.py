@@ -12,6 +12,7 @@ MODULES = [
     "empirics.experiments.ledger",
     "empirics.experiments.specs",
     "empirics.experiments.sweep",
+    "empirics.experiments.commands",
     "empirics.analysis.stats",
     "empirics.analysis.crossplay",
     "empirics.analysis.semantics",

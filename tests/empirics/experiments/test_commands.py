@@ -215,6 +215,17 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     assert f"{len(want)} chunks in {len(jobs)} accelerator commands" in out
 
 
+def test_plan_commands_name_the_seeds_left_over(tmp_path, capsys):
+    """With seeds 0-6 recorded, the JOBS line of the rest says SEED_OFFSET=7 SEEDS=18, so the
+    queue trains (and names the run folder of) exactly the seeds still missing."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.extend([_record(j) for j in SPECS["warmstart"].jobs()[:7]])
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--commands"]
+    assert main([*argv, "--steps-per-s", "2e6"]) == 0
+    job_lines = [line for line in capsys.readouterr().out.splitlines() if "JOBS=" in line]
+    assert len(job_lines) == 1 and " SEED_OFFSET=7 SEEDS=18 JOBS=" in job_lines[0]
+
+
 def test_queue_jobs_refuses_what_the_queue_cannot_run():
     """A chunk with seeds past 24 or other step counts has no JOBS line."""
     import dataclasses
