@@ -137,12 +137,9 @@ def _follower(args) -> int:
 def warn_of_cpu_hang(name: str, envs: int) -> None:
     """Warn (on stderr) before a benchmark the known XLA CPU hang may stop. A benchmark is not
     pinned to one core, as `ratebound train` is, since that would change what it measures."""
-    import jax
-
     from empirics.ppo import host_cores
 
-    cores = len(host_cores.usable_cores())
-    if host_cores.cpu_hang_likely(name, envs, jax.default_backend(), cores):
+    if cores := host_cores.cores_at_risk(name, envs):
         print(
             f"warning: {name} at {envs} environments on {cores} CPU cores may hang (see "
             f"{host_cores.HANG_NOTES}); run under `taskset -c 0` to use one core",

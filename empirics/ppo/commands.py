@@ -219,16 +219,14 @@ def config_from_args(args: argparse.Namespace):
     )
 
 
-def avoid_cpu_hang(arena: str, envs_per_program: int, args: argparse.Namespace) -> None:
-    """Pin a CPU run to one core where the known XLA CPU hang was seen, unless told not to."""
-    import jax
-
+def avoid_cpu_hang(arena: str, envs_per_program: int, all_cores: bool) -> None:
+    """Pin a CPU run to one core where the known XLA CPU hang was seen, unless ``all_cores``."""
     from empirics.ppo import host_cores
 
-    platform, cores = jax.default_backend(), len(host_cores.usable_cores())
-    if not host_cores.cpu_hang_likely(arena, envs_per_program, platform, cores):
+    cores = host_cores.cores_at_risk(arena, envs_per_program)
+    if not cores:
         return
-    if args.all_cores:
+    if all_cores:
         print(
             f"warning: {arena} at {envs_per_program} environments per program on {cores} CPU "
             f"cores may hang (see {host_cores.HANG_NOTES}); --all-cores keeps every core"
@@ -267,7 +265,8 @@ def run_cli(args: argparse.Namespace) -> int:
     if not seeds:
         print("nothing to do: every seed is recorded")
         return 0
-    avoid_cpu_hang(args.arena, len(seeds) * max(config.num_envs, config.eval_episodes), args)
+    envs_per_program = len(seeds) * max(config.num_envs, config.eval_episodes)
+    avoid_cpu_hang(args.arena, envs_per_program, args.all_cores)
     session = TrainSession(
         config,
         seeds,

@@ -50,6 +50,15 @@ def usable_cores() -> set[int]:
     return set(os.sched_getaffinity(0))
 
 
+def cores_at_risk(arena: str, envs_per_program: int) -> int:
+    """How many cores this process may use where :func:`cpu_hang_likely` holds for it on its
+    JAX backend (starting the backend if need be), else 0."""
+    import jax
+
+    cores = len(usable_cores())
+    return cores if cpu_hang_likely(arena, envs_per_program, jax.default_backend(), cores) else 0
+
+
 def pin_threads_to_one_core(tasks: Path = Path("/proc/self/task")) -> int:
     """Pin every thread of this process to its lowest usable core; return that core.
 

@@ -99,7 +99,8 @@ def test_queue_skips_a_job_that_cannot_finish(tmp_path):
 
 
 def test_need_overrides_the_assumed_job_time(tmp_path):
-    """NEED replaces the ~380 s a job is assumed to take: 1000 s do not fit in 2000 - 30."""
+    """NEED replaces the ~380 s a job is assumed to take: 1000 s do not fit in the
+    1000 - 30 s left before the deadline (380 would)."""
     proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 1000, NEED="1000")
     assert proc.returncode == 0, proc.stderr
     assert "needs ~1000" in proc.stdout

@@ -61,14 +61,6 @@ def test_pinning_reaches_threads_started_before_and_after():
     assert int(out.stdout) == min(host_cores.usable_cores())
 
 
-def _args(*argv: str):
-    import argparse
-
-    parser = argparse.ArgumentParser()
-    commands.configure_cli(parser)
-    return parser.parse_args(["--condition", "silence", "--seeds", "1", "--steps", "8", *argv])
-
-
 @pytest.fixture
 def two_cpu_cores(monkeypatch):
     """A CPU backend with two cores, and a pin that records instead of pinning."""
@@ -82,20 +74,20 @@ def two_cpu_cores(monkeypatch):
 
 
 def test_train_pins_a_run_that_would_hang(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bihumanoid", 512, _args("--arena", "bihumanoid"))
+    commands.avoid_cpu_hang("bihumanoid", 512, all_cores=False)
     assert two_cpu_cores == [0]
     assert "pinned to CPU core 0 of 2" in capsys.readouterr().out
 
 
 def test_all_cores_keeps_them_and_warns(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bihumanoid", 512, _args("--arena", "bihumanoid", "--all-cores"))
+    commands.avoid_cpu_hang("bihumanoid", 512, all_cores=True)
     assert two_cpu_cores == []
     assert "may hang" in capsys.readouterr().out
 
 
 def test_other_runs_are_left_alone(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bimanual", 8 * 512, _args("--arena", "bimanual"))
-    commands.avoid_cpu_hang("bihumanoid", 128, _args("--arena", "bihumanoid"))
+    commands.avoid_cpu_hang("bimanual", 8 * 512, all_cores=False)
+    commands.avoid_cpu_hang("bihumanoid", 128, all_cores=False)
     assert two_cpu_cores == [] and capsys.readouterr().out == ""
 
 
