@@ -17,6 +17,8 @@ import re
 import sys
 from pathlib import Path
 
+from empirics.ppo import host_cores
+
 _FINAL = re.compile(r"final_seed(\d+)\.npz$")
 
 
@@ -34,6 +36,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pair-chunk", type=int, default=64, help="pairs per compiled batch")
     parser.add_argument("--results", default=None, help="results directory (default results/)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the shuffled control")
+    host_cores.add_all_cores_flag(parser)
 
 
 def run_seeds(run_dir: Path) -> list[int]:
@@ -62,6 +65,9 @@ def run_cli(args: argparse.Namespace) -> int:
         if "config" not in meta:
             raise ValueError(f"{run_dir} checkpoints carry no training configuration")
         config = TrainConfig.from_dict(meta["config"])
+        # the largest program: a seed's self-play, or a chunk of pairs (padded to full size)
+        envs = max(args.fit_episodes, args.pair_chunk * args.eval_episodes)
+        host_cores.avoid_cpu_hang("crossplay", config.arena, envs, args.all_cores)
         producer = CheckpointProducer.from_run_dir(config, run_dir, seeds)
         print(
             f"cross-play {config.arena}/{meta.get('label', config.condition)}: {len(seeds)} seeds, "

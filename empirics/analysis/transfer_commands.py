@@ -15,6 +15,8 @@ import json
 import sys
 from pathlib import Path
 
+from empirics.ppo import host_cores
+
 DEFAULT_TARGETS = (
     "vq_k4=vq_k4",
     "vq_k4_letters=vq_k4:init_codebook=letters",
@@ -39,6 +41,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         "--eval-episodes", type=int, default=None, help="held-out episodes (default: the run's)"
     )
     parser.add_argument("--json", action="store_true", help="print per-seed values as JSON")
+    host_cores.add_all_cores_flag(parser)
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -70,12 +73,19 @@ def run_cli(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"no run directory {run_dir}")
         seeds = parse_seeds(args.seeds) if args.seeds else run_seeds(run_dir)
         meta = checkpoint.read_meta(run_dir / f"final_seed{seeds[0]}.npz")
-        own = (meta.get("config") or {}).get("condition")
+        source = meta.get("config") or {}
+        own = source.get("condition")
         texts = args.target or ([f"source={own}"] if own else []) + list(DEFAULT_TARGETS)
         targets = [parse_target(t) for t in texts]
         if args.eval_episodes is not None and args.eval_episodes < 1:
             raise ValueError(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
         log = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
+        if "arena" in source and "eval_episodes" in source:
+            # every seed's held-out episodes run in one program
+            episodes = args.eval_episodes or int(source["eval_episodes"])
+            host_cores.avoid_cpu_hang(
+                "transfer", source["arena"], len(seeds) * episodes, args.all_cores
+            )
         values = transfer_success(
             run_dir, seeds, targets, eval_episodes=args.eval_episodes, progress=log
         )

@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from empirics.ppo import host_cores
+
 #: exit status of a run that stopped at ``--max-wall-s`` with its checkpoint on disk
 EXIT_PAUSED = 3
 
@@ -119,12 +121,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
-    p.add_argument(
-        "--all-cores",
-        action="store_true",
-        help="keep every CPU core even where the known XLA CPU hang was seen (default: such a "
-        "CPU run is pinned to one core; empirics.ppo.host_cores)",
-    )
+    host_cores.add_all_cores_flag(p)
     p.add_argument(
         "--layout",
         type=layout_argument,
@@ -219,27 +216,6 @@ def config_from_args(args: argparse.Namespace):
     )
 
 
-def avoid_cpu_hang(arena: str, envs_per_program: int, all_cores: bool) -> None:
-    """Pin a CPU run to one core where the known XLA CPU hang was seen, unless ``all_cores``."""
-    from empirics.ppo import host_cores
-
-    cores = host_cores.cores_at_risk(arena, envs_per_program)
-    if not cores:
-        return
-    if all_cores:
-        print(
-            f"warning: {arena} at {envs_per_program} environments per program on {cores} CPU "
-            f"cores may hang (see {host_cores.HANG_NOTES}); --all-cores keeps every core"
-        )
-        return
-    core = host_cores.pin_threads_to_one_core()
-    print(
-        f"note: pinned to CPU core {core} of {cores}: {arena} at {envs_per_program} "
-        f"environments per program hangs at random on several cores (see "
-        f"{host_cores.HANG_NOTES}); --all-cores keeps every core"
-    )
-
-
 def run_cli(args: argparse.Namespace) -> int:
     from empirics.experiments.ledger import Ledger, default_ledger_path
     from empirics.ppo.session import TrainSession
@@ -266,7 +242,7 @@ def run_cli(args: argparse.Namespace) -> int:
         print("nothing to do: every seed is recorded")
         return 0
     envs_per_program = len(seeds) * max(config.num_envs, config.eval_episodes)
-    avoid_cpu_hang(args.arena, envs_per_program, args.all_cores)
+    host_cores.avoid_cpu_hang("train", args.arena, envs_per_program, args.all_cores)
     session = TrainSession(
         config,
         seeds,

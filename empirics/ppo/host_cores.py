@@ -9,11 +9,14 @@ on the 2-core host it finished 1 time in 6 at 256 environments, and 6 times in 6
 process pinned to one core. Pinning every thread of the process to one core is therefore the
 default workaround for the configurations where the hang was seen; it costs that core's
 share of throughput and changes no number (the same program runs, on fewer cores).
+:func:`avoid_cpu_hang` applies it for the commands that step an arena in one large program
+(``train``, ``crossplay``, ``transfer``); ``arena bench`` only warns.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -74,3 +77,36 @@ def pin_threads_to_one_core(tasks: Path = Path("/proc/self/task")) -> int:
         except ProcessLookupError:
             continue
     return core
+
+
+def avoid_cpu_hang(command: str, arena: str, envs_per_program: int, all_cores: bool) -> None:
+    """Pin this process to one core where :func:`cores_at_risk` says ``command`` may hang,
+    unless ``all_cores`` (its ``--all-cores`` flag), which only warns. Either says so on
+    stderr, so a command's stdout (``--json``) stays clean."""
+    cores = cores_at_risk(arena, envs_per_program)
+    if not cores:
+        return
+    what = f"{arena} at {envs_per_program} environments per program"
+    if all_cores:
+        print(
+            f"ratebound {command}: warning: {what} on {cores} CPU cores may hang "
+            f"(see {HANG_NOTES}); --all-cores keeps every core",
+            file=sys.stderr,
+        )
+        return
+    core = pin_threads_to_one_core()
+    print(
+        f"ratebound {command}: note: pinned to CPU core {core} of {cores}: {what} hangs at "
+        f"random on several cores (see {HANG_NOTES}); --all-cores keeps every core",
+        file=sys.stderr,
+    )
+
+
+def add_all_cores_flag(parser) -> None:
+    """Add ``--all-cores`` (the override of :func:`avoid_cpu_hang`) to an argparse parser."""
+    parser.add_argument(
+        "--all-cores",
+        action="store_true",
+        help="keep every CPU core even where the known XLA CPU hang was seen (default: such a "
+        "CPU run is pinned to one core; empirics.ppo.host_cores)",
+    )

@@ -448,14 +448,20 @@ def test_batched_crossplay_equals_the_pair_by_pair_loop(setup):
     assert np.isfinite(batched.success[0]).all() and np.isnan(batched.success[1, 0, 0])
 
 
-def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys):
+def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys, monkeypatch):
     """`ratebound crossplay --run-dir` on a finished toy run reads the configuration from the
     checkpoints and writes one self-play file per seed and the cross-play outcomes; a run
-    directory without final checkpoints is a clear error."""
+    directory without final checkpoints is a clear error. Training and cross-play each pass
+    their largest program (seeds x environments; a padded chunk of pairs x episodes) to the
+    CPU-hang guard."""
     import argparse
 
     from empirics.analysis import crossplay_commands
     from empirics.ppo import commands as train_commands
+    from empirics.ppo import host_cores
+
+    guarded = []
+    monkeypatch.setattr(host_cores, "avoid_cpu_hang", lambda *a: guarded.append(a))
 
     parser = argparse.ArgumentParser()
     train_commands.configure_cli(parser)
@@ -476,6 +482,7 @@ def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys):
     out = load_crossplay(crossplay_path("cli", "toy", "vq_k4", results))
     assert [r.seed for r in rollouts] == [0, 1] and out.seeds == (0, 1)
     assert np.all(out.episodes[:, 0, 1] == 8)
+    assert guarded == [("train", "toy", 2 * 8, False), ("crossplay", "toy", 64 * 8, False)]
     (tmp_path / "empty").mkdir()
     assert crossplay_commands.run_cli(xp.parse_args(["--run-dir", str(tmp_path / "empty")])) == 2
     assert "final_seed" in capsys.readouterr().err

@@ -100,3 +100,19 @@ def test_json_output_carries_every_seed_and_target(engineered_run, capsys):
     assert doc["source"]["config"]["condition"] == "engineered"
     assert sorted(doc["per_seed"]["s"]) == ["0", "1"]
     assert all(0.0 <= v["success"] <= 1.0 for v in doc["per_seed"]["s"].values())
+
+
+def test_the_command_passes_its_program_to_the_cpu_hang_guard(engineered_run, monkeypatch):
+    """Every seed's held-out episodes run in one program, so the guard sees seeds x episodes
+    (the run's own count unless --eval-episodes), with the --all-cores override."""
+    from empirics.ppo import host_cores
+
+    run_dir, _ = engineered_run
+    guarded = []
+    monkeypatch.setattr(host_cores, "avoid_cpu_hang", lambda *a: guarded.append(a))
+    parser = argparse.ArgumentParser()
+    TC.configure_cli(parser)
+    base = ["--run-dir", str(run_dir), "--target", "s=silence"]
+    assert TC.run_cli(parser.parse_args(base)) == 0
+    assert TC.run_cli(parser.parse_args(base + ["--eval-episodes", "5", "--all-cores"])) == 0
+    assert guarded == [("transfer", "toy", 2 * 8, False), ("transfer", "toy", 2 * 5, True)]

@@ -1,5 +1,6 @@
-"""The CPU-hang guard: which runs it pins, that pinning reaches every thread, and that
-`ratebound train` pins only those runs unless told to keep every core."""
+"""The CPU-hang guard: which runs it pins, that pinning reaches every thread, and that the
+commands which step an arena (train, crossplay, transfer) pin only those runs unless told to
+keep every core."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import textwrap
 
 import pytest
 
-from empirics.ppo import commands, host_cores
+from empirics.ppo import host_cores
 
 
 @pytest.mark.parametrize(
@@ -73,22 +74,24 @@ def two_cpu_cores(monkeypatch):
     return pinned
 
 
-def test_train_pins_a_run_that_would_hang(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bihumanoid", 512, all_cores=False)
+def test_a_run_that_would_hang_is_pinned(two_cpu_cores, capsys):
+    host_cores.avoid_cpu_hang("train", "bihumanoid", 512, all_cores=False)
     assert two_cpu_cores == [0]
-    assert "pinned to CPU core 0 of 2" in capsys.readouterr().out
+    err = capsys.readouterr().err
+    assert "ratebound train: note: pinned to CPU core 0 of 2" in err and "512" in err
 
 
 def test_all_cores_keeps_them_and_warns(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bihumanoid", 512, all_cores=True)
+    host_cores.avoid_cpu_hang("crossplay", "bihumanoid", 512, all_cores=True)
     assert two_cpu_cores == []
-    assert "may hang" in capsys.readouterr().out
+    assert "ratebound crossplay: warning" in capsys.readouterr().err
 
 
 def test_other_runs_are_left_alone(two_cpu_cores, capsys):
-    commands.avoid_cpu_hang("bimanual", 8 * 512, all_cores=False)
-    commands.avoid_cpu_hang("bihumanoid", 128, all_cores=False)
-    assert two_cpu_cores == [] and capsys.readouterr().out == ""
+    host_cores.avoid_cpu_hang("train", "bimanual", 8 * 512, all_cores=False)
+    host_cores.avoid_cpu_hang("train", "bihumanoid", 128, all_cores=False)
+    out = capsys.readouterr()
+    assert two_cpu_cores == [] and out.out == "" and out.err == ""
 
 
 def test_arena_bench_warns_before_a_run_that_may_hang(two_cpu_cores, capsys):
