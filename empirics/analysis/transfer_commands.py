@@ -80,7 +80,7 @@ def run_cli(args: argparse.Namespace) -> int:
         if args.eval_episodes is not None and args.eval_episodes < 1:
             raise ValueError(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
         log = (lambda line: print(line, file=sys.stderr, flush=True)) if args.json else print
-        if "arena" in source and "eval_episodes" in source:
+        if source:  # without one, transfer_success names the problem
             # every seed's held-out episodes run in one program
             episodes = args.eval_episodes or int(source["eval_episodes"])
             host_cores.avoid_cpu_hang(

@@ -134,28 +134,19 @@ def _follower(args) -> int:
     return 0
 
 
-def warn_of_cpu_hang(name: str, envs: int) -> None:
-    """Warn (on stderr) before a benchmark the known XLA CPU hang may stop. A benchmark is not
-    pinned to one core, as `ratebound train` is, since that would change what it measures."""
-    from empirics.ppo import host_cores
-
-    if cores := host_cores.cores_at_risk(name, envs):
-        print(
-            f"warning: {name} at {envs} environments on {cores} CPU cores may hang (see "
-            f"{host_cores.HANG_NOTES}); run under `taskset -c 0` to use one core",
-            file=sys.stderr,
-        )
-
-
 def _bench(args) -> int:
     from empirics import arenas
     from empirics.arenas import bench as bench_arenas
+    from empirics.ppo import host_cores
 
     names = [args.arena] if args.arena else list(arenas.names())
     records = []
     for name in names:
         for n in args.envs:
-            warn_of_cpu_hang(name, n)
+            # warned, not pinned: pinning would change what the benchmark measures
+            host_cores.warn_of_cpu_hang(
+                "arena bench", name, n, "run under `taskset -c 0` to use one core"
+            )
             rec = bench_arenas.measure(name, n, steps=args.steps, seed=args.seed)
             records.append(rec)
             if not args.json:

@@ -79,25 +79,32 @@ def pin_threads_to_one_core(tasks: Path = Path("/proc/self/task")) -> int:
     return core
 
 
+def warn_of_cpu_hang(command: str, arena: str, envs_per_program: int, remedy: str) -> None:
+    """Warn on stderr, naming ``remedy``, where :func:`cores_at_risk` says ``command`` may
+    hang; ``arena bench`` stops there, since pinning would change what it measures."""
+    if cores := cores_at_risk(arena, envs_per_program):
+        print(
+            f"ratebound {command}: warning: {arena} at {envs_per_program} environments per "
+            f"program on {cores} CPU cores may hang (see {HANG_NOTES}); {remedy}",
+            file=sys.stderr,
+        )
+
+
 def avoid_cpu_hang(command: str, arena: str, envs_per_program: int, all_cores: bool) -> None:
     """Pin this process to one core where :func:`cores_at_risk` says ``command`` may hang,
     unless ``all_cores`` (its ``--all-cores`` flag), which only warns. Either says so on
     stderr, so a command's stdout (``--json``) stays clean."""
+    if all_cores:
+        warn_of_cpu_hang(command, arena, envs_per_program, "--all-cores keeps every core")
+        return
     cores = cores_at_risk(arena, envs_per_program)
     if not cores:
         return
-    what = f"{arena} at {envs_per_program} environments per program"
-    if all_cores:
-        print(
-            f"ratebound {command}: warning: {what} on {cores} CPU cores may hang "
-            f"(see {HANG_NOTES}); --all-cores keeps every core",
-            file=sys.stderr,
-        )
-        return
     core = pin_threads_to_one_core()
     print(
-        f"ratebound {command}: note: pinned to CPU core {core} of {cores}: {what} hangs at "
-        f"random on several cores (see {HANG_NOTES}); --all-cores keeps every core",
+        f"ratebound {command}: note: pinned to CPU core {core} of {cores}: {arena} at "
+        f"{envs_per_program} environments per program hangs at random on several cores "
+        f"(see {HANG_NOTES}); --all-cores keeps every core",
         file=sys.stderr,
     )
 

@@ -94,11 +94,16 @@ def test_other_runs_are_left_alone(two_cpu_cores, capsys):
     assert two_cpu_cores == [] and out.out == "" and out.err == ""
 
 
-def test_arena_bench_warns_before_a_run_that_may_hang(two_cpu_cores, capsys):
+def test_arena_bench_warns_before_a_run_that_may_hang(two_cpu_cores, capsys, monkeypatch):
     """`ratebound arena bench` warns but does not pin: pinning would change what it measures."""
+    import argparse
+
+    from empirics.arenas import bench as bench_arenas
     from empirics.arenas import commands as arena_commands
 
-    arena_commands.warn_of_cpu_hang("bihumanoid", 256)
-    arena_commands.warn_of_cpu_hang("bimanual", 4096)
+    monkeypatch.setattr(bench_arenas, "measure", lambda name, n, **_: {"arena": name})
+    for arena, envs in (("bihumanoid", 256), ("bimanual", 4096)):
+        args = argparse.Namespace(arena=arena, envs=[envs], steps=1, seed=0, json=True)
+        assert arena_commands._bench(args) == 0
     err = capsys.readouterr().err
     assert two_cpu_cores == [] and err.count("may hang") == 1 and "bihumanoid" in err
