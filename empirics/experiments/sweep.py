@@ -7,12 +7,16 @@ whose estimated wall time fits the per-command budget:
 
 .. math::
 
-    t(\\text{chunk}) = t_0 + \\frac{n_\\text{seeds} \\cdot \\text{steps}}{r}
+    t(\\text{chunk}) = t_0 + \\frac{(n_\\text{seeds} + h) \\cdot \\text{steps}}{R}
 
-with ``t0`` the start-up and compile overhead and ``r`` the aggregate environment steps per
-second of one program. A chunk is given as many seeds as fit ``safety * budget``. When not
-even one seed fits, the chunk keeps up to ``max_seeds`` seeds and is run as several
-resumable *segments* (the trainer checkpoints and resumes), each within the budget.
+with ``t0`` the start-up and compile overhead, ``R`` the aggregate environment steps per
+second that one program approaches as its seeds grow and ``h`` the seed count at which it runs
+at half that rate: a program of ``n`` seeds runs at ``r(n) = R n / (n + h)``, because few seeds
+leave the accelerator partly idle. ``h = 0`` is the proportional model. :func:`fit_throughput`
+estimates ``R`` and ``h`` from rates measured at several seed counts. A chunk is given as
+many seeds as fit ``safety * budget``. When not even one seed fits, the chunk keeps up to
+``max_seeds`` seeds and is run as several resumable *segments* (the trainer checkpoints and
+resumes), each within the budget.
 
 >>> from empirics.experiments.specs import SPECS
 >>> tp = Throughput(steps_per_s=2_000_000.0, overhead_s=60.0, max_seeds=25)
@@ -41,6 +45,7 @@ from empirics.experiments.specs import Job
 
 __all__ = [
     "Throughput",
+    "fit_throughput",
     "Chunk",
     "pending",
     "plan_chunks",
@@ -67,16 +72,21 @@ class Throughput:
     Parameters
     ----------
     steps_per_s
-        Aggregate environment steps per second of one program, all its seeds together.
+        Aggregate environment steps per second of one program, all its seeds together, as its
+        seed count grows (``R`` of the module docstring); with ``half_seeds = 0`` the rate at
+        every seed count.
     overhead_s
         Machine start-up, installation and compile time paid once per command.
     max_seeds
         The most seeds one program may vmap (memory).
+    half_seeds
+        The seed count at which one program runs at half of ``steps_per_s`` (``h``).
     """
 
     steps_per_s: float
     overhead_s: float = 90.0
     max_seeds: int = 25
+    half_seeds: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.steps_per_s > 0 and math.isfinite(self.steps_per_s)):
@@ -85,6 +95,68 @@ class Throughput:
             raise ValueError(f"overhead_s must be >= 0, got {self.overhead_s}")
         if self.max_seeds < 1:
             raise ValueError(f"max_seeds must be >= 1, got {self.max_seeds}")
+        if not (self.half_seeds >= 0 and math.isfinite(self.half_seeds)):
+            raise ValueError(f"half_seeds must be >= 0 and finite, got {self.half_seeds}")
+
+    def program_seconds(self, n_seeds: int, steps: int) -> float:
+        """Seconds one program of ``n_seeds`` seeds takes for ``steps`` steps each, overhead
+        excluded: ``(n + h) steps / R``.
+
+        >>> Throughput(2e6, half_seeds=15.0).program_seconds(25, 2_000_000)
+        40.0
+        """
+        return (n_seeds + self.half_seeds) * steps / self.steps_per_s
+
+    def rate(self, n_seeds: int) -> float:
+        """Aggregate steps per second of a program of ``n_seeds`` seeds, ``R n / (n + h)``."""
+        return self.steps_per_s * n_seeds / (n_seeds + self.half_seeds)
+
+
+def fit_throughput(
+    samples: Iterable[tuple[int, float]], overhead_s: float = 90.0, max_seeds: int = 25
+) -> Throughput:
+    """``R`` and ``h`` of the module docstring from measured ``(n_seeds, steps per s)`` pairs.
+
+    The seconds per step of a program, ``n / r(n) = n / R + h / R``, are linear in ``n``. The
+    median rate at each seed count gives one point (so many records at one count do not
+    outweigh the others), and a least-squares line with both coefficients kept non-negative
+    gives ``1 / R`` as its slope and ``h / R`` as its intercept. With one seed count measured,
+    or a line of zero slope, the plan falls back on the proportional model at the median
+    rate of the largest count.
+
+    >>> tp = fit_throughput([(8, 1.6e6 * 8 / 24), (24, 1.6e6 * 24 / 40), (24, 9e5)])
+    >>> round(tp.steps_per_s), round(tp.half_seeds, 6)
+    (1600000, 16.0)
+
+    Raises
+    ------
+    ValueError
+        No samples, or a seed count below 1 or a rate that is not positive and finite.
+    """
+    from scipy.optimize import nnls
+
+    by: dict[int, list[float]] = {}
+    for n, rate in samples:
+        if int(n) != n or n < 1:
+            raise ValueError(f"seed count must be a positive integer, got {n!r}")
+        if not (rate > 0 and math.isfinite(rate)):
+            raise ValueError(f"rate must be positive and finite, got {rate!r}")
+        by.setdefault(int(n), []).append(float(rate))
+    if not by:
+        raise ValueError("no throughput samples to fit")
+    counts = sorted(by)
+    medians = [_median(by[n]) for n in counts]
+    if len(counts) >= 2:
+        design = [[n, 1.0] for n in counts]
+        (slope, intercept), _ = nnls(design, [n / r for n, r in zip(counts, medians)])
+        if slope > 0:
+            return Throughput(float(1 / slope), overhead_s, max_seeds, float(intercept / slope))
+    return Throughput(medians[-1], overhead_s, max_seeds)
+
+
+def _median(values: Sequence[float]) -> float:
+    """The upper median (an element of ``values``)."""
+    return sorted(values)[len(values) // 2]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,19 +260,20 @@ def plan_chunks(
                 f"overhead {tp.overhead_s} s leaves no time in a {safety} x {budget_s} s command"
             )
         steps = members[0].steps
-        per_seed = steps / tp.steps_per_s
-        fit = int(usable // per_seed)
+        # the most seeds n with (n + h) steps / R <= usable
+        fit = math.floor(usable * tp.steps_per_s / steps - tp.half_seeds + 1e-9)
         members = sorted(members, key=lambda j: j.seed)
         if fit >= 1:
             size = min(fit, tp.max_seeds)
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
-                chunks.append(Chunk(part, 1, tp.overhead_s + len(part) * per_seed))
+                seconds = tp.overhead_s + tp.program_seconds(len(part), steps)
+                chunks.append(Chunk(part, 1, seconds))
         else:
             size = tp.max_seeds
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
-                total = len(part) * per_seed
+                total = tp.program_seconds(len(part), steps)
                 segments = math.ceil(total / usable)
                 chunks.append(Chunk(part, segments, tp.overhead_s + total / segments))
     return chunks

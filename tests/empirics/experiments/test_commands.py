@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from empirics.cli import main
 from empirics.experiments.commands import parse_throughput
 from empirics.experiments.ledger import Ledger, code_version
@@ -134,8 +136,9 @@ def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
 
 
 def test_plan_uses_measured_throughput(tmp_path, capsys):
-    """Without --steps-per-s the plan uses the ledger's recorded throughput per arena, the
-    median over records trained on an accelerator: CPU pilots, however many, do not count."""
+    """Without --steps-per-s the plan uses the ledger's recorded throughput per arena, over
+    records trained on an accelerator (CPU pilots, however many, do not count); records that
+    do not name their program's seed count give the median rate at every count."""
     from empirics.experiments.commands import measured_throughput
 
     led = Ledger(tmp_path / "l.jsonl")
@@ -145,13 +148,41 @@ def test_plan_uses_measured_throughput(tmp_path, capsys):
     for j, device in zip(pilots, ("cpu:cpu x1", "cpu:2-core sandbox", "cpu", "cpu:x", "cpu")):
         pilot = {**_record(j), "spec": "cpu_pilot", "device": device}
         led.append({**pilot, "throughput_steps_per_s": 50.0})
-    assert measured_throughput(led) == {"bimanual": 2e4}
+    assert measured_throughput(led) == {"bimanual": Throughput(2e4, 90.0, 25)}
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--json"])
     assert rc == 0
     captured = capsys.readouterr()
     assert "bimanual 20,000 (ledger)" in captured.err
     chunks = json.loads(captured.out)
     assert chunks[0]["segments"] > 1
+
+
+def test_plan_fits_the_rate_to_the_program_seed_count(tmp_path, capsys):
+    """Rates recorded at several seed counts are fitted to r(n) = R n / (n + h): planted
+    R = 2.4e6 and h = 16 are recovered, a short smoke run at its own count does not enter, and
+    the plan prices a 5-seed remainder at (5 + h) seeds of work, not 5."""
+    from empirics.experiments.commands import measured_throughput
+
+    def rate(n):
+        return 2.4e6 * n / (n + 16)
+
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"]
+    led = Ledger(tmp_path / "l.jsonl")
+    # the first condition's 25 seeds and seeds 0-19 of the second: seeds 20-24 are left
+    for job, n in zip(jobs[:45], [8] * 5 + [24] * 40):
+        led.append({**_record(job), "throughput_steps_per_s": rate(n), "n_seeds_program": n})
+    smoke = {**_record(jobs[45]), "spec": "gpu_smoke", "steps": 3_000_000}
+    led.append({**smoke, "throughput_steps_per_s": 1e3, "n_seeds_program": 2})
+    (tp,) = measured_throughput(led).values()
+    assert tp.steps_per_s == pytest.approx(2.4e6) and tp.half_seeds == pytest.approx(16.0)
+    rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"])
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "bimanual 2,400,000 x n / (n + 16.0) (ledger)" in captured.err
+    chunks = json.loads(captured.out)
+    (rest,) = [c for c in chunks if c["arena"] == "bimanual" and len(c["seeds"]) == 5]
+    assert rest["seeds"] == [20, 21, 22, 23, 24]
+    assert rest["seconds_per_segment"] == pytest.approx(90.0 + (5 + 16) * 15e6 / 2.4e6, abs=0.1)
 
 
 def test_plan_falls_back_on_training_benchmarks(tmp_path, capsys):

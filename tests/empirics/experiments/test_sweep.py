@@ -70,6 +70,46 @@ def test_bad_throughput_rejected():
         W.Throughput(0.0)
 
 
+def test_fit_throughput_recovers_the_saturation_curve():
+    """Noiseless rates r(n) = R n / (n + h) at three seed counts give back R and h; with one
+    count, or rates that rise faster than the seed count (no non-negative line), the model
+    falls back on the median rate of the largest count; bad samples are refused."""
+    samples = [(n, 3e6 * n / (n + 20)) for n in (5, 12, 25)]
+    tp = W.fit_throughput(samples, overhead_s=30.0, max_seeds=25)
+    assert tp.steps_per_s == pytest.approx(3e6) and tp.half_seeds == pytest.approx(20.0)
+    assert (tp.overhead_s, tp.max_seeds) == (30.0, 25)
+    assert tp.rate(12) == pytest.approx(samples[1][1])
+    assert W.fit_throughput([(25, 1e6), (25, 3e6), (25, 2e6)]) == W.Throughput(2e6)
+    # per-seed time falls as seeds grow: no line with slope and intercept >= 0 beats a flat
+    # one, and a flat line has no rate
+    assert W.fit_throughput([(5, 1e6), (25, 9e6)]) == W.Throughput(9e6)
+    for bad in ([], [(0, 1e6)], [(2.5, 1e6)], [(5, -1.0)], [(5, float("nan"))]):
+        with pytest.raises(ValueError):
+            W.fit_throughput(bad)
+    with pytest.raises(ValueError, match="half_seeds"):
+        W.Throughput(1e6, half_seeds=-1.0)
+
+
+def test_half_seeds_prices_a_program_and_shrinks_what_fits():
+    """With h > 0 a chunk of n seeds costs t0 + (n + h) steps / R: at R = 2e6 steps/s and
+    15 M steps, 420 s of room fit 56 seeds proportionally but 56 - h = 40 with h = 16, and
+    the chunk of the 10 seeds left over is priced at 26 seeds of work."""
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "vq_k4"]
+    tp = W.Throughput(2e6, overhead_s=60.0, max_seeds=25, half_seeds=16.0)
+    (chunk,) = W.plan_chunks(jobs, tp, budget_s=600.0, safety=0.8)
+    assert chunk.n_seeds == 25
+    assert chunk.seconds_per_segment == pytest.approx(60.0 + 41 * 15e6 / 2e6)
+    wide = W.Throughput(2e6, overhead_s=60.0, max_seeds=100, half_seeds=16.0)
+    many = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][:50]
+    sizes = [c.n_seeds for c in W.plan_chunks(many, wide, budget_s=600.0, safety=0.8)]
+    assert sizes == [25, 25]  # one group per condition; each fits whole
+    tight = W.Throughput(1e6, overhead_s=60.0, max_seeds=25, half_seeds=13.0)
+    # 420 s at 1e6 steps/s is 28 seeds of work: 28 - 13 = 15 seeds per chunk, then 10
+    parts = W.plan_chunks(jobs, tight, budget_s=600.0, safety=0.8)
+    assert [c.n_seeds for c in parts] == [15, 10]
+    assert parts[1].seconds_per_segment == pytest.approx(60.0 + 23 * 15e6 / 1e6)
+
+
 def _chunk(seconds: float, segments: int = 1, spec: str = "main") -> W.Chunk:
     return W.Chunk(tuple(SPECS[spec].jobs()[:1]), segments, seconds)
 
