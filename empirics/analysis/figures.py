@@ -1,4 +1,5 @@
-"""The paper's four figures, drawn with matplotlib's Agg backend from computed values.
+"""The paper's four figures and one of ours, drawn with matplotlib's Agg backend from
+computed values.
 
 Each ``figN_*`` function takes plain per-seed data (``{condition: {seed: success}}``
 mappings, or cross-play outcomes) and returns a :class:`matplotlib.figure.Figure`;
@@ -13,6 +14,9 @@ labelled so), never filled in.
    diagonal cells gray where no self-map was run.
 4. :func:`fig4_warmstart` — cold against warm start joined per seed, with the engineered and
    silent means as horizontal lines.
+
+Not in the paper: :func:`warm_controls` — the cold start, the warm start and our controls of
+it side by side, each seed joined across them, with per-condition means and 95% t-intervals.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ __all__ = [
     "fig2_bimodal",
     "fig3_crossplay",
     "fig4_warmstart",
+    "warm_controls",
     "save",
     "paired",
 ]
@@ -206,6 +211,44 @@ def fig4_warmstart(
     ax.set_title(f"warm vs cold start, {len(seeds)} paired seeds")
     if engineered or silence:
         ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def warm_controls(
+    columns: Mapping[str, SeedValues],
+    references: Mapping[str, SeedValues] | None = None,
+) -> Figure:
+    """Success per seed for each named start, in the given order, one grey line per seed
+    through the columns it appears in; a black bar marks each column's mean with its 95%
+    t-interval (``stats.mean_ci``) and reference conditions (e.g. engineered, silence) are
+    horizontal lines. A column without records is labelled so and left empty."""
+    names = list(columns)
+    fig, ax = plt.subplots(figsize=(1.4 * max(len(names), 2) + 1.5, 4))
+    seeds = sorted({s for values in columns.values() for s in values})
+    for s in seeds:
+        xs = [i for i, n in enumerate(names) if s in columns[n]]
+        ax.plot(xs, [columns[names[i]][s] for i in xs], color="0.6", alpha=0.45, lw=0.8)
+        ax.scatter(xs, [columns[names[i]][s] for i in xs], color="tab:blue", s=9, zorder=3)
+    labels = []
+    for i, name in enumerate(names):
+        values = np.array(list(columns[name].values()), dtype=float)
+        labels.append(f"{name}\n(n={values.size})" if values.size else f"{name}\n(no records)")
+        if values.size:
+            ci = stats.mean_ci(values)
+            err = ci.half_width if values.size >= 2 else None  # no interval from one seed
+            ax.errorbar(i + 0.18, ci.mean, yerr=err, color="k", marker="_", ms=14, capsize=3,
+                        zorder=4)  # fmt: skip
+    for (name, ref), style in zip((references or {}).items(), ("--", ":", "-.")):
+        if ref:
+            ax.axhline(float(np.mean(list(ref.values()))), color="k", ls=style, lw=1, label=name)
+    ax.set_xticks(range(len(names)), labels, fontsize=8)
+    ax.set_xlim(-0.4, len(names) - 0.4)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("success per seed")
+    ax.set_title("warm start and our controls of it (not in the paper)")
+    if any(references.values() if references else ()):
+        ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
 

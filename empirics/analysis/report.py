@@ -1513,7 +1513,8 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 
 def draw_figures(report: Report, records, out_dir: Path) -> list[Path]:
-    """Write the four figures (those with data) under ``out_dir``; returns the paths."""
+    """Write the four figures (those with data) under ``out_dir``, and the warm-start
+    controls' figure where any control has records; returns the paths."""
     from empirics.analysis import figures as F
 
     paths = []
@@ -1537,6 +1538,12 @@ def draw_figures(report: Report, records, out_dir: Path) -> list[Path]:
             out_dir / "fig4_warmstart.png",
         )
     )
+    arena = SPECS["warmstart"].arenas[0]
+    controls = {c.short: seed_values(records, c.spec, arena, "vq_k4") for c in WARM_CONTROLS}
+    if any(controls.values()):
+        columns = {"cold start": ws["cold"], "warm start": ws["warm"], **controls}
+        refs = {"engineered": ws["engineered"], "silence": ws["silence"]}
+        paths.append(F.save(F.warm_controls(columns, refs), out_dir / "warm_controls.png"))
     return paths
 
 

@@ -1,4 +1,5 @@
-"""The four figures draw from data (and from missing data) without error."""
+"""The four figures, and our warm-start controls' figure, draw from data (and from missing
+data) without error."""
 
 from __future__ import annotations
 
@@ -33,3 +34,22 @@ def test_all_four_figures(tmp_path):
     for i, fig in enumerate((f1, f2, f3, f4)):
         path = F.save(fig, tmp_path / f"f{i}.png")
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_warm_controls_joins_each_seed_across_its_columns(tmp_path):
+    """One line per seed through the columns holding it (a seed missing from one column
+    joins the others), a mean bar per column with data, an empty column labelled as such."""
+    columns = {
+        "cold start": {0: 1.0, 1: 0.5, 2: 0.75},
+        "warm start": {0: 0.25, 1: 0.0},
+        "letters": {},
+        "fresh receiver": {0: 1.0, 1: 1.0, 2: 0.5},
+    }
+    fig = F.warm_controls(columns, {"engineered": {0: 1.0}, "silence": {}})
+    (ax,) = fig.axes
+    seed_lines = [ln for ln in ax.get_lines() if ln.get_color() == "0.6"]
+    assert sorted(tuple(ln.get_xdata()) for ln in seed_lines) == [(0, 1, 3), (0, 1, 3), (0, 3)]
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert labels[2] == "letters\n(no records)" and labels[0] == "cold start\n(n=3)"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["engineered"]
+    assert F.save(fig, tmp_path / "w.png").read_bytes()[:4] == b"\x89PNG"

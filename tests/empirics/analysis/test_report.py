@@ -171,14 +171,24 @@ def test_write_report_and_cli(tmp_path):
     assert rc == 0
     text = (tmp_path / "REPORT.md").read_text()
     assert text.startswith(R.GENERATED_MARK)
-    for name in ("fig1_coupling", "fig2_bimodal", "fig4_warmstart"):
+    for name in ("fig1_coupling", "fig2_bimodal", "fig4_warmstart", "warm_controls"):
         assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000
+    assert "![warm_controls](figures/warm_controls.png)" in text
     rc = main(base + ["--n-boot", "200", "--no-figures"])
     assert rc == 0
     other = tmp_path / "mine.md"
     other.write_text("# my notes\n")
     rc = main(base + ["--out", str(other), "--no-figures"])
     assert rc == 2 and other.read_text() == "# my notes\n"
+
+
+def test_warm_controls_figure_only_with_control_records(tmp_path):
+    """The figure of the warm-start controls is ours, so it is drawn only where a control
+    has records: a ledger of the main table alone gets the paper's figures and no other."""
+    records = planted_ledger_records(PLANTED_MAIN_ONLY, noise=0.05, seed_spread=0.05, seed=3)
+    rep = R.build_report(records, n_boot=100)
+    paths = R.draw_figures(rep, records, tmp_path / "figures")
+    assert [p.stem for p in paths] == ["fig1_coupling", "fig2_bimodal", "fig4_warmstart"]
 
 
 def test_empty_ledger_report(tmp_path):
