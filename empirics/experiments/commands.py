@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -212,8 +213,12 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
         for c in cmd:
             print(f"      {c.describe()}")
         if jobs and seeds:
-            # the queue's default is all 25 seeds; a part left over names its range
-            part = "" if seeds == (0, QUEUE_SEEDS) else f"SEED_OFFSET={seeds[0]} SEEDS={seeds[1]} "
+            # the queue's default is all 25 seeds; a part left over names its range, and its
+            # planned time, since the queue's assumed time per job is that of 25 seeds
+            part = ""
+            if seeds != (0, QUEUE_SEEDS):
+                need = math.ceil(command_seconds(cmd) / 10) * 10
+                part = f"SEED_OFFSET={seeds[0]} SEEDS={seeds[1]} NEED={need} "
             print(f'      RATEBOUND_CODE_VERSION={version} {part}JOBS="{jobs}"')
         else:
             print("      (not a queue job: ratebound sweep run)")

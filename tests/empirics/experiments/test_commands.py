@@ -248,13 +248,15 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
 
 def test_plan_commands_name_the_seeds_left_over(tmp_path, capsys):
     """With seeds 0-6 recorded, the JOBS line of the rest says SEED_OFFSET=7 SEEDS=18, so the
-    queue trains (and names the run folder of) exactly the seeds still missing."""
+    queue trains (and names the run folder of) exactly the seeds still missing, and NEED is
+    the planned time (90 + 18 x 15 M / 2 M = 225 s, rounded up to 230), not the queue's
+    assumed time for 25 seeds."""
     led = Ledger(tmp_path / "l.jsonl")
     led.extend([_record(j) for j in SPECS["warmstart"].jobs()[:7]])
     argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--commands"]
     assert main([*argv, "--steps-per-s", "2e6"]) == 0
     job_lines = [line for line in capsys.readouterr().out.splitlines() if "JOBS=" in line]
-    assert len(job_lines) == 1 and " SEED_OFFSET=7 SEEDS=18 JOBS=" in job_lines[0]
+    assert len(job_lines) == 1 and " SEED_OFFSET=7 SEEDS=18 NEED=230 JOBS=" in job_lines[0]
 
 
 def test_queue_jobs_refuses_what_the_queue_cannot_run():
