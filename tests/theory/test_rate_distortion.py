@@ -202,7 +202,9 @@ def test_nearly_flat_duals_certify_within_a_small_iteration_cap(p, d, kind, targ
 @given(inst=rd_instances(max_source=4, max_output=4), beta=st.floats(0.1, 30.0), data=st.data())
 def test_newton_polish_stays_in_the_simplex_and_never_lowers_the_dual(inst, beta, data):
     """The polish maps an output law in the simplex to one in the simplex with phi(r) =
-    sum_x p(x) log sum_y r(y) exp(-beta d(x, y)) no lower, and leaves the optimum (the law
+    sum_x p(x) log sum_y r(y) exp(-beta d(x, y)) no lower, up to the rounding of phi itself
+    (16 ulps of its magnitude: at |phi| = 7 one ulp is 9e-16, and a polish that returns the
+    optimum bit-for-bit differently can move phi by two), and leaves the optimum (the law
     Blahut-Arimoto certifies to 1e-12 bits) where it is, up to 1e-11."""
     p, d, _ = inst
     prob = rd._prepare(p, d)
@@ -212,12 +214,16 @@ def test_newton_polish_stays_in_the_simplex_and_never_lowers_the_dual(inst, beta
     def phi(r):
         return float(p @ np.log(np.exp(negbd[0]) @ r[0]))
 
+    def rounding(value):
+        return 16 * np.finfo(float).eps * max(1.0, abs(value))
+
     polished = rd._newton_polish(negbd, prob.source, start)
     assert np.all(polished >= 0) and abs(polished.sum() - 1.0) < 1e-12
-    assert phi(polished) >= phi(start) - 1e-15
+    assert phi(polished) >= phi(start) - rounding(phi(start))
     best = rd._ba(prob, beta, 1e-12, 200_000)
     again = rd._newton_polish(negbd, prob.source, best.output)
-    assert phi(best.output) - 1e-15 <= phi(again) <= phi(best.output) + 1e-11
+    top = phi(best.output)
+    assert top - rounding(top) <= phi(again) <= top + 1e-11
 
 
 @settings(max_examples=8)
