@@ -224,6 +224,7 @@ def warm_controls(
     t-interval (``stats.mean_ci``) and reference conditions (e.g. engineered, silence) are
     horizontal lines. A column without records is labelled so and left empty."""
     names = list(columns)
+    references = references or {}
     fig, ax = plt.subplots(figsize=(1.4 * max(len(names), 2) + 1.5, 4))
     seeds = sorted({s for values in columns.values() for s in values})
     for s in seeds:
@@ -239,7 +240,7 @@ def warm_controls(
             err = ci.half_width if values.size >= 2 else None  # no interval from one seed
             ax.errorbar(i + 0.18, ci.mean, yerr=err, color="k", marker="_", ms=14, capsize=3,
                         zorder=4)  # fmt: skip
-    for (name, ref), style in zip((references or {}).items(), ("--", ":", "-.")):
+    for (name, ref), style in zip(references.items(), ("--", ":", "-.")):
         if ref:
             ax.axhline(float(np.mean(list(ref.values()))), color="k", ls=style, lw=1, label=name)
     ax.set_xticks(range(len(names)), labels, fontsize=8)
@@ -247,7 +248,7 @@ def warm_controls(
     ax.set_ylim(-0.05, 1.05)
     ax.set_ylabel("success per seed")
     ax.set_title("warm start and our controls of it (not in the paper)")
-    if any(references.values() if references else ()):
+    if any(references.values()):
         ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig

@@ -614,7 +614,7 @@ def _warm_control(records, n_boot, control: WarmControl) -> tuple[list[str], dic
             "engineered-control": _contrast(eng, mine),
         }
     )
-    out = {"control": _summary(mine, n_boot), "contrasts": h}
+    out = {"control": _summary(mine, n_boot), "contrasts": h, "values": mine}
     lines = [f"## {control.title} (our control, not in the paper)", "", control.explain, ""]
     if _no_records(out["control"]):
         lines += [f"No records of this control yet (spec `{control.spec}`).", ""]
@@ -1538,8 +1538,7 @@ def draw_figures(report: Report, records, out_dir: Path) -> list[Path]:
             out_dir / "fig4_warmstart.png",
         )
     )
-    arena = SPECS["warmstart"].arenas[0]
-    controls = {c.short: seed_values(records, c.spec, arena, "vq_k4") for c in WARM_CONTROLS}
+    controls = {c.short: report.tables[c.spec]["values"] for c in WARM_CONTROLS}
     if any(controls.values()):
         columns = {"cold start": ws["cold"], "warm start": ws["warm"], **controls}
         refs = {"engineered": ws["engineered"], "silence": ws["silence"]}

@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -287,7 +288,7 @@ def _trained_on_cpu(record: Mapping) -> bool:
 
 
 def _median_per_arena(by: Mapping[str, list[float]]) -> dict[str, float]:
-    return {a: sorted(v)[len(v) // 2] for a, v in by.items()}
+    return {a: statistics.median_high(v) for a, v in by.items()}
 
 
 def benchmarked_throughput(directory: Path) -> dict[str, float]:

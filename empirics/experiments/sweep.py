@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from collections.abc import Iterable, Mapping, Sequence
 
 from empirics.experiments.ledger import Ledger
@@ -145,18 +146,13 @@ def fit_throughput(
     if not by:
         raise ValueError("no throughput samples to fit")
     counts = sorted(by)
-    medians = [_median(by[n]) for n in counts]
+    medians = [statistics.median_high(by[n]) for n in counts]
     if len(counts) >= 2:
         design = [[n, 1.0] for n in counts]
         (slope, intercept), _ = nnls(design, [n / r for n, r in zip(counts, medians)])
         if slope > 0:
             return Throughput(float(1 / slope), overhead_s, max_seeds, float(intercept / slope))
     return Throughput(medians[-1], overhead_s, max_seeds)
-
-
-def _median(values: Sequence[float]) -> float:
-    """The upper median (an element of ``values``)."""
-    return sorted(values)[len(values) // 2]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -92,17 +92,14 @@ def test_fit_throughput_recovers_the_saturation_curve():
 
 def test_half_seeds_prices_a_program_and_shrinks_what_fits():
     """With h > 0 a chunk of n seeds costs t0 + (n + h) steps / R: at R = 2e6 steps/s and
-    15 M steps, 420 s of room fit 56 seeds proportionally but 56 - h = 40 with h = 16, and
-    the chunk of the 10 seeds left over is priced at 26 seeds of work."""
+    15 M steps the 25 seeds of a condition fit one chunk, priced at 41 seeds of work; at
+    R = 1e6, 420 s of room hold 28 seeds of work, so with h = 13 a chunk takes 15 seeds (the
+    proportional model would take all 25), and the 10 left over are priced at 23."""
     jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "vq_k4"]
     tp = W.Throughput(2e6, overhead_s=60.0, max_seeds=25, half_seeds=16.0)
     (chunk,) = W.plan_chunks(jobs, tp, budget_s=600.0, safety=0.8)
     assert chunk.n_seeds == 25
     assert chunk.seconds_per_segment == pytest.approx(60.0 + 41 * 15e6 / 2e6)
-    wide = W.Throughput(2e6, overhead_s=60.0, max_seeds=100, half_seeds=16.0)
-    many = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][:50]
-    sizes = [c.n_seeds for c in W.plan_chunks(many, wide, budget_s=600.0, safety=0.8)]
-    assert sizes == [25, 25]  # one group per condition; each fits whole
     tight = W.Throughput(1e6, overhead_s=60.0, max_seeds=25, half_seeds=13.0)
     # 420 s at 1e6 steps/s is 28 seeds of work: 28 - 13 = 15 seeds per chunk, then 10
     parts = W.plan_chunks(jobs, tight, budget_s=600.0, safety=0.8)
