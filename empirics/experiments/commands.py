@@ -287,10 +287,6 @@ def _trained_on_cpu(record: Mapping) -> bool:
     return device == "cpu" or device.startswith("cpu:")
 
 
-def _median_per_arena(by: Mapping[str, list[float]]) -> dict[str, float]:
-    return {a: statistics.median_high(v) for a, v in by.items()}
-
-
 def benchmarked_throughput(directory: Path) -> dict[str, float]:
     """Median ``train_steps_per_s`` per arena of the training benchmarks in ``directory``.
 
@@ -309,7 +305,7 @@ def benchmarked_throughput(directory: Path) -> dict[str, float]:
         v = rec.get("train_steps_per_s")
         if isinstance(rec.get("arena"), str) and isinstance(v, int | float) and v > 0:
             by.setdefault(rec["arena"], []).append(float(v))
-    return _median_per_arena(by)
+    return {a: statistics.median_high(v) for a, v in by.items()}
 
 
 def _plan(args) -> list[Chunk]:

@@ -108,6 +108,15 @@ class Throughput:
         """
         return (n_seeds + self.half_seeds) * steps / self.steps_per_s
 
+    def seeds_within(self, seconds: float, steps: int) -> int:
+        """The most seeds ``n`` whose program of ``steps`` steps each ends within ``seconds``,
+        ``(n + h) steps / R <= seconds`` (the inverse of :meth:`program_seconds`; may be 0).
+
+        >>> Throughput(2e6, half_seeds=15.0).seeds_within(40.0, 2_000_000)
+        25
+        """
+        return math.floor(seconds * self.steps_per_s / steps - self.half_seeds + 1e-9)
+
     def rate(self, n_seeds: int) -> float:
         """Aggregate steps per second of a program of ``n_seeds`` seeds, ``R n / (n + h)``."""
         return self.steps_per_s * n_seeds / (n_seeds + self.half_seeds)
@@ -256,8 +265,7 @@ def plan_chunks(
                 f"overhead {tp.overhead_s} s leaves no time in a {safety} x {budget_s} s command"
             )
         steps = members[0].steps
-        # the most seeds n with (n + h) steps / R <= usable
-        fit = math.floor(usable * tp.steps_per_s / steps - tp.half_seeds + 1e-9)
+        fit = tp.seeds_within(usable, steps)
         members = sorted(members, key=lambda j: j.seed)
         if fit >= 1:
             size = min(fit, tp.max_seeds)
