@@ -110,12 +110,13 @@ class Throughput:
 
     def seeds_within(self, seconds: float, steps: int) -> int:
         """The most seeds ``n`` whose program of ``steps`` steps each ends within ``seconds``,
-        ``(n + h) steps / R <= seconds`` (the inverse of :meth:`program_seconds`; may be 0).
+        ``(n + h) steps / R <= seconds`` (the inverse of :meth:`program_seconds`); 0 where not
+        even one seed fits.
 
         >>> Throughput(2e6, half_seeds=15.0).seeds_within(40.0, 2_000_000)
         25
         """
-        return math.floor(seconds * self.steps_per_s / steps - self.half_seeds + 1e-9)
+        return max(0, math.floor(seconds * self.steps_per_s / steps - self.half_seeds + 1e-9))
 
     def rate(self, n_seeds: int) -> float:
         """Aggregate steps per second of a program of ``n_seeds`` seeds, ``R n / (n + h)``."""
