@@ -5,13 +5,19 @@ holds two records with one key: appending a record whose key is already present 
 :class:`DuplicateRecordError` when the two are identical and :class:`ConflictingRecordError`
 when they differ, so a re-run can neither double-count a seed nor silently replace a result.
 
-Every write is atomic. Under an exclusive lock on the ledger's directory the current file is
-read, the new lines are validated against it, and ``old contents + new lines`` is written to a
-temporary file in the same directory, flushed to disk and moved over the ledger with
-:func:`os.replace`. An interrupted writer therefore leaves either the old ledger or the new
-one, never a partial record. A ledger that nevertheless ends in a torn line (written by some
-other tool, or truncated in transit) is reported by the reader with :class:`TornRecordError`
-naming the line; nothing is repaired or dropped silently.
+Every write is atomic. Under an exclusive lock on the ledger's directory
+(:func:`exclusive_lock`, so any number of processes may append to one ledger) the current
+file is read, the new lines are validated against it, and ``old contents + new lines`` is
+written to a temporary file in the same directory, flushed to disk and moved over the ledger
+with :func:`os.replace`. An interrupted writer therefore leaves either the old ledger or the
+new one, never a partial record. A ledger that nevertheless ends in a torn line (written by
+some other tool, or truncated in transit) is reported by the reader with
+:class:`TornRecordError` naming the line; nothing is repaired or dropped silently. A line
+that names one field twice is refused too (JSON would keep the last value unseen).
+
+A path that holds no ledger is an empty ledger to a writer, which creates the file; a reading
+command opens it with ``must_exist=True`` instead (:class:`MissingLedgerError`), so a typo in a
+path is an error rather than an empty result.
 
 Required fields and their types (extra JSON fields, e.g. ``return`` or ``throughput``, are
 kept as they are; a seed whose parameters went non-finite carries ``diverged: true`` and
@@ -55,7 +61,7 @@ import math
 import os
 import subprocess
 import tempfile
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -70,13 +76,17 @@ __all__ = [
     "DuplicateRecordError",
     "ConflictingRecordError",
     "TornRecordError",
+    "MissingLedgerError",
     "Ledger",
+    "exclusive_lock",
     "validate_record",
     "record_key",
     "code_version",
     "names_a_commit",
     "config_hash",
     "default_ledger_path",
+    "ledger_for_writing",
+    "repository_path",
 ]
 
 #: fields that identify a record; at most one record per key
@@ -126,9 +136,76 @@ class TornRecordError(LedgerError):
     """The ledger's last line is incomplete (no newline, or not parseable JSON)."""
 
 
+class MissingLedgerError(LedgerError):
+    """No ledger where one must be read, or no ledger named where one would be written."""
+
+
 def default_ledger_path() -> Path:
     """``results/ledger.jsonl`` in the repository that holds this module."""
     return _REPO / "results" / "ledger.jsonl"
+
+
+def ledger_for_writing(path: str | os.PathLike[str] | None, cwd: Path | None = None) -> Path:
+    """The ledger a training command appends to: ``path`` where one is named.
+
+    Without one, the repository's own ``results/ledger.jsonl``, but only for a command run
+    from the repository's root folder (``cwd``, default the current one), where that is the
+    path ``results/ledger.jsonl`` names; from anywhere else a run must name its ledger, so that
+    no scratch or test run lands among the paper's records unasked.
+
+    Raises
+    ------
+    MissingLedgerError
+        No ``path``, and ``cwd`` is not the repository's root.
+    """
+    if path is not None:
+        return Path(path)
+    here = (Path.cwd() if cwd is None else Path(cwd)).resolve()
+    if here == _REPO:
+        return default_ledger_path()
+    raise MissingLedgerError(
+        f"no ledger named, and {here} is not the repository's root ({_REPO}): pass "
+        f"--ledger PATH (the project's is --ledger {default_ledger_path()})"
+    )
+
+
+def repository_path(path: str | os.PathLike[str]) -> str | None:
+    """``path`` relative to the repository's root (POSIX form), or None outside it.
+
+    >>> repository_path(default_ledger_path())
+    'results/ledger.jsonl'
+    >>> repository_path("/") is None
+    True
+    """
+    try:
+        return Path(path).resolve().relative_to(_REPO).as_posix()
+    except ValueError:
+        return None
+
+
+@contextlib.contextmanager
+def exclusive_lock(
+    path: str | os.PathLike[str], on_wait: Callable[[], None] | None = None
+) -> Iterator[None]:
+    """Hold an exclusive ``fcntl.flock`` on ``path`` (a file or directory that exists).
+
+    Every process that takes the lock on the same ``path`` waits for the one holding it; the
+    lock goes with the process (released on exit, however it ends). ``on_wait`` is called
+    once, before waiting, where another process holds the lock. A ledger is locked through its
+    directory, since each write replaces the file itself (a new inode) and a lock on the old
+    file would not exclude a writer that opened the new one.
+    """
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if on_wait is not None:
+                on_wait()
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # closing the descriptor releases its lock
 
 
 def _is_int(value: Any) -> bool:
@@ -230,6 +307,17 @@ def _as_key(key: RecordKey | tuple | Mapping[str, Any]) -> RecordKey:
     raise TypeError(f"a key is a 5-tuple {KEY_FIELDS} or a record mapping, got {key!r}")
 
 
+def _no_repeated_fields(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """``object_pairs_hook`` of the reader: a JSON object as a dict, refused (ValueError)
+    where it names one field twice, since plain JSON would keep the last value unseen."""
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"field {k!r} appears twice in one object")
+        out[k] = v
+    return out
+
+
 def _dumps(record: Mapping[str, Any]) -> str:
     return json.dumps(record, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
@@ -238,14 +326,17 @@ class Ledger:
     """An append-only JSON-lines ledger of per-seed results at ``path``.
 
     The file need not exist yet; the first :meth:`append` creates it (and its directory).
-    Reads are cached by the file's size and modification time and re-validated whenever the
-    file changes.
+    With ``must_exist`` (every reading command) a path that holds no file is refused with
+    :class:`MissingLedgerError`. Reads are cached by the file's size and modification time and
+    re-validated whenever the file changes.
     """
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, must_exist: bool = False) -> None:
         self.path = Path(path)
         if self.path.exists() and not self.path.is_file():
             raise LedgerError(f"ledger path {self.path} exists and is not a regular file")
+        if must_exist and not self.path.exists():
+            raise MissingLedgerError(f"no ledger at {self.path}")
         self._cache_sig: tuple[int, int, int] | None = None
         self._cache: list[dict[str, Any]] = []
 
@@ -274,9 +365,11 @@ class Ledger:
             if not line.strip():
                 raise LedgerError(f"{self.path}: line {number} is blank")
             try:
-                obj = json.loads(line)
+                obj = json.loads(line, object_pairs_hook=_no_repeated_fields)
             except json.JSONDecodeError as err:
                 raise LedgerError(f"{self.path}: line {number} is not valid JSON ({err})") from err
+            except ValueError as err:  # a field named twice
+                raise LedgerError(f"{self.path}: line {number}: {err}") from err
             try:
                 rec = validate_record(obj)
             except InvalidRecordError as err:
@@ -364,13 +457,8 @@ class Ledger:
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path.parent, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
+        with exclusive_lock(self.path.parent):
             yield
-        finally:
-            fcntl.flock(fd, fcntl.LOCK_UN)
-            os.close(fd)
 
     def append(self, record: Mapping[str, Any]) -> None:
         """Validate ``record`` and append it atomically.
@@ -395,39 +483,79 @@ class Ledger:
         ledger copied back from the accelerator a second time) is skipped instead of refused;
         a conflicting record is always refused, and then nothing of the batch is written.
         """
+
+        def settle(old: dict[str, Any], rec: dict[str, Any], recorded: bool) -> bool:
+            if skip_identical and old == rec:
+                return True
+            raise self._refusal(old, rec)
+
+        return self._write(records, settle)[0]
+
+    def extend_unrecorded(
+        self, records: Iterable[Mapping[str, Any]]
+    ) -> tuple[int, list[dict[str, Any]]]:
+        """Append, in one atomic write, the records whose keys the ledger does not hold yet;
+        return how many were added and, for each record left out, the one the ledger holds.
+
+        For a writer that may have been overtaken, such as two runs of one key started side by
+        side: the ledger is read under the lock, so the later writer learns here that its key
+        was recorded meanwhile and keeps its own record to report, while the rest of its batch
+        is written. Two records of one key within ``records`` are still refused.
+        """
+
+        def settle(old: dict[str, Any], rec: dict[str, Any], recorded: bool) -> bool:
+            if recorded:
+                return True
+            raise self._refusal(old, rec)
+
+        return self._write(records, settle)
+
+    def _refusal(self, old: dict[str, Any], rec: dict[str, Any]) -> LedgerError:
+        """The error of appending ``rec`` where ``old`` holds its key."""
+        key = tuple(record_key(rec))
+        if old == rec:
+            return DuplicateRecordError(
+                f"{self.path}: record {key} is already in the ledger "
+                f"(identical); a re-run should skip recorded keys"
+            )
+        diff = sorted(f for f in set(old) | set(rec) if old.get(f, None) != rec.get(f, None))
+        return ConflictingRecordError(
+            f"{self.path}: record {key} is already in the ledger with "
+            f"different values in {diff}; the ledger never overwrites a result"
+        )
+
+    def _write(
+        self,
+        records: Iterable[Mapping[str, Any]],
+        settle: Callable[[dict[str, Any], dict[str, Any], bool], bool],
+    ) -> tuple[int, list[dict[str, Any]]]:
+        """Validate ``records`` and append them under the lock. A record whose key is already
+        held goes to ``settle(held, record, held_by_the_ledger)``, which returns True to leave
+        it out or raises; returns the count written and the held records of those left out."""
         batch = [validate_record(r) for r in records]
         with self._locked():
             text = self.path.read_text(encoding="utf-8") if self.path.exists() else ""
-            existing = {record_key(r): r for r in self._parse(text)}
+            recorded = {record_key(r): r for r in self._parse(text)}
+            existing = dict(recorded)
             new_lines: list[str] = []
+            left_out: list[dict[str, Any]] = []
             for rec in batch:
                 key = record_key(rec)
                 if key in existing:
-                    old = existing[key]
-                    if old == rec:
-                        if skip_identical:
-                            continue
-                        raise DuplicateRecordError(
-                            f"{self.path}: record {tuple(key)} is already in the ledger "
-                            f"(identical); a re-run should skip recorded keys"
-                        )
-                    diff = sorted(
-                        f for f in set(old) | set(rec) if old.get(f, None) != rec.get(f, None)
-                    )
-                    raise ConflictingRecordError(
-                        f"{self.path}: record {tuple(key)} is already in the ledger with "
-                        f"different values in {diff}; the ledger never overwrites a result"
-                    )
+                    held_by_ledger = key in recorded
+                    if settle(existing[key], rec, held_by_ledger) and held_by_ledger:
+                        left_out.append(dict(recorded[key]))
+                    continue
                 existing[key] = rec
                 new_lines.append(_dumps(rec) + "\n")
-            if not new_lines:
-                return 0
-            self._atomic_write(text + "".join(new_lines))
-        return len(new_lines)
+            if new_lines:
+                self._atomic_write(text + "".join(new_lines))
+        return len(new_lines), left_out
 
     def merge(self, other: Ledger | str | os.PathLike[str]) -> int:
-        """Append every record of another ledger not already here (identical ones skipped)."""
-        src = other if isinstance(other, Ledger) else Ledger(other)
+        """Append every record of another ledger (which must exist) not already here;
+        identical ones are skipped, a conflicting one is refused."""
+        src = other if isinstance(other, Ledger) else Ledger(other, must_exist=True)
         return self.extend(src.records(), skip_identical=True)
 
     def _atomic_write(self, text: str) -> None:

@@ -206,3 +206,114 @@ def test_names_a_commit_rejects_dirty_and_unknown_versions():
     assert L.names_a_commit("5b217a9") and L.names_a_commit("v0.1-3-g5b217a9")
     assert not L.names_a_commit("5b217a9+dirty")
     assert not L.names_a_commit("unknown")
+
+
+def test_field_named_twice_refused_on_read(tmp_path):
+    """A line that names ``success`` twice is refused with its line number, instead of JSON's
+    silent last-value-wins reading it as the second value."""
+    path = tmp_path / "l.jsonl"
+    good = json.dumps(_rec(seed=0))
+    twice = json.dumps(_rec(seed=1))[:-1] + ', "success": 0.1}'
+    path.write_text(good + "\n" + twice + "\n")
+    with pytest.raises(L.LedgerError, match="line 2: field 'success' appears twice"):
+        L.Ledger(path).records()
+
+
+def test_missing_ledger_is_an_error_where_it_must_exist(tmp_path):
+    """A reader's path that holds no ledger is refused (MissingLedgerError), as is merging
+    from one; a writer's missing path is still an empty ledger it may create."""
+    with pytest.raises(L.MissingLedgerError, match="no ledger at"):
+        L.Ledger(tmp_path / "typo.jsonl", must_exist=True)
+    led = L.Ledger(tmp_path / "l.jsonl")
+    with pytest.raises(L.MissingLedgerError, match="typo.jsonl"):
+        led.merge(tmp_path / "typo.jsonl")
+    assert not led.path.exists()
+    led.append(_rec())
+    assert len(L.Ledger(led.path, must_exist=True)) == 1
+
+
+def test_extend_unrecorded_leaves_out_keys_recorded_meanwhile(tmp_path):
+    """extend_unrecorded writes the records whose keys are new and hands back, for each one
+    left out, the record the ledger already held (not the caller's); a key repeated within
+    the batch is still refused."""
+    led = L.Ledger(tmp_path / "l.jsonl")
+    led.append(_rec(seed=1, success=0.2, wall_s=3.0))
+    added, held = led.extend_unrecorded([_rec(seed=0), _rec(seed=1), _rec(seed=2)])
+    assert added == 2 and held == [_rec(seed=1, success=0.2, wall_s=3.0)]
+    assert [r["seed"] for r in led.records()] == [1, 0, 2]
+    with pytest.raises(L.ConflictingRecordError):
+        led.extend_unrecorded([_rec(seed=5), _rec(seed=5, success=0.1)])
+    assert len(led) == 3
+
+
+_HOLD_LOCK = """
+import sys
+from empirics.experiments.ledger import exclusive_lock
+with exclusive_lock(sys.argv[1]):
+    print("locked", flush=True)
+    sys.stdin.read()
+"""
+
+
+def test_exclusive_lock_waits_for_another_process(tmp_path):
+    """While another process holds exclusive_lock on a folder, taking it calls on_wait and
+    blocks until that process lets go: the child holds it until its stdin closes, and only
+    on_wait closes it, so an acquisition that did not wait would fail the test."""
+    import subprocess
+    import sys
+
+    child = subprocess.Popen(
+        [sys.executable, "-c", _HOLD_LOCK, str(tmp_path)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=os.path.dirname(os.path.dirname(os.path.dirname(L.__file__))),
+    )
+    assert child.stdout.readline().strip() == "locked"
+    waited = []
+
+    def release():
+        waited.append(True)
+        child.stdin.close()
+
+    with L.exclusive_lock(tmp_path, on_wait=release):
+        assert waited == [True]
+    assert child.wait(timeout=30) == 0
+
+
+_APPEND = """
+import sys
+from empirics.experiments.ledger import Ledger
+led = Ledger(sys.argv[1])
+for s in range(int(sys.argv[2]), int(sys.argv[2]) + 5):
+    led.append(dict(spec="main", arena="uav_ugv", condition="vq_k4", seed=s, steps=100,
+                    success=0.5, config_hash="h", code_version="v", device="d", wall_s=1.0))
+"""
+
+
+def test_worker_processes_appending_to_one_ledger_lose_nothing(tmp_path):
+    """Three processes appending five records each to one ledger leave all fifteen, once."""
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(L.__file__)))
+    path = tmp_path / "l.jsonl"
+    procs = [
+        subprocess.Popen([sys.executable, "-c", _APPEND, str(path), str(10 * i)], cwd=root)
+        for i in range(3)
+    ]
+    assert [p.wait(timeout=60) for p in procs] == [0, 0, 0]
+    seeds = sorted(r["seed"] for r in L.Ledger(path).records())
+    assert seeds == sorted(10 * i + j for i in range(3) for j in range(5))
+
+
+def test_ledger_for_writing_is_named_or_the_repository_s_own(tmp_path):
+    """A named ledger is taken as named; without one, the repository's ledger only from the
+    repository's root, and from any other folder the call is refused."""
+    assert L.ledger_for_writing("x/l.jsonl", cwd=tmp_path) == L.Path("x/l.jsonl")
+    root = L.default_ledger_path().parents[1]
+    assert L.ledger_for_writing(None, cwd=root) == L.default_ledger_path()
+    with pytest.raises(L.MissingLedgerError, match="--ledger"):
+        L.ledger_for_writing(None, cwd=tmp_path)
+    with pytest.raises(L.MissingLedgerError):
+        L.ledger_for_writing(None, cwd=root / "results")
