@@ -10,7 +10,8 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
   from its observation, the receiver from the symbol), showing the task is solvable.
 * :func:`floor_policy` -- the uncoupled arena's strongest scripted controller without a
   channel: drive to a sector centre, sense on arrival, go on to the next sector if the goal
-  is not there, while the horizon lasts.
+  is not there, while the horizon lasts (on ``uav_ugv_balanced`` the same law, its receiver
+  turning its body frame into the world's).
 * :func:`follower_policy` -- per contact-rich arena, a team with no channel: the informed
   sender and a receiver that follows its own measured velocity (proprioception only), which
   measures how much of the target the coupling itself carries.
@@ -131,19 +132,23 @@ def floor_policy(arena: MultiAgentArena, floor: FloorConfig | None = None) -> Po
     ``ring_radius * sqrt(2)``), up to ``max_sectors``. Memory ``reached`` counts the sectors
     reached, so ``reached >= 2`` marks an episode that reached a second sector.
     """
-    if _arena_name(arena) != "uav_ugv":
-        raise ValueError(f"the scripted floor is defined for uav_ugv, not {_arena_name(arena)}")
+    name = _arena_name(arena)
+    if name not in ("uav_ugv", "uav_ugv_balanced"):
+        raise ValueError(
+            f"the scripted floor is defined for uav_ugv and uav_ugv_balanced, not {name}"
+        )
     floor = floor or FloorConfig()
     if floor.max_sectors is not None and floor.max_sectors < 1:
         raise ValueError(f"max_sectors must be >= 1, got {floor.max_sectors}")
     n = arena.config.n_targets
-    return _ugv_driver(
+    policy = _ugv_driver(
         arena,
         lambda key: jax.random.randint(key, (), 0, n, dtype=jnp.int32),
         True,
         floor.max_sectors,
         _arrive_radius(arena, floor),
     )
+    return _in_world_frame(arena, policy) if name == "uav_ugv_balanced" else policy
 
 
 def expected_floor(config, max_sectors: int | None = None) -> tuple[float, int]:
@@ -181,6 +186,40 @@ def _informed_uav_ugv(arena) -> Policy:
         return act(obs, symbol, {**memory, "sector": symbol.astype(jnp.int32)})
 
     return init, act_informed
+
+
+# ----------------------------------------------------------------------------- uav_ugv_balanced
+
+
+def _in_world_frame(arena, policy: Policy) -> Policy:
+    """A world-frame UGV law driven by a UGV that senses and acts in its body frame.
+
+    The receiver reads its heading ``c`` from its own ``frame`` one-hot, turns its body-frame
+    position, velocity and goal offset into the world frame (``R_c o``), lets ``policy`` act
+    there, and turns the command back (``R_c^T a``), as :mod:`empirics.arenas.uav_ugv_balanced`
+    expects it. The symbol is passed on unchanged (the world sector, for the engineered
+    sender), so the informed team composes the sector with the heading at the receiver.
+    """
+    from empirics.arenas.uav_ugv_balanced import ROTATIONS
+
+    init, act = policy
+    sl = _mjx.layout_slices(arena.receiver_layout)
+
+    def act_body(obs, symbol, memory):
+        o = obs["ugv"]
+        rot = ROTATIONS[jnp.argmax(o[sl["frame"]])]
+        world = o
+        for seg in ("ugv_pos", "ugv_vel", "goal_offset"):
+            world = world.at[sl[seg]].set(rot @ o[sl[seg]])
+        actions, memory = act({**obs, "ugv": world}, symbol, memory)
+        return {**actions, "ugv": rot.T @ actions["ugv"]}, memory
+
+    return init, act_body
+
+
+def _informed_uav_ugv_balanced(arena) -> Policy:
+    """The uncoupled arena's informed team, its receiver turning frames (``_in_world_frame``)."""
+    return _in_world_frame(arena, _informed_uav_ugv(arena))
 
 
 # ----------------------------------------------------------------------------- bimanual
@@ -353,6 +392,7 @@ def informed_policy(arena: MultiAgentArena) -> Policy:
         "uav_ugv": _informed_uav_ugv,
         "bimanual": _informed_bimanual,
         "bihumanoid": _informed_bihumanoid,
+        "uav_ugv_balanced": _informed_uav_ugv_balanced,
     }
     if name not in builders:
         raise ValueError(f"no informed scripted policy for arena {name!r}")

@@ -39,14 +39,17 @@ trainer's own greedy evaluation.
 
 Context cells
 -------------
-Time cells (:func:`theory.protocol.time_contexts`): by default ``n_cells = 4`` equal cells of
+An arena that defines its own common context (``arena.context_cell(state)`` and
+``arena.n_contexts``, as ``uav_ugv_balanced`` does with the UGV's heading) gets those cells
+(:func:`arena_cell`); every other arena gets time cells
+(:func:`theory.protocol.time_contexts`): by default ``n_cells = 4`` equal cells of
 the horizon, edges ``round(q H / 4)`` for ``q = 1, 2, 3`` (``[40, 80, 120]`` for ``H = 160``);
 ``edges`` may be given instead. The cell is computed inside the program (it indexes
 ``perms``) and recomputed on the host with :func:`theory.protocol.time_contexts` for the
 returned rollouts; the two agree by construction and the tests check it.
 
-Candidate features (``uav_ugv``)
---------------------------------
+Candidate features (``uav_ugv``, ``uav_ugv_balanced``)
+------------------------------------------------------
 Per sender decision step, from the state *before* the step (what the sender sees when it
 speaks), with :math:`p` = UGV position ``qpos[0:2]``, :math:`v` = UGV velocity ``qvel[0:2]``,
 :math:`g` = the goal ``info["goal"]`` and :math:`d = g - p`:
@@ -107,6 +110,7 @@ __all__ = [
     "STREAMS",
     "FeatureConfig",
     "Trace",
+    "arena_cell",
     "CheckpointProducer",
     "default_edges",
     "episode_keys",
@@ -250,7 +254,9 @@ def feature_extractor(
     """The per-state feature function of ``arena``, or None where its state has no
     vehicle/goal geometry (then rollouts carry no features)."""
     cfg = cfg or FeatureConfig()
-    if getattr(arena, "registry_name", None) == "uav_ugv":
+    # bearing, range and alignment are invariant under turning the frame, so the balanced
+    # variant's world-frame state gives its body-frame features too
+    if getattr(arena, "registry_name", None) in ("uav_ugv", "uav_ugv_balanced"):
 
         def uav_ugv(state: State) -> dict[str, jax.Array]:
             data = state.pipeline_state
@@ -307,6 +313,14 @@ def time_cell(step: jax.Array, edges: Sequence[int]) -> jax.Array:
     return jnp.searchsorted(e, step, side="right").astype(jnp.int32)
 
 
+def arena_cell(arena: MultiAgentArena, state: State, step: jax.Array, edges) -> jax.Array:
+    """The context cell of a step: the arena's own common context where it defines one
+    (``arena.context_cell(state)``, e.g. ``uav_ugv_balanced``'s heading), else the time cell."""
+    if hasattr(arena, "context_cell"):
+        return arena.context_cell(state).astype(jnp.int32)
+    return time_cell(step, edges)
+
+
 def greedy_episode(
     trainer: Trainer,
     edges: Sequence[int],
@@ -337,7 +351,7 @@ def greedy_episode(
         mean_s, _, head = nets.actor_s.apply(sender["sender"]["actor"], obs_s)
         out = ch.encode(sender["channel"], head, ctx, k_ch, False)
         t = st.info["step"]
-        cell = time_cell(t, edges)
+        cell = arena_cell(a, st, t, edges)
         if relabel:
             delivered = perms[cell, out.symbol]
             message = symbol_message(ch, receiver["channel"], delivered)
@@ -440,7 +454,9 @@ class CheckpointProducer:
             int(e) for e in (edges if edges is not None else default_edges(self.horizon, n_cells))
         )
         time_contexts(np.zeros(0, np.int64), self.edges)  # validates the edges
-        self.n_contexts = len(self.edges) + 1
+        #: whether the context cells are the arena's own (``context_cell``), not time cells
+        self.arena_contexts = hasattr(self.arena, "context_cell")
+        self.n_contexts = int(self.arena.n_contexts) if self.arena_contexts else len(self.edges) + 1
         self.n_private = int(
             n_private if n_private is not None else getattr(self.arena.config, "n_targets", 4)
         )
@@ -554,9 +570,14 @@ class CheckpointProducer:
         live = np.asarray(tr.live, bool)
         e_idx = np.broadcast_to(np.arange(live.shape[0])[:, None], live.shape)
         step = np.asarray(tr.step, np.int64)[live]
-        context = time_contexts(step, self.edges)
-        if not np.array_equal(context, np.asarray(tr.context)[live]):
-            raise RuntimeError("in-program time cells disagree with theory.protocol.time_contexts")
+        if self.arena_contexts:
+            context = np.asarray(tr.context, np.int64)[live]
+        else:
+            context = time_contexts(step, self.edges)
+            if not np.array_equal(context, np.asarray(tr.context)[live]):
+                raise RuntimeError(
+                    "in-program time cells disagree with theory.protocol.time_contexts"
+                )
         return SelfPlayRollouts(
             seed=int(seed),
             episode=e_idx[live].astype(np.int64),

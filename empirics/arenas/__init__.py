@@ -1,7 +1,7 @@
 """The arena registry: ``load(name, **overrides)`` and ``names()``.
 
 >>> names()
-('uav_ugv', 'bimanual', 'bihumanoid')
+('uav_ugv', 'bimanual', 'bihumanoid', 'uav_ugv_balanced')
 """
 
 from __future__ import annotations
@@ -16,13 +16,15 @@ _REGISTRY: dict[str, tuple[str, str]] = {
     "uav_ugv": ("empirics.arenas.uav_ugv", "UavUgv"),
     "bimanual": ("empirics.arenas.bimanual", "Bimanual"),
     "bihumanoid": ("empirics.arenas.bihumanoid", "BiHumanoid"),
+    "uav_ugv_balanced": ("empirics.arenas.uav_ugv_balanced", "UavUgvBalanced"),
 }
 
 __all__ = ["MESSAGE_SLOTS", "MultiAgentArena", "State", "default_config", "load", "names"]
 
 
 def names() -> tuple[str, ...]:
-    """The registered arena names, in the paper's order of increasing coupling."""
+    """The registered arena names: the paper's three in order of increasing coupling, then
+    the variants (``uav_ugv_balanced``: the uncoupled arena with a balanced context)."""
     return tuple(_REGISTRY)
 
 

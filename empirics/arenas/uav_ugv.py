@@ -110,11 +110,14 @@ class UavUgv(MultiAgentArena):
     receiver_layout = RECEIVER_LAYOUT
     blind_zeroed = None
 
+    #: the scene this arena compiles
+    xml_path = XML_PATH
+
     def __init__(self, config: UavUgvConfig | None = None):
         super().__init__(config or default_config())
         cfg = self.config
         self.mj_model = _mjx.load_model(
-            XML_PATH,
+            self.xml_path,
             timestep=cfg.timestep,
             iterations=cfg.iterations,
             ls_iterations=cfg.ls_iterations,
@@ -187,6 +190,11 @@ class UavUgv(MultiAgentArena):
 
     # ----------------------------------------------------------------------------- dynamics
     def _reset(self, key: jax.Array) -> State:
+        return self._fresh(key)
+
+    def _fresh(self, key: jax.Array, extra: dict[str, jax.Array] | None = None) -> State:
+        """A fresh episode from ``key``; ``extra`` joins the info before the first observation
+        (per-episode draws of a variant, made from keys of its own)."""
         cfg = self.config
         k_next, k_hidden, k_jitter = jax.random.split(key, 3)
         hidden = jax.random.randint(k_hidden, (), 0, cfg.n_targets, dtype=jnp.int32)
@@ -203,6 +211,7 @@ class UavUgv(MultiAgentArena):
             "success": jnp.zeros((), bool),
             "goal": goal,
             "distance": distance,
+            **(extra or {}),
         }
         zero = jnp.zeros((), jnp.float32)
         return State(

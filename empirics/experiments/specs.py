@@ -33,6 +33,7 @@ from empirics.ppo.warm_parts import check_warm_fresh
 __all__ = [
     "ARENAS",
     "ARENA_LABELS",
+    "PAPER_ARENAS",
     "CONDITIONS",
     "PAPER_STEPS",
     "PAPER_SEEDS",
@@ -45,14 +46,17 @@ __all__ = [
     "get_spec",
 ]
 
-#: registry names of the arenas, uncoupled -> rigidly coupled
-ARENAS: tuple[str, ...] = ("uav_ugv", "bimanual", "bihumanoid")
+#: registry names of the paper's arenas, uncoupled -> rigidly coupled
+PAPER_ARENAS: tuple[str, ...] = ("uav_ugv", "bimanual", "bihumanoid")
+#: every arena a spec may train: the paper's, then our variants
+ARENAS: tuple[str, ...] = PAPER_ARENAS + ("uav_ugv_balanced",)
 
 #: the coupling regime of each arena as the paper names it
 ARENA_LABELS: Mapping[str, str] = {
     "uav_ugv": "uncoupled",
     "bimanual": "partial",
     "bihumanoid": "rigid",
+    "uav_ugv_balanced": "uncoupled (balanced)",
 }
 
 #: every channel condition a spec may name (the channels package owns their definitions)
@@ -273,7 +277,7 @@ class EvalSpec:
 _MAIN = Spec(
     name="main",
     paper="Table 2 (tab:main), Figures 1 and 3",
-    arenas=ARENAS,
+    arenas=PAPER_ARENAS,
     conditions=("oracle", "engineered", "vq_k4", "silence"),
     arena_overrides={"bimanual": _BLIND, "bihumanoid": _BLIND},
     note="success against silence on all three arenas; the matched-rate contrast",
@@ -367,6 +371,13 @@ SPECS: Mapping[str, Spec] = {
             conditions=("engineered", "vq_k4", "silence"),
             arena_overrides={"bimanual": _OPEN, "bihumanoid": _OPEN},
             note="partner_blind off: the physical side channel left open (new measurement)",
+        ),
+        Spec(
+            name="balanced",
+            paper="none: T3's empirical leg on a balanced context (issue 46; paper §4.5)",
+            arenas=("uav_ugv_balanced",),
+            conditions=("vq_k4", "engineered", "silence"),
+            note="cross-play of vq_k4 seeds (finals kept) where the context cells are balanced",
         ),
     )
 }

@@ -12,13 +12,17 @@ import pytest
 from empirics import arenas, scripted
 from empirics.arenas import MESSAGE_SLOTS, MultiAgentArena, commands
 
-NAMES = ("uav_ugv", "bimanual", "bihumanoid")
+NAMES = ("uav_ugv", "bimanual", "bihumanoid", "uav_ugv_balanced")
 
 #: the appendix table, as the specification the configurations must implement
 TABLE = {
     "uav_ugv": dict(horizon=160, obs=(23, 19), act=(3, 2), ring=1.9, tol=0.35, progress=0.35),
     "bimanual": dict(horizon=120, obs=(29, 25), act=(3, 3), ring=0.22, tol=0.07, progress=1.2),
     "bihumanoid": dict(horizon=150, obs=(30, 26), act=(4, 4), ring=0.95, tol=0.30, progress=0.6),
+    # the uncoupled arena's row, with the 4-wide heading one-hot in both observations
+    "uav_ugv_balanced": dict(
+        horizon=160, obs=(27, 23), act=(3, 2), ring=1.9, tol=0.35, progress=0.35
+    ),
 }
 
 
@@ -28,7 +32,8 @@ def envs():
 
 
 def test_names():
-    """The registry lists the three arenas in order of increasing coupling."""
+    """The registry lists the three arenas in order of increasing coupling, then the
+    balanced-context variant of the uncoupled arena."""
     assert arenas.names() == NAMES
 
 
@@ -111,7 +116,7 @@ def test_symbol_and_oracle(envs, name):
         assert int(scripted.engineered_symbol(env, state.obs[env.sender])) == k
         feats = np.asarray(env.oracle_features(state))
         assert feats.shape == (MESSAGE_SLOTS,) and np.all(feats[2:] == 0)
-        target = state.info["goal"] if name == "uav_ugv" else state.info["target"]
+        target = state.info["goal"] if name.startswith("uav_ugv") else state.info["target"]
         np.testing.assert_allclose(feats[:2], np.asarray(target))
     assert len(seen) >= 3
 

@@ -1,0 +1,175 @@
+"""The balanced-context variant of the uncoupled arena: its context, frames and dynamics.
+
+Eager resets and ``_finish`` calls on constructed states, plus the session fixture's batched
+reset/step (compiled once, under ``jax.debug_key_reuse(True)``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from empirics import arenas, scripted
+from empirics.arenas import _mjx
+from empirics.arenas.uav_ugv_balanced import ROTATIONS, body_sector, to_body, to_world
+
+NAME = "uav_ugv_balanced"
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return arenas.load(NAME), arenas.load("uav_ugv")
+
+
+def test_config_is_the_uncoupled_arenas():
+    """Every field the uncoupled arena has keeps its value (rewards, horizon, geometry,
+    uav_visible=False); the variant adds only the render's heading mark."""
+    base = dataclasses.asdict(arenas.default_config("uav_ugv"))
+    mine = dataclasses.asdict(arenas.default_config(NAME))
+    assert set(mine) - set(base) == {"heading_mark"}
+    assert {k: mine[k] for k in base} == base
+    assert mine["uav_visible"] is False
+    with pytest.raises(ValueError, match="heading_mark"):
+        arenas.load(NAME, heading_mark=-1.0)
+
+
+def test_rotations_are_exact_quarter_turns():
+    """ROTATIONS[c] is the rotation by c quarter turns, orthogonal with integer entries;
+    body and world maps invert each other; a world sector x lies in body sector x - c."""
+    r = np.asarray(ROTATIONS)
+    for c in range(4):
+        ang = c * np.pi / 2
+        np.testing.assert_array_equal(
+            r[c], np.round([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
+        )
+        np.testing.assert_array_equal(r[c].T @ r[c], np.eye(2))
+        v = jnp.array([0.3, -1.2])
+        np.testing.assert_array_equal(np.asarray(to_world(c, to_body(c, v))), np.asarray(v))
+    env = arenas.load(NAME)
+    centres = np.asarray(env.targets)
+    for c in range(4):
+        for x in range(4):
+            b = int(body_sector(jnp.int32(x), jnp.int32(c)))
+            np.testing.assert_allclose(
+                np.asarray(to_body(c, jnp.asarray(centres[x]))), centres[b], atol=1e-6
+            )
+
+
+def test_context_is_common_uniform_and_independent(pair):
+    """The heading is drawn per episode, seen by both agents (the frame one-hot), and over
+    many resets every (context, sector) pair appears, about 1/16 each."""
+    env, _ = pair
+    reset = jax.jit(jax.vmap(env.reset))
+    state = reset(jax.random.split(jax.random.key(5), 2048))
+    c = np.asarray(state.info["context"])
+    x = np.asarray(state.info["hidden"])
+    sl_s = _mjx.layout_slices(env.sender_layout)["frame"]
+    sl_r = _mjx.layout_slices(env.receiver_layout)["frame"]
+    np.testing.assert_array_equal(np.argmax(np.asarray(state.obs["uav"])[:, sl_s], 1), c)
+    np.testing.assert_array_equal(np.argmax(np.asarray(state.obs["ugv"])[:, sl_r], 1), c)
+    np.testing.assert_array_equal(np.asarray(jax.vmap(env.context_cell)(state)), c)
+    joint = np.bincount(4 * c + x, minlength=16) / c.size
+    # 2048 draws: a cell's share has standard error 0.0054; 0.025 is > 4.5 of them
+    assert np.all(np.abs(joint - 1 / 16) < 0.025), joint
+    assert env.n_contexts == 4
+
+
+def test_receiver_observes_and_acts_in_its_body_frame(pair):
+    """The receiver's position, velocity and goal offset are the world ones turned by
+    -theta_c; a body-frame command moves the UGV exactly as the uncoupled arena moves it
+    under the world command R_c a; the sender's observation is the uncoupled arena's."""
+    env, base = pair
+    sl = _mjx.layout_slices(env.receiver_layout)
+    sl_b = _mjx.layout_slices(base.receiver_layout)
+    step_mine, step_base = jax.jit(env._step), jax.jit(base._step)
+    for seed in range(4):
+        state = env.reset(jax.random.key(seed))
+        c = int(state.info["context"])
+        goal = state.info["goal"]
+        # place the UGV inside the sensing radius, moving
+        data = state.pipeline_state
+        data = data.replace(
+            qpos=data.qpos.at[0:2].set(goal - jnp.array([0.3, 0.2])),
+            qvel=data.qvel.at[0:2].set(jnp.array([0.5, -0.25])),
+        )
+        obs = env._observe(data, state.info)["ugv"]
+        world = base._observe(data, state.info)["ugv"]
+        for seg in ("ugv_pos", "ugv_vel", "goal_offset"):
+            np.testing.assert_allclose(
+                np.asarray(obs[sl[seg]]), np.asarray(to_body(c, world[sl_b[seg]])), atol=1e-6
+            )
+        assert float(obs[sl["goal_sensed"]][0]) == 1.0
+        np.testing.assert_array_equal(np.asarray(obs[sl["uav_pos"]]), 0.0)
+        sender = env._observe(data, state.info)["uav"]
+        base_sender = base._observe(data, state.info)["uav"]
+        n = sender.shape[0] - 8 - 1 - 4  # up to the frame one-hot
+        np.testing.assert_array_equal(np.asarray(sender[:n]), np.asarray(base_sender[:n]))
+        act = {"uav": jnp.array([0.2, -0.4, 0.1]), "ugv": jnp.array([0.9, -1.7])}
+        mine = step_mine(state.replace(pipeline_state=data), act)
+        # the same physics state in the uncoupled arena's scene (one mocap body, the goal)
+        data_b = base._data0.replace(qpos=data.qpos, qvel=data.qvel, mocap_pos=data.mocap_pos[:1])
+        theirs = step_base(
+            state.replace(pipeline_state=data_b), {**act, "ugv": to_world(c, act["ugv"])}
+        )
+        np.testing.assert_array_equal(
+            np.asarray(mine.pipeline_state.qpos), np.asarray(theirs.pipeline_state.qpos)
+        )
+        assert float(mine.reward["ugv"]) == float(theirs.reward["ugv"])
+
+
+def test_heading_mark_and_spec(pair):
+    """The render's mark sits heading_mark metres along the heading; the spec names the
+    contexts and keeps the uncoupled arena's values."""
+    env, base = pair
+    for seed in range(4):
+        state = env.reset(jax.random.key(seed))
+        c = int(state.info["context"])
+        mark = np.asarray(state.pipeline_state.mocap_pos[1, :2])
+        np.testing.assert_allclose(mark, 0.5 * np.asarray(ROTATIONS[c])[:, 0])
+    spec, ref = env.spec(), base.spec()
+    assert spec["contexts"] == 4 and spec["obs_sender"] == 27 and spec["obs_receiver"] == 23
+    for key in ("horizon", "success_reward", "progress_reward", "step_cost", "uav_visible"):
+        assert spec[key] == ref[key]
+
+
+@pytest.mark.slow
+def test_full_horizon_and_auto_reset(built, batch):
+    """Random actions over a full horizon keep everything finite and end every episode;
+    the next step auto-resets with a fresh context draw, without reusing a key."""
+    b = built(NAME)
+    env = b.env
+    state = b.reset(jax.random.split(jax.random.key(9), batch))
+    rng = np.random.default_rng(0)
+    ended = np.zeros(batch, bool)
+    for _ in range(env.horizon):
+        acts = {
+            a: jnp.asarray(rng.uniform(-1.5, 1.5, (batch, env.action_size[a])), jnp.float32)
+            for a in env.agents
+        }
+        state = b.step(state, acts)
+        assert np.all(np.isfinite(np.asarray(state.obs["ugv"])))
+        ended |= np.asarray(state.done)
+    assert ended.all()
+    state = b.step(state.replace(done=jnp.ones(batch, bool)), acts)
+    assert np.all(np.asarray(state.info["step"]) == 0)
+    assert set(np.asarray(state.info["context"]).tolist()) <= {0, 1, 2, 3}
+
+
+def test_scripted_policies_are_defined(pair):
+    """The informed team and the floor exist for the variant and act on the body frame:
+    at reset the informed receiver heads for its sector's centre in body coordinates."""
+    env, _ = pair
+    init, act = scripted.informed_policy(env)
+    for seed in range(4):
+        state = env.reset(jax.random.key(seed))
+        c, x = int(state.info["context"]), int(state.info["hidden"])
+        actions, _ = act(state.obs, jnp.int32(x), init(jax.random.key(0)))
+        want = np.asarray(to_body(c, env.targets[x]))
+        got = np.asarray(actions["ugv"])
+        cos = got @ want / (np.linalg.norm(got) * np.linalg.norm(want))
+        assert cos > 1 - 1e-5
+    scripted.floor_policy(env)  # defined (its success is measured in results/)
