@@ -2,7 +2,8 @@
 
 A sender sees which of four goal sectors is live; a point-mass receiver at the origin must
 move to the goal, which it cannot sense, within ``horizon`` control steps. With no message
-the best the receiver can do is guess; with a 2-bit message it can always succeed. There is
+the receiver can only search, and one path enters at most a few of the goals
+(:func:`silence_success_bound`); with a 2-bit message it can always succeed. There is
 no physics engine: ``pipeline_state`` is the receiver's position, so thousands of steps take
 milliseconds on a CPU, which is what the trainer's end-to-end tests need.
 
@@ -18,6 +19,8 @@ Reward (team, both agents): ``progress_coef`` times the decrease in distance to 
 from __future__ import annotations
 
 import dataclasses
+import math
+from fractions import Fraction
 
 import jax
 import jax.numpy as jnp
@@ -43,6 +46,34 @@ def default_config() -> ToyConfig:
 
 
 SECTOR_ANGLES = jnp.pi / 4 + jnp.arange(4) * (jnp.pi / 2)
+
+
+def silence_success_bound(config: ToyConfig) -> Fraction:
+    """An upper bound on the success of any receiver that gets no message.
+
+    Without a message the receiver's observations (position, clock) do not depend on the
+    goal, so each of its trajectories is the same for all four sectors and its success is
+    the expected fraction of the four goal discs (radius ``tolerance`` about the points at
+    ``radius`` on the diagonals) that one trajectory enters. A step moves at most ``speed``
+    per coordinate (actions are clipped to ``[-1, 1]``), so a path of ``horizon`` steps has
+    sup-norm length at most ``horizon * speed``. The sup-norm distance from the origin to a
+    disc is ``d0 = (radius - tolerance) / sqrt(2)`` (its nearest point lies on the diagonal)
+    and between two discs at least ``d1 = sqrt(2) radius - 2 tolerance`` (adjacent centres
+    differ by ``sqrt(2) radius`` in one coordinate), so entering ``k`` discs needs
+    ``d0 + (k - 1) d1 <= horizon * speed``; the bound is the largest such ``k`` over 4.
+
+    >>> silence_success_bound(ToyConfig(horizon=8))
+    Fraction(1, 4)
+    >>> silence_success_bound(ToyConfig())
+    Fraction(3, 4)
+    """
+    reach = config.horizon * config.speed
+    d0 = (config.radius - config.tolerance) / math.sqrt(2)
+    d1 = math.sqrt(2) * config.radius - 2 * config.tolerance
+    if reach < d0:
+        return Fraction(0)
+    k = 1 + (int((reach - d0) / d1) if d1 > 0 else 3)
+    return Fraction(min(k, 4), 4)
 
 
 class ToySignalling(MultiAgentArena):

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import ctypes.util
 import dataclasses
 import json
+import os
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -46,7 +50,8 @@ def test_expected_floor_grows_with_time():
 def test_floor_command_within_its_interval(capsys):
     """`ratebound arena floor --json` on 96 episodes: the floor's success and its share of
     episodes reaching a second sector are within 99% Wilson intervals of the geometric
-    expectation (k_max / 4, and 3/4: the first guess is wrong in three of four episodes)."""
+    expectation (k_max / 4, and 3/4: the first guess is wrong in three of four episodes), and
+    the reported ci95 is the 95% Wilson interval of the episodes' success count."""
     parser = argparse.ArgumentParser()
     commands.configure_cli(parser)
     args = parser.parse_args(["floor", "--episodes", "96", "--seed", "11", "--json"])
@@ -55,9 +60,8 @@ def test_floor_command_within_its_interval(capsys):
     assert set(result) >= {"success", "ci95", "second_sector"}
     n = result["episodes"]
     assert n == 96 and result["sectors_reachable"] == 2
-    lo, hi = result["ci95"]
-    assert lo <= result["success"] <= hi
     k = round(result["success"] * n)
+    assert result["ci95"] == pytest.approx(scripted.wilson_interval(k, n), abs=1e-12)
     lo, hi = scripted.wilson_interval(k, n, z=2.5758)
     assert lo <= result["expected"] <= hi, result
     lo2, hi2 = scripted.wilson_interval(round(result["second_sector"] * n), n, z=2.5758)
@@ -106,23 +110,27 @@ def test_single_sector_floor(uav):
     assert np.all(np.asarray(out["reached"]) <= 1)
 
 
+#: the shared library each MUJOCO_GL backend loads (render.py defaults to osmesa)
+GL_LIBRARIES = {"osmesa": "OSMesa", "egl": "EGL", "glfw": "glfw"}
+
+
 @pytest.mark.slow
 def test_bench_and_render_commands(tmp_path, capsys):
-    """`arena bench` reports both rates for a tiny batch; `arena render` writes PNGs
-    (skipped without an OpenGL backend)."""
+    """`arena bench` reports both rates for a tiny batch; `arena render`, run as its own
+    process so that it picks the OpenGL backend before MuJoCo is imported, writes a PNG. Only
+    a missing backend library skips the render; any other failure fails the test."""
     parser = argparse.ArgumentParser()
     commands.configure_cli(parser)
     args = parser.parse_args(["bench", "--envs", "2", "--steps", "2", "--arena", "uav_ugv"])
     assert commands.run_cli(args) == 0
     assert "control steps/s" in capsys.readouterr().out
-    try:
-        import mujoco
-
-        mujoco.Renderer(arenas.load("uav_ugv").mj_model, 32, 32).close()
-    except Exception as err:  # no GL backend on this machine
-        pytest.skip(f"no OpenGL backend for mujoco.Renderer: {err}")
-    args = parser.parse_args(["render", "--arena", "uav_ugv", "--out", str(tmp_path)])
-    assert commands.run_cli(args) == 0
+    backend = os.environ.get("MUJOCO_GL", "osmesa")
+    library = GL_LIBRARIES.get(backend)
+    if library is None or ctypes.util.find_library(library) is None:
+        pytest.skip(f"no {library or backend} library for MUJOCO_GL={backend}")
+    cmd = [sys.executable, "-m", "empirics.cli", "arena", "render", "--arena", "uav_ugv"]
+    proc = subprocess.run([*cmd, "--out", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "uav_ugv.png").stat().st_size > 1000
 
 

@@ -47,9 +47,13 @@ def test_no_nuisance_no_waste():
 
 
 def test_summary_keys_and_paper_reference():
-    """The summary has exactly the CLI's keys; the paper's numbers are only a reference table."""
+    """The summary has exactly the CLI's keys and carries the computed values; the paper's
+    numbers stay a reference beside them: the one disclosed scale choice (the silent value
+    0.80) agrees with the paper, while the reconstruction value and the waste fraction are the
+    construction's own (0.874 and 0.631, not the paper's 0.9064 and 0.47)."""
     res = family_t1.evaluate(recover=False)
-    assert list(res.summary()) == [
+    summary = res.summary()
+    assert list(summary) == [
         "family",
         "rate",
         "optimal_value",
@@ -58,7 +62,14 @@ def test_summary_keys_and_paper_reference():
         "waste_fraction",
         "recover_rate",
     ]
-    assert family_t1.PAPER_T1["reconstruction_value"] == 0.9064
+    for key in ("rate", "optimal_value", "silent_value", "reconstruction_value", "waste_fraction"):
+        assert summary[key] == getattr(res, key), key
+    paper = family_t1.PAPER_T1
+    assert summary["silent_value"] == pytest.approx(paper["silent_value"], abs=1e-12)
+    assert summary["optimal_value"] == pytest.approx(paper["optimal_value"], abs=1e-9)
+    assert summary["reconstruction_value"] == pytest.approx(0.8738, abs=1e-4)
+    assert abs(summary["reconstruction_value"] - paper["reconstruction_value"]) > 0.01
+    assert summary["waste_fraction"] == pytest.approx(0.6310, abs=1e-4)
 
 
 @pytest.mark.parametrize(

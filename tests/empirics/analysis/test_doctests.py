@@ -1,5 +1,5 @@
 """The docstring examples of the experiments and analysis modules (and of the warm-start
-parts and the CPU-hang guard) hold."""
+parts, the CPU-hang guard and the toy arena's silence bound) hold."""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ MODULES = [
     "empirics.analysis.targets",
     "empirics.ppo.warm_parts",
     "empirics.ppo.host_cores",
+    "empirics.ppo.toy_arena",
 ]
 
 

@@ -209,7 +209,8 @@ def test_rate_column_shows_given_rates():
 @pytest.mark.slow  # imports the channel registry, hence JAX (seconds)
 def test_channel_rates_come_from_the_registry():
     """channel_rates() reads every condition's bits from the channel registry."""
-    registry = pytest.importorskip("empirics.channels.registry")
+    from empirics.channels import registry
+
     rates = R.channel_rates()
     assert rates == {k: v["bits"] for k, v in registry.rate_table().items()}
     assert "vq_k16" in rates

@@ -79,9 +79,17 @@ def test_one_sided_upper_matches_one_sided_interval():
 
 
 def test_paper_upper_bound_arithmetic():
-    """mean 0.068, half-width 0.163 at n=25 gives a one-sided bound of about +0.203."""
-    se = 0.163 / sps.t.ppf(0.975, 24)
-    assert 0.068 + sps.t.ppf(0.95, 24) * se == pytest.approx(0.203, abs=0.002)
+    """The paper's arithmetic through our functions: 25 seed differences with mean 0.068 and
+    95% half-width 0.163 have a one-sided 95% upper bound of about +0.203, both from
+    one_sided_upper and from paired_contrast against zeros."""
+    z = np.random.default_rng(8).standard_normal(25)
+    z = (z - z.mean()) / z.std(ddof=1)
+    sd = 0.163 * math.sqrt(25) / sps.t.ppf(0.975, 24)
+    d = 0.068 + sd * z
+    ci = S.mean_ci(d)
+    assert ci.mean == pytest.approx(0.068) and ci.half_width == pytest.approx(0.163)
+    assert S.one_sided_upper(d) == pytest.approx(0.203, abs=0.002)
+    assert S.paired_contrast(d, np.zeros(25)).upper == pytest.approx(0.203, abs=0.002)
 
 
 def test_zero_variance_contrasts():

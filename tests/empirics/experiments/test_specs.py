@@ -57,7 +57,8 @@ def test_borrowed_conditions_are_trained_by_the_lender():
 @pytest.mark.slow  # imports the channel registry, hence JAX (seconds)
 def test_condition_names_match_channel_registry():
     """Every condition a spec names is a registered channel condition."""
-    registry = pytest.importorskip("empirics.channels.registry")
+    from empirics.channels import registry
+
     assert set(S.CONDITIONS) <= set(registry.names())
 
 
