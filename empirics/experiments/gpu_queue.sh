@@ -19,6 +19,9 @@
 #
 #   tar xzf <files_at>/r.tgz -C /tmp/r && ratebound sweep merge /tmp/r/ledger.jsonl
 #
+# A code version that names no commit (+dirty or unknown) is refused before any job runs (exit
+# 2): its records could not be traced to code. ALLOW_DIRTY=1 records under it with a warning.
+#
 # KEEP_FINALS (conditions, default "engineered vq_k4") names the runs whose final parameters
 # come back: warm starts load the engineered ones, cross-play reads the vq_k4 ones.
 set -u
@@ -65,7 +68,11 @@ echo "$RATEBOUND_CODE_VERSION" > "$R/code.txt"
 echo "records carry code version $RATEBOUND_CODE_VERSION"
 if ! "$PYTHON" -c 'import sys; from empirics.experiments.ledger import names_a_commit
 sys.exit(not names_a_commit(sys.argv[1]))' "$RATEBOUND_CODE_VERSION"; then
-  echo "warning: pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands)"
+  if [ "${ALLOW_DIRTY:-0}" != 1 ]; then
+    echo "gpu_queue.sh: code version $RATEBOUND_CODE_VERSION names no commit; commit and pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands), or set ALLOW_DIRTY=1" >&2
+    exit 2
+  fi
+  echo "warning: recording under $RATEBOUND_CODE_VERSION (ALLOW_DIRTY=1); pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands)"
 fi
 rb() { "$PYTHON" -c 'import sys; from empirics.cli import main; sys.exit(main(sys.argv[1:]))' "$@"; }
 py_warm_start_dir() {

@@ -2,7 +2,8 @@
 
 The queue is run for real on the toy arena with a tiny trainer: the claims are that it
 records every job in its own copy of the ledger (never in results/), brings back the final
-parameters of the kept conditions only, and skips a job that cannot finish in time.
+parameters of the kept conditions only, skips a job that cannot finish in time, and refuses
+to record under a code version that names no commit unless ALLOW_DIRTY=1.
 """
 
 from __future__ import annotations
@@ -119,17 +120,34 @@ def test_queue_trains_part_of_the_seeds(tmp_path):
 
 
 def test_queue_says_the_code_version_its_records_carry(tmp_path):
-    """The version passed in is the one the queue pins, prints and writes to code.txt; a
-    dirty or unknown one draws a warning."""
+    """The version passed in is the one the queue pins, prints and writes to code.txt, with no
+    warning for a version that names a commit."""
     proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100)
     assert f"records carry code version {PINNED}" in proc.stdout
     assert (tmp_path / "r" / "code.txt").read_text().strip() == PINNED
     assert "warning" not in proc.stdout
-    dirty = tmp_path / "dirty"
-    dirty.mkdir()
-    proc = _run_queue(dirty, "toy:vq_k4:queue_test", 100, version="abc1234+dirty")
+
+
+@pytest.mark.parametrize("version", ["abc1234+dirty", "unknown"])
+def test_queue_refuses_a_version_that_names_no_commit(tmp_path, version):
+    """A dirty or unknown code version stops the queue before any job, exit 2 with a one-line
+    error naming the version and ALLOW_DIRTY; with ALLOW_DIRTY=1 it goes on with a warning (the
+    job is then skipped for time here, so no trainer is compiled)."""
+    refused = tmp_path / "refused"
+    refused.mkdir()
+    proc = _run_queue(refused, "toy:vq_k4:queue_test", 100, version=version, NEED="1000")
+    assert proc.returncode == 2
+    (line,) = proc.stderr.strip().splitlines()
+    assert version in line and "ALLOW_DIRTY=1" in line
+    assert "==" not in proc.stdout and "skip" not in proc.stdout
+    allowed = tmp_path / "allowed"
+    allowed.mkdir()
+    proc = _run_queue(
+        allowed, "toy:vq_k4:queue_test", 100, version=version, NEED="1000", ALLOW_DIRTY="1"
+    )
     assert proc.returncode == 0, proc.stderr
-    assert "warning: pass RATEBOUND_CODE_VERSION" in proc.stdout
+    assert f"warning: recording under {version} (ALLOW_DIRTY=1)" in proc.stdout
+    assert "skip toy:vq_k4:queue_test" in proc.stdout
 
 
 def _wheel(path: Path, members: list[str]) -> Path:
