@@ -628,19 +628,21 @@ class _Solver:
         return float(vals[k]), d_enum, d_resp
 
     # -- the recursion
-    def value(self, phase: int, P: np.ndarray, need: float = -math.inf) -> float:
-        """The optimal value of the phases from ``phase`` on, from statistic ``P``, if it
-        exceeds ``need`` (exact, memoised with its decision); otherwise an upper bound on it
-        that is at most ``need`` (memoised as a bound). ``need`` is what the caller requires
-        to improve on its best so far, so a subtree that cannot beat it is not solved."""
+    def value(self, phase: int, P: np.ndarray, need: float = -math.inf) -> tuple[float, bool]:
+        """``(v, True)`` with ``v`` the optimal value of the phases from ``phase`` on, from
+        statistic ``P``, if it exceeds ``need`` (memoised with its decision); otherwise
+        ``(u, False)`` with ``u`` an upper bound on it that is at most ``need`` (up to the
+        pruning tolerance; memoised as a bound). ``need`` is what the caller requires to
+        improve on its best so far, so a subtree that cannot beat it is not solved. Only an
+        exact value may select a decision: a bound is not the value of any decision rule."""
         key, o0, o1 = _canonical(P)
         key = (phase, key)
         hit = self.memo.get(key)
         if hit is not None:
-            return hit[0]
+            return hit[0], True
         bound = self.bounds.get(key)
         if bound is not None and bound <= need:
-            return bound
+            return bound, False
         self.expanded += 1
         t, kind = self.phases[phase]
         n0, n1 = P.shape[1:]
@@ -649,7 +651,7 @@ class _Solver:
         if last:
             v, d0, d1 = self.last_stage(Pc)
             self.memo[key] = (v, d0, d1)
-            return v
+            return v, True
         alph = self.M if kind == "m" else self.A
         D0 = np.array(list(itertools.product(range(alph[0]), repeat=n0)), dtype=np.int64)
         D1 = np.array(list(itertools.product(range(alph[1]), repeat=n1)), dtype=np.int64)
@@ -676,16 +678,22 @@ class _Solver:
                 (r, N), disc = self.act(Pc, d0, d1, False), self.g
             C, _, _ = _cluster(N)
             child_need = (thr - r) / disc if disc > 0 and thr > -math.inf else -math.inf
-            v = r + disc * self.value(phase + 1, C, child_need)
+            child, exact = self.value(phase + 1, C, child_need)
+            if not exact:
+                # The child is worth at most child_need, so this rule at most thr: it cannot
+                # improve, and its bound (rounded back through r and disc) must not be taken
+                # for the value of this rule.
+                continue
+            v = r + disc * child
             if v > best:
                 best, best_d = v, (d0, d1)
         if best_d is not None and best > need + _tol(need):
             self.memo[key] = (best, best_d[0], best_d[1])
-            return best
+            return best, True
         # Nothing here beats ``need``: every choice is worth at most max(best, need).
         upper = max(best, need)
         self.bounds[key] = upper
-        return upper
+        return upper, False
 
     # -- policy extraction: replay the optimal decisions on actual histories
     def extract(self) -> tuple[AgentPolicy, AgentPolicy]:
@@ -808,7 +816,7 @@ def solve(model: DecPOMDP) -> Solution:
     start = time.perf_counter()
     solver = _Solver(model)
     P0 = model.as_float().initial.reshape(model.n_states, 1, 1).copy()
-    value = solver.value(0, P0)
+    value, _ = solver.value(0, P0)
     policies = solver.extract()
     exact = expected_return(model, policies)
     seconds = time.perf_counter() - start
