@@ -23,6 +23,10 @@ Subcommands
     append the records of a finished run folder whose ledger write failed (its
     ``records.json``, checked against its final parameters for diverged seeds;
     :func:`empirics.experiments.runner.adopt_run_records`).
+
+Every ledger these commands read or append to must exist (a typo is an error, not an empty
+ledger); only ``run`` creates one, where ``--ledger`` names it
+(:func:`empirics.experiments.ledger.ledger_for_writing`).
 """
 
 from __future__ import annotations
@@ -35,7 +39,13 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from empirics.experiments.ledger import Ledger, code_version, default_ledger_path, names_a_commit
+from empirics.experiments.ledger import (
+    Ledger,
+    code_version,
+    default_ledger_path,
+    ledger_for_writing,
+    names_a_commit,
+)
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import (
     COMMAND_BUDGET_S,
@@ -58,17 +68,25 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     sub.add_parser("list", help="every experiment spec")
     m = sub.add_parser("merge", help="append another ledger's new records to this one")
     m.add_argument("source", help="ledger to merge from")
-    m.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+    m.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
     a = sub.add_parser("adopt", help="append a finished run folder's records to the ledger")
     a.add_argument("run_dir", help="folder with records.json and final_seed<s>.npz files")
-    a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+    a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
     for name, help_ in (
         ("status", "seeds recorded per spec, arena and condition"),
         ("plan", "pending jobs cut into chunks that fit one accelerator command"),
         ("run", "train pending jobs through empirics.ppo and record them"),
     ):
         p = sub.add_parser(name, help=help_)
-        p.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+        if name == "run":
+            p.add_argument(
+                "--ledger",
+                default=None,
+                help="ledger to append to, created if missing (default results/ledger.jsonl, "
+                "only from the repository's root)",
+            )
+        else:
+            p.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
         p.add_argument(
             "--spec", action="append", default=None, help="restrict to a spec (repeatable)"
         )
@@ -308,8 +326,7 @@ def benchmarked_throughput(directory: Path) -> dict[str, float]:
     return {a: statistics.median_high(v) for a, v in by.items()}
 
 
-def _plan(args) -> list[Chunk]:
-    ledger = Ledger(args.ledger)
+def _plan(args, ledger: Ledger) -> list[Chunk]:
     if args.steps_per_s:
         tp = parse_throughput(args.steps_per_s, args.overhead_s, args.max_seeds)
     else:
@@ -327,7 +344,7 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
     # beside the ledger, else the project's results (for a ledger copied elsewhere)
     benched: dict[str, Throughput] = {}
     for parent in dict.fromkeys(
-        p.resolve() for p in (Path(args.ledger).parent, default_ledger_path().parent)
+        p.resolve() for p in (ledger.path.parent, default_ledger_path().parent)
     ):
         for a, v in benchmarked_throughput(parent / "benchmarks").items():
             if a not in measured:
@@ -355,13 +372,17 @@ def _kv(text: str) -> tuple[str, object]:
         return k, v
 
 
-def _run(args, chunks: list[Chunk]) -> int:
+def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
     import time
 
-    from empirics.experiments.runner import EXIT_PAUSED, run_chunk
+    from empirics.experiments.runner import EXIT_PAUSED, run_chunk, train_config
 
-    ledger = Ledger(args.ledger)
     todo = chunks[: args.first] if args.first else chunks
+    for c in todo:  # every chunk's configuration, before the first one trains
+        try:
+            train_config(c.head, dict(args.set))
+        except (TypeError, ZeroDivisionError) as err:  # an unknown field, num_minibatches=0
+            raise ValueError(f"--set: {err}") from None
     t0 = time.perf_counter()
     for c in todo:
         left = None if args.max_wall_s is None else args.max_wall_s - (time.perf_counter() - t0)
@@ -398,14 +419,15 @@ def run_cli(args) -> int:
                 )
             return 0
         if args.action == "merge":
-            added = Ledger(args.ledger).merge(args.source)
+            added = Ledger(args.ledger, must_exist=True).merge(args.source)
             print(f"merged {added} new records from {args.source} into {args.ledger}")
             return 0
         if args.action == "adopt":
             from empirics.experiments.runner import adopt_run_records
 
+            target = Ledger(args.ledger, must_exist=True)
             records = adopt_run_records(args.run_dir)
-            added = Ledger(args.ledger).extend(records, skip_identical=True)
+            added = target.extend(records, skip_identical=True)
             diverged = sorted(r["seed"] for r in records if r["diverged"])
             print(
                 f"adopted {added} new of {len(records)} records from {args.run_dir} into "
@@ -413,13 +435,17 @@ def run_cli(args) -> int:
             )
             return 0
         if args.action == "status":
-            ledger = Ledger(args.ledger)
+            ledger = Ledger(args.ledger, must_exist=True)
             print(f"ledger {ledger.path}: {len(ledger)} records")
             for name, arena, cond, got, want in status_rows(ledger, _specs(args.spec)):
                 flag = "done" if got == want else ("-" if got == 0 else "partial")
                 print(f"  {name:<13} {arena:<11} {cond:<13} {got:>3}/{want:<3} {flag}")
             return 0
-        chunks = _plan(args)
+        if args.action == "run":
+            ledger = Ledger(ledger_for_writing(args.ledger))
+        else:
+            ledger = Ledger(args.ledger, must_exist=True)
+        chunks = _plan(args, ledger)
         if args.action == "plan":
             if args.json:
                 print(json.dumps([_chunk_json(c) for c in chunks], indent=1))
@@ -432,7 +458,7 @@ def run_cli(args) -> int:
                     print(f"  [{i}] {c.describe()}")
             return 0
         if args.action == "run":
-            return _run(args, chunks)
+            return _run(args, chunks, ledger)
     except (ValueError, RuntimeError, IndexError, OSError) as err:
         print(f"ratebound sweep: error: {err}", file=sys.stderr)
         return 2

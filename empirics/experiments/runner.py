@@ -4,7 +4,8 @@ A chunk (:class:`empirics.experiments.sweep.Chunk`) is a group of jobs differing
 seed; it becomes one :class:`~empirics.ppo.session.TrainSession`: one vmapped program,
 checkpointed every ``checkpoint_every`` updates under ``checkpoint_dir`` and resumed from
 there by the next command. When training completes, every seed's record is appended to the
-ledger. The trainer is imported only when a chunk runs, so planning never imports JAX.
+ledger, except a seed another run recorded meanwhile, which is reported and left as the ledger
+holds it (:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`). The trainer is imported only when a chunk runs, so planning never imports JAX.
 
 Spec trainer options map to the session as follows: ``critic`` -> ``TrainConfig.critic``;
 ``warm_start = "<spec>/<condition>"`` -> the run directory holding that spec's final
@@ -44,6 +45,7 @@ __all__ = [
     "warm_start_dir",
     "train_config",
     "run_chunk",
+    "recorded_meanwhile",
     "adopt_run_records",
 ]
 
@@ -214,8 +216,38 @@ def run_chunk(
         )
         if not session.train(max_wall_s=left, progress=progress):
             return EXIT_PAUSED
-        ledger.extend(session.finish())
+        _, held = ledger.extend_unrecorded(session.finish())
+        if held and progress is not None:
+            progress(recorded_meanwhile(held, session.config_hash, ledger.path, session.run_dir))
     return EXIT_DONE
+
+
+def recorded_meanwhile(
+    held: Sequence[Mapping[str, Any]], config_hash: str, ledger: Any, run_dir: Any
+) -> str:
+    """What to say of the records another run wrote under this run's keys while it trained
+    (``held``: the ledger's records, from :meth:`Ledger.extend_unrecorded`).
+
+    >>> held = [dict(spec="s", arena="toy", condition="c", seed=3, steps=64, config_hash="a")]
+    >>> print(recorded_meanwhile(held, "a", "l.jsonl", "ck/run"))  # doctest: +NORMALIZE_WHITESPACE
+    seed(s) [3] of ('s', 'toy', 'c', 64) were recorded in l.jsonl by another run while this
+    one trained, under the same configuration hash; this run's records were not appended and
+    stay in ck/run/records.json
+    """
+    seeds = sorted(int(r["seed"]) for r in held)
+    r = held[0]
+    hashes = sorted({str(h["config_hash"]) for h in held})
+    same = hashes == [config_hash]
+    how = (
+        "under the same configuration hash"
+        if same
+        else f"under configuration hash {', '.join(hashes)} (this run's is {config_hash})"
+    )
+    return (
+        f"seed(s) {seeds} of {(r['spec'], r['arena'], r['condition'], r['steps'])} were "
+        f"recorded in {ledger} by another run while this one trained, {how}; this run's "
+        f"records were not appended and stay in {Path(run_dir) / 'records.json'}"
+    )
 
 
 def adopt_run_records(run_dir: str | Path) -> list[dict[str, Any]]:

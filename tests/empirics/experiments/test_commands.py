@@ -125,6 +125,7 @@ def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
     src = Ledger(tmp_path / "gpu.jsonl")
     src.extend([_record(j) for j in jobs[:3]])
     dst = tmp_path / "l.jsonl"
+    dst.touch()  # merge appends to a ledger that exists
     assert main(["sweep", "merge", str(src.path), "--ledger", str(dst)]) == 0
     assert main(["sweep", "merge", str(src.path), "--ledger", str(dst)]) == 0
     assert "merged 0 new" in capsys.readouterr().out
@@ -218,6 +219,7 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     """`sweep plan --commands` packs an uncoupled chunk beside a contact-rich one and prints
     the JOBS line gpu_queue.sh takes; the jobs cover exactly the pending conditions."""
     led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()  # an empty ledger: a reading command refuses a missing one
     argv = [
         "sweep",
         "plan",
@@ -278,6 +280,7 @@ def test_adopt_appends_a_run_folder_once(tmp_path, capsys, finished_run):
     nothing the second time, and reports a bad folder as an error (exit 2)."""
     run = finished_run(tmp_path)
     ledger = tmp_path / "l.jsonl"
+    ledger.touch()  # adopt appends to a ledger that exists
     assert main(["sweep", "adopt", str(run), "--ledger", str(ledger)]) == 0
     assert "adopted 2 new of 2 records" in capsys.readouterr().out
     assert main(["sweep", "adopt", str(run), "--ledger", str(ledger)]) == 0
