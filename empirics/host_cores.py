@@ -115,5 +115,5 @@ def add_all_cores_flag(parser) -> None:
         "--all-cores",
         action="store_true",
         help="keep every CPU core even where the known XLA CPU hang was seen (default: such a "
-        "CPU run is pinned to one core; empirics.ppo.host_cores)",
+        "CPU run is pinned to one core; empirics.host_cores)",
     )

@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from empirics.ppo import host_cores
+from empirics import host_cores
 
 _FINAL = re.compile(r"final_seed(\d+)\.npz$")
 

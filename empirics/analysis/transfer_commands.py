@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from empirics.ppo import host_cores
+from empirics import host_cores
 
 DEFAULT_TARGETS = (
     "vq_k4=vq_k4",

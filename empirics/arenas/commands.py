@@ -135,9 +135,8 @@ def _follower(args) -> int:
 
 
 def _bench(args) -> int:
-    from empirics import arenas
+    from empirics import arenas, host_cores
     from empirics.arenas import bench as bench_arenas
-    from empirics.ppo import host_cores
 
     names = [args.arena] if args.arena else list(arenas.names())
     records = []

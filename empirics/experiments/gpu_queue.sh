@@ -61,12 +61,12 @@ R=${WORK:-/tmp/r}; rm -rf "$R"; mkdir -p "$R/logs"
 cp results/ledger.jsonl "$R/ledger.jsonl"
 nvidia-smi -L > "$R/gpu.txt" 2>&1 || echo "no nvidia-smi" > "$R/gpu.txt"
 # pin the version every job records, and say it, so a stale git view there shows at once
-RATEBOUND_CODE_VERSION=$("$PYTHON" -c 'from empirics.experiments.ledger import code_version
+RATEBOUND_CODE_VERSION=$("$PYTHON" -c 'from empirics.provenance import code_version
 print(code_version())') || exit 1
 export RATEBOUND_CODE_VERSION
 echo "$RATEBOUND_CODE_VERSION" > "$R/code.txt"
 echo "records carry code version $RATEBOUND_CODE_VERSION"
-if ! "$PYTHON" -c 'import sys; from empirics.experiments.ledger import names_a_commit
+if ! "$PYTHON" -c 'import sys; from empirics.provenance import names_a_commit
 sys.exit(not names_a_commit(sys.argv[1]))' "$RATEBOUND_CODE_VERSION"; then
   if [ "${ALLOW_DIRTY:-0}" != 1 ]; then
     echo "gpu_queue.sh: code version $RATEBOUND_CODE_VERSION names no commit; commit and pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands), or set ALLOW_DIRTY=1" >&2

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from empirics.ppo import host_cores
+from empirics import host_cores
 
 #: exit status of a run that stopped at ``--max-wall-s`` with its checkpoint on disk
 EXIT_PAUSED = 3

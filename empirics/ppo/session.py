@@ -112,7 +112,7 @@ class TrainSession:
         devices: list | None = None,
         layout: ProgramLayout | None = None,
     ):
-        from empirics.experiments.ledger import code_version, config_hash
+        from empirics.provenance import code_version, config_hash
 
         # the tree this process imported its code from: read now, not when training ends,
         # since a long run may outlive several commits

@@ -10,7 +10,7 @@ import textwrap
 
 import pytest
 
-from empirics.ppo import host_cores
+from empirics import host_cores
 
 
 @pytest.mark.parametrize(
@@ -41,7 +41,7 @@ def test_pinning_reaches_threads_started_before_and_after():
         """
         import os, threading
         from pathlib import Path
-        from empirics.ppo.host_cores import pin_threads_to_one_core
+        from empirics.host_cores import pin_threads_to_one_core
         stop = threading.Event()
         workers = [threading.Thread(target=stop.wait) for _ in range(3)]
         for w in workers:

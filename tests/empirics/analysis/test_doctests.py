@@ -1,5 +1,5 @@
 """The docstring examples of the experiments and analysis modules (and of the warm-start
-parts, the CPU-hang guard and the toy arena's silence bound) hold."""
+parts, the CPU-hang guard, provenance, atomic writes and the toy arena's silence bound) hold."""
 
 from __future__ import annotations
 
@@ -18,7 +18,9 @@ MODULES = [
     "empirics.analysis.semantics",
     "empirics.analysis.targets",
     "empirics.ppo.warm_parts",
-    "empirics.ppo.host_cores",
+    "empirics.host_cores",
+    "empirics.provenance",
+    "empirics.atomic",
     "empirics.ppo.toy_arena",
 ]
 

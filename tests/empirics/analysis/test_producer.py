@@ -456,9 +456,9 @@ def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys, monkeypatc
     CPU-hang guard."""
     import argparse
 
+    from empirics import host_cores
     from empirics.analysis import crossplay_commands
     from empirics.ppo import commands as train_commands
-    from empirics.ppo import host_cores
 
     guarded = []
     monkeypatch.setattr(host_cores, "avoid_cpu_hang", lambda *a: guarded.append(a))

@@ -105,7 +105,7 @@ def test_json_output_carries_every_seed_and_target(engineered_run, capsys):
 def test_the_command_passes_its_program_to_the_cpu_hang_guard(engineered_run, monkeypatch):
     """Every seed's held-out episodes run in one program, so the guard sees seeds x episodes
     (the run's own count unless --eval-episodes), with the --all-cores override."""
-    from empirics.ppo import host_cores
+    from empirics import host_cores
 
     run_dir, _ = engineered_run
     guarded = []

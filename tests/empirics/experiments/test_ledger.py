@@ -180,32 +180,12 @@ def test_concurrent_appends_lose_nothing(tmp_path):
     assert seeds == sorted(10 * i + j for i in range(4) for j in range(5))
 
 
-def test_config_hash_stable_and_sensitive():
-    """config_hash ignores key order and tuple/list and numpy types, but sees any value change."""
-    a = {"lr": 3e-4, "layers": (64, 64), "n": np.int64(3)}
-    b = {"n": 3, "layers": [64, 64], "lr": 3e-4}
-    assert L.config_hash(a) == L.config_hash(b)
-    assert L.config_hash(a) != L.config_hash({**b, "lr": 1e-3})
-    assert len(L.config_hash(a, length=64)) == 64
-    with pytest.raises(ValueError, match="non-finite"):
-        L.config_hash({"x": float("inf")})
+def test_provenance_is_reexported():
+    """The ledger's provenance names are empirics.provenance's own (one home)."""
+    from empirics import provenance
 
-
-def test_code_version_env_override(monkeypatch, tmp_path):
-    """The environment variable wins; outside a git tree the answer is 'unknown'."""
-    monkeypatch.setenv("RATEBOUND_CODE_VERSION", "abc123+dirty")
-    assert L.code_version() == "abc123+dirty"
-    monkeypatch.delenv("RATEBOUND_CODE_VERSION")
-    assert L.code_version(tmp_path) == "unknown"
-    v = L.code_version()
-    assert v and isinstance(v, str)
-
-
-def test_names_a_commit_rejects_dirty_and_unknown_versions():
-    """Only a clean describe answer names committed code; a dirty tree or no git does not."""
-    assert L.names_a_commit("5b217a9") and L.names_a_commit("v0.1-3-g5b217a9")
-    assert not L.names_a_commit("5b217a9+dirty")
-    assert not L.names_a_commit("unknown")
+    for name in ("code_version", "config_hash", "names_a_commit"):
+        assert getattr(L, name) is getattr(provenance, name)
 
 
 def test_field_named_twice_refused_on_read(tmp_path):
