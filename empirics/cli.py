@@ -4,6 +4,11 @@ Subcommands are registered by dotted module name and imported only when used, so
 ``ratebound solve`` never pays for importing JAX and ``ratebound arena`` never pays for cvxpy.
 A command module exposes ``configure_cli(parser)`` (adds its arguments or sub-subcommands)
 and ``run_cli(args) -> int``.
+
+Every command follows one convention for bad input: a one-line error on stderr, and exit
+status 2 for a usage error (argparse's own, a dispatcher's ``checks``, or a ``run_cli`` that
+raises ``SystemExit`` with its message), so that stdout carries only the command's output
+(``--json``: only JSON).
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 #: command -> (module implementing it, one-line help)
 COMMANDS: Mapping[str, tuple[str, str]] = {
@@ -36,9 +41,18 @@ COMMANDS: Mapping[str, tuple[str, str]] = {
 
 
 def dispatch(
-    commands: Mapping[str, tuple[str, str]], argv: Sequence[str], prog: str, description: str
+    commands: Mapping[str, tuple[str, str]],
+    argv: Sequence[str],
+    prog: str,
+    description: str,
+    checks: Mapping[str, Callable[[argparse.Namespace], str | None]] | None = None,
 ) -> int:
-    """Parse ``argv[0]`` as a command name, import only its module, and run it."""
+    """Parse ``argv[0]`` as a command name, import only its module, and run it.
+
+    ``checks[command](args)``, where given, returns a usage error of the parsed arguments (or
+    None) before the command runs; it and a ``SystemExit`` carrying a message out of
+    ``run_cli`` are printed on stderr with exit status 2.
+    """
     parser = argparse.ArgumentParser(prog=prog, description=description)
     names = "\n".join(f"  {name:<10} {help_}" for name, (_, help_) in commands.items())
     parser.epilog = "commands:\n" + names
@@ -53,7 +67,18 @@ def dispatch(
     sub = argparse.ArgumentParser(prog=f"{prog} {head.command}", description=help_)
     module.configure_cli(sub)
     args = sub.parse_args(argv[1:])
-    return int(module.run_cli(args) or 0)
+    check = (checks or {}).get(head.command)
+    problem = check(args) if check is not None else None
+    if problem is not None:
+        print(f"{prog} {head.command}: error: {problem}", file=sys.stderr)
+        return 2
+    try:
+        return int(module.run_cli(args) or 0)
+    except SystemExit as stop:
+        if not isinstance(stop.code, str):  # argparse's exit, or a status: as it is
+            raise
+        print(stop.code, file=sys.stderr)
+        return 2
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -3,6 +3,10 @@
 Runs on the CPU from committed files only: the ledger (``results/ledger.jsonl``), the
 cross-play outcomes (``results/crossplay/``) and the self-play rollouts
 (``results/rollouts/``). Nothing is trained or invented; a condition without records says so.
+
+The ledger must exist, and a report built from more records than the ledger holds is kept
+unless ``--force`` is given (:func:`empirics.analysis.report.write_report`): a mistyped
+``--ledger`` is an error, never a report of empty tables.
 """
 
 from __future__ import annotations
@@ -16,7 +20,9 @@ from empirics.experiments.ledger import LedgerError, default_ledger_path
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     """Add the ``report`` options."""
-    parser.add_argument("--ledger", default=str(default_ledger_path()), help="ledger path")
+    parser.add_argument(
+        "--ledger", default=str(default_ledger_path()), help="ledger path (must exist)"
+    )
     parser.add_argument(
         "--results",
         default=str(default_ledger_path().parent),
@@ -31,6 +37,11 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         help="do not import the channel registry (JAX) for the rate column",
     )
     parser.add_argument("--print", action="store_true", help="also print the report")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace a report even if it was built from more records than the ledger holds",
+    )
 
 
 def run_cli(args) -> int:
@@ -45,6 +56,7 @@ def run_cli(args) -> int:
             figures=not args.no_figures,
             n_boot=args.n_boot,
             rates=not args.no_channel_rates,
+            force=args.force,
         )
     except (LedgerError, FileExistsError, ValueError) as err:
         print(f"ratebound report: error: {err}", file=sys.stderr)

@@ -5,12 +5,17 @@ Everything here is a pure function; the arena classes hold the compiled models.
 
 from __future__ import annotations
 
+import contextlib
+import io
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import mujoco
-from mujoco import mjx
+
+# mujoco.mjx prints "Failed to import warp" (an optional backend never used here) on stdout
+with contextlib.redirect_stdout(io.StringIO()):
+    from mujoco import mjx
 
 #: folder of the arenas' MJCF files
 XML_DIR = Path(__file__).resolve().parent / "xmls"

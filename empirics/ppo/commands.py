@@ -13,14 +13,32 @@ appended to the results ledger.
 Under one of the paper's specs (``--spec main``, the default, or any of ``ratebound sweep
 list``) the run takes that spec's arena overrides, critic and warm start, and a command line
 that contradicts them is refused (:func:`apply_spec`); other spec names are free-form.
+
+Nothing is compiled before the whole run is known to be recordable: every value of the command
+line (:func:`argument_problem`, :func:`config_problem`), the arena, channel and their
+overrides (the session is built), the record each seed would get (:func:`planned_record`,
+checked by the ledger's own rules), the warm start's files, and the ledger itself. A seed the
+ledger holds is skipped only where its record has this run's configuration hash; under
+another hash the command is refused, since a different configuration is a new experiment and
+needs a spec of its own. ``--ledger`` names the ledger; without it the repository's own
+``results/ledger.jsonl`` is used only from the repository's root folder
+(:func:`empirics.experiments.ledger.ledger_for_writing`).
+
+Two identical commands on one machine share a run folder: the second waits for the first
+(an exclusive lock on the folder) and then finds its seeds recorded. A run whose keys another
+run recorded while it trained (say, on another machine into a merged ledger) appends the rest
+and says so; its own records stay in the run folder's ``records.json``. Errors are one line on
+stderr; a usage error exits 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -102,14 +120,19 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=d["update_epochs"].default)
     p.add_argument("--minibatches", type=int, default=d["num_minibatches"].default)
     p.add_argument("--lr", type=float, default=d["lr"].default)
-    p.add_argument("--hidden", default="128,128", help="trunk widths, comma separated")
+    p.add_argument("--hidden", default="128,128", help="trunk widths, comma separated (>= 1)")
     p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
     p.add_argument("--arena-set", type=_kv, action="append", default=[], metavar="F=V")
     p.add_argument("--channel-set", type=_kv, action="append", default=[], metavar="F=V")
     p.add_argument("--checkpoint-dir", default="checkpoints")
     p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
     p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
-    p.add_argument("--ledger", default=None, help="results ledger (default results/ledger.jsonl)")
+    p.add_argument(
+        "--ledger",
+        default=None,
+        help="ledger to append to, created if missing (default results/ledger.jsonl, only "
+        "from the repository's root)",
+    )
     p.add_argument("--warm-start", default=None, help="run dir whose final params to load")
     p.add_argument(
         "--warm-fresh",
@@ -122,6 +145,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
     host_cores.add_all_cores_flag(p)
+    from empirics.es.commands import add_es_flags
+
+    add_es_flags(p)  # --learner {ppo,es} and the ES hyperparameters
     p.add_argument(
         "--layout",
         type=layout_argument,
@@ -196,10 +222,100 @@ def apply_spec(args: argparse.Namespace) -> str | None:
     return None
 
 
+def hidden_widths(text: str) -> tuple[int, ...]:
+    """``--hidden`` as widths: ``"64, 32"`` is ``(64, 32)``; ValueError unless every
+    comma-separated entry is an int >= 1 and there is at least one.
+
+    >>> hidden_widths("64, 32")
+    (64, 32)
+    """
+    try:
+        widths = tuple(int(w) for w in text.split(",") if w.strip())
+    except ValueError:
+        raise ValueError(f"--hidden takes comma-separated widths, got {text!r}") from None
+    if not widths or min(widths) < 1:
+        raise ValueError(f"--hidden widths must be ints >= 1, got {text!r}")
+    return widths
+
+
+def argument_problem(args: argparse.Namespace) -> str | None:
+    """The first value of the command line no run can take, as a one-line message; or None.
+
+    Every count is at least one, the first seed is not negative, ``--hidden`` names widths and
+    ``--max-wall-s`` is a positive number. Checked before anything is built or compiled, since
+    a run that trains and then cannot be recorded costs its whole budget.
+    """
+    counts = {
+        "--seeds": args.seeds,
+        "--steps": args.steps,
+        "--num-envs": args.num_envs,
+        "--rollout-len": args.rollout_len,
+        "--epochs": args.epochs,
+        "--minibatches": args.minibatches,
+        "--eval-episodes": args.eval_episodes,
+        "--checkpoint-every": args.checkpoint_every,
+    }
+    for flag, value in counts.items():
+        if value < 1:
+            return f"{flag} must be >= 1, got {value}"
+    if args.seed_offset < 0:
+        return f"--seed-offset must be >= 0, got {args.seed_offset}"
+    if args.max_wall_s is not None and not (math.isfinite(args.max_wall_s) and args.max_wall_s > 0):
+        return f"--max-wall-s must be a finite number of seconds > 0, got {args.max_wall_s}"
+    try:
+        hidden_widths(args.hidden)
+    except ValueError as err:
+        return str(err)
+    if args.warm_fresh and not args.warm_start:
+        return "--warm-fresh names parts of a warm start; pass --warm-start too"
+    return None
+
+
+#: TrainConfig's real-valued fields and the range each must lie in (beyond being finite)
+_RANGES: Mapping[str, tuple[str, Callable[[float], bool]]] = {
+    "lr": ("> 0", lambda v: v > 0),
+    "max_grad_norm": ("> 0", lambda v: v > 0),
+    "clip_eps": ("> 0", lambda v: v > 0),
+    "gamma": ("in [0, 1]", lambda v: 0 <= v <= 1),
+    "gae_lambda": ("in [0, 1]", lambda v: 0 <= v <= 1),
+    "vf_coef": (">= 0", lambda v: v >= 0),
+    "ent_coef": (">= 0", lambda v: v >= 0),
+    "msg_ent_coef": (">= 0", lambda v: v >= 0),
+}
+
+
+def config_problem(config: Any) -> str | None:
+    """What a ``TrainConfig`` holds that no run can train with, as a one-line message; or None.
+
+    The checks ``TrainConfig`` itself leaves out: every real-valued coefficient finite and in
+    its range (:data:`_RANGES`: a learning rate of -1 would train, diverge and be recorded),
+    every trunk width and the evaluation episodes at least one (none would leave the success
+    rate a NaN that the ledger refuses after training).
+
+    >>> from empirics.ppo.train import TrainConfig
+    >>> config_problem(TrainConfig(lr=float("nan")))
+    'lr must be a finite number > 0, got nan'
+    >>> config_problem(TrainConfig()) is None
+    True
+    """
+    for name, (where, ok) in _RANGES.items():
+        value = getattr(config, name)
+        if not (isinstance(value, int | float) and math.isfinite(value) and ok(value)):
+            return f"{name} must be a finite number {where}, got {value!r}"
+    if not config.hidden or min(config.hidden) < 1:
+        return f"hidden widths must be >= 1, got {list(config.hidden)}"
+    if config.eval_episodes < 1:
+        return f"eval_episodes must be >= 1, got {config.eval_episodes}"
+    return None
+
+
 def config_from_args(args: argparse.Namespace):
+    """The ``TrainConfig`` of the command line; ValueError names a bad setting."""
     from empirics.ppo.train import TrainConfig
 
-    return TrainConfig(
+    if args.minibatches < 1:  # TrainConfig would divide by it
+        raise ValueError(f"num_minibatches must be >= 1, got {args.minibatches}")
+    config = TrainConfig(
         arena=args.arena,
         condition=args.condition,
         arena_overrides=tuple(sorted(args.arena_set)),
@@ -211,55 +327,197 @@ def config_from_args(args: argparse.Namespace):
         update_epochs=args.epochs,
         num_minibatches=args.minibatches,
         lr=args.lr,
-        hidden=tuple(int(w) for w in args.hidden.split(",") if w),
+        hidden=hidden_widths(args.hidden),
         eval_episodes=args.eval_episodes,
     )
+    problem = config_problem(config)
+    if problem is not None:
+        raise ValueError(problem)
+    return config
+
+
+def planned_record(session: Any, seed: int) -> dict[str, Any]:
+    """The ledger's required fields of the record ``session.finish()`` writes for ``seed``,
+    its metrics (success, wall time) at placeholder values.
+
+    The ledger's rules (:func:`empirics.experiments.ledger.validate_record`) are applied to it
+    before training, so a run whose records the ledger would refuse (a negative seed, an empty
+    spec, label or device name) is refused before it costs its budget.
+    """
+    return {
+        "spec": session.spec,
+        "arena": session.config.arena,
+        "condition": session.label,
+        "seed": int(seed),
+        "steps": session.config.total_steps,
+        "success": 0.0,
+        "config_hash": session.config_hash,
+        "code_version": session.code_version,
+        "device": session.device_name,
+        "wall_s": 0.0,
+    }
+
+
+def configuration_clash(
+    recorded: Mapping[int, Mapping[str, Any]],
+    session: Any,
+    rehash: Callable[[Path], str],
+) -> str | None:
+    """Why the ledger's records of some of this run's seeds are not records of this run's
+    configuration, as a one-line message; None where every one carries its hash.
+
+    A record whose warm start is the same source folder at another path (the run folder as
+    another machine named it) is compared with this configuration's hash under that path,
+    ``rehash(path)``, since the path enters the hash but not what is trained.
+    """
+    ours = session.config_hash
+    warm = getattr(session, "warm_start", None)
+    under: dict[str, str] = {}
+    differ: dict[str, list[int]] = {}
+    for seed, rec in sorted(recorded.items()):
+        theirs, want = str(rec["config_hash"]), ours
+        source = rec.get("warm_start")
+        if theirs != ours and warm is not None and source and Path(source).name == warm.name:
+            if source not in under:
+                under[source] = rehash(Path(source))
+            want = under[source]
+        if theirs != want:
+            differ.setdefault(theirs, []).append(seed)
+    if not differ:
+        return None
+    rec = next(iter(recorded.values()))
+    key = (rec["spec"], rec["arena"], rec["condition"], rec["steps"])
+    which = "; ".join(f"seeds {seeds} under {h}" for h, seeds in differ.items())
+    return (
+        f"{key} is recorded with another configuration ({which}); this command's hashes "
+        f"{ours}. A different configuration is a new experiment: name a new --spec to record "
+        "it, or rerun with the recorded settings"
+    )
+
+
+def warm_start_problem(warm_start: str | None, seeds: Sequence[int]) -> str | None:
+    """Why ``--warm-start`` cannot start ``seeds`` (no such folder, or a seed's
+    ``final_seed<s>.npz`` missing), as a one-line message; or None."""
+    if not warm_start:
+        return None
+    folder = Path(warm_start)
+    if not folder.is_dir():
+        return f"--warm-start {folder}: no such folder"
+    missing = [s for s in seeds if not (folder / f"final_seed{s}.npz").is_file()]
+    if missing:
+        return f"--warm-start {folder} holds no final_seed<s>.npz for seeds {missing}"
+    return None
+
+
+def _refuse(problem: str, status: int = 2) -> int:
+    print(f"ratebound train: error: {problem}", file=sys.stderr)
+    return status
 
 
 def run_cli(args: argparse.Namespace) -> int:
-    from empirics.experiments.ledger import Ledger, default_ledger_path
-    from empirics.ppo.session import TrainSession
+    """Check everything, then train, evaluate and record; returns the exit status."""
+    from empirics.experiments.ledger import (
+        InvalidRecordError,
+        Ledger,
+        exclusive_lock,
+        ledger_for_writing,
+        record_key,
+        validate_record,
+    )
 
-    if args.seeds < 1:
-        print("--seeds must be >= 1", file=sys.stderr)
-        return 2
-    problem = apply_spec(args)
-    if problem is None and args.warm_fresh and not args.warm_start:
-        problem = "--warm-fresh names parts of a warm start; pass --warm-start too"
+    problem = argument_problem(args) or apply_spec(args)
     if problem is not None:
-        print(f"ratebound train: error: {problem}", file=sys.stderr)
-        return 2
-    config = config_from_args(args)
+        return _refuse(problem)
+    es = getattr(args, "learner", "ppo") == "es"
+    try:
+        if es:  # OpenAI-ES on the same networks; records under spec es_<spec>
+            from empirics.es.commands import prepare
+            from empirics.es.session import ESSession as session_class
+
+            problem, config = prepare(args)
+            if problem is not None:
+                return _refuse(problem)
+        else:
+            from empirics.ppo.session import TrainSession as session_class
+
+            config = config_from_args(args)
+        ledger = None if args.no_ledger else Ledger(ledger_for_writing(args.ledger))
+    except (ValueError, TypeError) as err:  # a bad setting, or no ledger named (LedgerError)
+        return _refuse(str(err))
     label = args.label or args.condition
-    ledger = None if args.no_ledger else Ledger(args.ledger or default_ledger_path())
+
+    def session_for(seeds: list[int], warm_start: Path | None = None):
+        warm = warm_start or (Path(args.warm_start) if args.warm_start else None)
+        return session_class(
+            config,
+            seeds,
+            spec=args.spec,
+            label=label,
+            checkpoint_dir=Path(args.checkpoint_dir),
+            chunk=args.checkpoint_every,
+            warm_start=warm,
+            warm_fresh=args.warm_fresh or (),
+            device_name=args.device_name,
+            layout=args.layout,
+        )
+
     seeds = list(range(args.seed_offset, args.seed_offset + args.seeds))
-    if ledger is not None:
-        todo = [s for s in seeds if not ledger.has((args.spec, args.arena, label, s, args.steps))]
-        if len(todo) < len(seeds):
-            print(f"{len(seeds) - len(todo)} seed(s) already in {ledger.path}; skipping them")
-        seeds = todo
-    if not seeds:
+    try:  # builds the arena and channel (unknown names and fields), compiles nothing
+        session = session_for(seeds)
+        for s in seeds:
+            try:
+                validate_record(planned_record(session, s))
+            except InvalidRecordError as err:
+                return _refuse(f"the ledger would refuse this run's records: {err}")
+        held = {} if ledger is None else {record_key(r): r for r in ledger.records()}
+    except (ValueError, TypeError) as err:  # an unknown name or field, a record refused
+        return _refuse(str(err))
+    keys = {s: record_key(planned_record(session, s)) for s in seeds}
+    recorded = {s: held[k] for s, k in keys.items() if k in held}
+    clash = configuration_clash(
+        recorded, session, lambda path: session_for(seeds[:1], path).config_hash
+    )
+    if clash is not None:
+        return _refuse(clash)
+    todo = [s for s in seeds if s not in recorded]
+    if recorded:
+        print(f"{len(recorded)} seed(s) already in {ledger.path}; skipping them")
+    if not todo:
         print("nothing to do: every seed is recorded")
         return 0
-    envs_per_program = len(seeds) * max(config.num_envs, config.eval_episodes)
+    problem = warm_start_problem(args.warm_start, todo)
+    if problem is not None:
+        return _refuse(problem)
+    if todo != seeds:
+        session = session_for(todo)
+    envs_per_program = len(todo) * max(config.num_envs, config.eval_episodes)
     host_cores.avoid_cpu_hang("train", args.arena, envs_per_program, args.all_cores)
-    session = TrainSession(
-        config,
-        seeds,
-        spec=args.spec,
-        label=label,
-        checkpoint_dir=Path(args.checkpoint_dir),
-        chunk=args.checkpoint_every,
-        warm_start=Path(args.warm_start) if args.warm_start else None,
-        warm_fresh=args.warm_fresh or (),
-        device_name=args.device_name,
-        layout=args.layout,
-    )
+    session.run_dir.mkdir(parents=True, exist_ok=True)
+
+    def waiting() -> None:
+        print(
+            f"ratebound train: another process is training {session.run_dir}; waiting for it",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    with exclusive_lock(session.run_dir, on_wait=waiting):
+        if ledger is not None and all(ledger.has(keys[s]) for s in todo):
+            print(f"nothing to do: every seed was recorded in {ledger.path} meanwhile")
+            return 0
+        return _train_and_record(session, ledger, args.max_wall_s)
+
+
+def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> int:
+    """Train ``session`` to the end (or pause), evaluate, and append its records."""
+    from empirics.experiments.ledger import LedgerError
+    from empirics.experiments.runner import recorded_meanwhile
+
     t0 = time.perf_counter()
-    done = session.train(max_wall_s=args.max_wall_s, progress=print)
+    done = session.train(max_wall_s=max_wall_s, progress=print)
     if not done:
         print(
-            f"paused at update {session.updates_done}/{config.num_updates} after "
+            f"paused at update {session.updates_done}/{session.config.num_updates} after "
             f"{time.perf_counter() - t0:.0f} s; re-run the same command to resume"
         )
         return EXIT_PAUSED
@@ -269,7 +527,20 @@ def run_cli(args: argparse.Namespace) -> int:
         if "perplexity_eval" in rec:
             line["perplexity"] = rec["perplexity_eval"]
         print(json.dumps(line))
-    if ledger is not None:
-        added = ledger.extend(records)
-        print(f"appended {added} record(s) to {ledger.path}")
+    if ledger is None:
+        return 0
+    try:
+        added, held = ledger.extend_unrecorded(records)
+    except LedgerError as err:
+        return _refuse(
+            f"{err}; this run's records stay in {session.run_dir / 'records.json'} "
+            f"(ratebound sweep adopt {session.run_dir}, once the ledger reads cleanly)",
+            status=1,
+        )
+    print(f"appended {added} record(s) to {ledger.path}")
+    if held:
+        same = all(r["config_hash"] == session.config_hash for r in held)
+        message = recorded_meanwhile(held, session.config_hash, ledger.path, session.run_dir)
+        print(f"ratebound train: {'note' if same else 'error'}: {message}", file=sys.stderr)
+        return 0 if same else 1
     return 0
