@@ -27,10 +27,10 @@ def pair():
 
 def test_config_is_the_uncoupled_arenas():
     """Every field the uncoupled arena has keeps its value (rewards, horizon, geometry,
-    uav_visible=False); the variant adds only the render's heading mark."""
+    uav_visible=False); the variant adds only the heading's turning and its render mark."""
     base = dataclasses.asdict(arenas.default_config("uav_ugv"))
     mine = dataclasses.asdict(arenas.default_config(NAME))
-    assert set(mine) - set(base) == {"heading_mark"}
+    assert set(mine) - set(base) == {"heading_mark", "turn_every"}
     assert {k: mine[k] for k in base} == base
     assert mine["uav_visible"] is False
     with pytest.raises(ValueError, match="heading_mark"):
@@ -78,6 +78,62 @@ def test_context_is_common_uniform_and_independent(pair):
     assert env.n_contexts == 4
 
 
+@pytest.fixture(scope="module")
+def rollout(built, batch):
+    """Ten steps of the batched (session-compiled) step from two resets: the states."""
+    b = built(NAME)
+    state = b.reset(jax.random.split(jax.random.key(11), batch))
+    act = {"uav": jnp.zeros((batch, 3)), "ugv": jnp.tile(jnp.array([0.3, 0.1]), (batch, 1))}
+    states = [state]
+    for _ in range(10):
+        states.append(b.step(states[-1], act))
+    return b.env, states
+
+
+def test_heading_turns_every_step_so_every_episode_fills_every_cell(rollout):
+    """c_t = (c_0 + t) mod 4 along an episode (the frame one-hot of both agents follows it),
+    so each cell holds floor(L/4) or ceil(L/4) of an episode's L steps; with turn_every = 0
+    the heading is c_0 throughout, with turn_every = 3 it turns every third step."""
+    env, states = rollout
+    sl = _mjx.layout_slices(env.receiver_layout)["frame"]
+    c0 = np.asarray(states[0].info["heading0"])
+    seen = []
+    for t, state in enumerate(states):
+        want = (c0 + t) % 4
+        np.testing.assert_array_equal(np.asarray(state.info["context"]), want)
+        np.testing.assert_array_equal(np.argmax(np.asarray(state.obs["ugv"])[:, sl], 1), want)
+        np.testing.assert_array_equal(np.asarray(jax.vmap(env.context_cell)(state)), want)
+        seen.append(want)
+    for e in range(c0.size):
+        counts = np.bincount(np.array(seen)[:, e], minlength=4)
+        assert counts.max() - counts.min() <= 1
+    t = jnp.arange(12)
+    still = arenas.load(NAME, turn_every=0)
+    np.testing.assert_array_equal(np.asarray(still.heading(jnp.int32(2), t)), 2)
+    slow = arenas.load(NAME, turn_every=3)
+    np.testing.assert_array_equal(
+        np.asarray(slow.heading(jnp.int32(1), t)), (1 + np.arange(12) // 3) % 4
+    )
+    with pytest.raises(ValueError, match="turn_every"):
+        arenas.load(NAME, turn_every=-1)
+
+
+def test_heading_mark_and_spec(rollout, pair):
+    """The render's mark sits heading_mark metres along the current heading; the spec names
+    the contexts and keeps the uncoupled arena's values."""
+    env, states = rollout
+    for state in states[:3]:
+        c = np.asarray(state.info["context"])
+        mark = np.asarray(state.pipeline_state.mocap_pos[:, 1, :2])
+        np.testing.assert_allclose(mark, 0.5 * np.asarray(ROTATIONS)[c][:, :, 0])
+    _, base = pair
+    spec, ref = env.spec(), base.spec()
+    assert spec["contexts"] == 4 and spec["obs_sender"] == 27 and spec["obs_receiver"] == 23
+    assert spec["turn_every"] == 1
+    for key in ("horizon", "success_reward", "progress_reward", "step_cost", "uav_visible"):
+        assert spec[key] == ref[key]
+
+
 def test_receiver_observes_and_acts_in_its_body_frame(pair):
     """The receiver's position, velocity and goal offset are the world ones turned by
     -theta_c; a body-frame command moves the UGV exactly as the uncoupled arena moves it
@@ -119,21 +175,6 @@ def test_receiver_observes_and_acts_in_its_body_frame(pair):
             np.asarray(mine.pipeline_state.qpos), np.asarray(theirs.pipeline_state.qpos)
         )
         assert float(mine.reward["ugv"]) == float(theirs.reward["ugv"])
-
-
-def test_heading_mark_and_spec(pair):
-    """The render's mark sits heading_mark metres along the heading; the spec names the
-    contexts and keeps the uncoupled arena's values."""
-    env, base = pair
-    for seed in range(4):
-        state = env.reset(jax.random.key(seed))
-        c = int(state.info["context"])
-        mark = np.asarray(state.pipeline_state.mocap_pos[1, :2])
-        np.testing.assert_allclose(mark, 0.5 * np.asarray(ROTATIONS[c])[:, 0])
-    spec, ref = env.spec(), base.spec()
-    assert spec["contexts"] == 4 and spec["obs_sender"] == 27 and spec["obs_receiver"] == 23
-    for key in ("horizon", "success_reward", "progress_reward", "step_cost", "uav_visible"):
-        assert spec[key] == ref[key]
 
 
 @pytest.mark.slow
