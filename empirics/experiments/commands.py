@@ -376,13 +376,16 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
     import time
 
     from empirics.experiments.runner import EXIT_PAUSED, run_chunk, train_config
+    from empirics.ppo.commands import config_problem
 
     todo = chunks[: args.first] if args.first else chunks
     for c in todo:  # every chunk's configuration, before the first one trains
         try:
-            train_config(c.head, dict(args.set))
+            problem = config_problem(train_config(c.head, dict(args.set)))
         except (TypeError, ZeroDivisionError) as err:  # an unknown field, num_minibatches=0
-            raise ValueError(f"--set: {err}") from None
+            problem = str(err)
+        if problem is not None:
+            raise ValueError(f"--set: {problem}")
     t0 = time.perf_counter()
     for c in todo:
         left = None if args.max_wall_s is None else args.max_wall_s - (time.perf_counter() - t0)
