@@ -24,6 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from empirics.arenas import bench  # noqa: E402
+from empirics.atomic import write_text_atomic  # noqa: E402
 
 
 def write_record(out_dir: Path, record: dict) -> Path:
@@ -32,11 +33,7 @@ def write_record(out_dir: Path, record: dict) -> Path:
     path = out_dir / f"{record['arena']}_{record['envs']}_{device}_{stamp}.json"
     if path.exists():
         raise FileExistsError(f"{path} exists; refusing to overwrite a benchmark record")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(path, json.dumps(record, indent=2, sort_keys=True) + "\n")
 
 
 def scripted_record(episodes: int, seed: int = 0) -> dict:

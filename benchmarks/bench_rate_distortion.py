@@ -10,12 +10,12 @@ from __future__ import annotations
 import os
 import platform
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from empirics.atomic import write_text_atomic
 from enumerate import family_t1
 from theory import rate_distortion as rd
 
@@ -161,11 +161,7 @@ def write(text: str, path: Path = OUT) -> Path:
     while target.exists() and target.read_text() != text:
         target = path.with_name(f"{path.stem}.{k}{path.suffix}")
         k += 1
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, target)
-    return target
+    return write_text_atomic(target, text)
 
 
 if __name__ == "__main__":

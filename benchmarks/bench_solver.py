@@ -21,10 +21,10 @@ import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
+from empirics.atomic import write_text_atomic
 from theory.evaluate import solve
 from theory.problems import broadcast_channel, dec_tiger
 
@@ -84,11 +84,7 @@ def run(repeat: int) -> str:
 def write(text: str, path: Path, replace: bool) -> None:
     if path.exists() and path.read_text() != text and not replace:
         raise SystemExit(f"{path} exists with different contents; pass --replace to replace it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    write_text_atomic(path, text)
 
 
 def main(argv: list[str] | None = None) -> int:

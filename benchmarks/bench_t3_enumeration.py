@@ -26,10 +26,10 @@ import math
 import os
 import platform
 import sys
-import tempfile
 import time
 from pathlib import Path
 
+from empirics.atomic import write_text_atomic
 from enumerate.family_t3 import SequentialPairedTargets
 from enumerate.protocols import (
     count_representatives,
@@ -194,12 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         ]
     text = "\n".join(lines) + "\n"
     print("\n".join(lines[len(lines) - (len(shared) + 4) :]))
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(
-        "w", dir=args.output.parent, delete=False, suffix=".tmp", encoding="utf-8"
-    ) as tmp:
-        tmp.write(text)
-    os.replace(tmp.name, args.output)
+    write_text_atomic(args.output, text)
     print(f"wrote {args.output}")
     return 0
 

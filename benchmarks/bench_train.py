@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from empirics.atomic import write_text_atomic  # noqa: E402
 from empirics.ppo.commands import layout_argument  # noqa: E402
 from empirics.ppo.session import device_label  # noqa: E402
 from empirics.ppo.train import (  # noqa: E402
@@ -190,10 +190,7 @@ def write_record(rec: dict, out: Path, arena: str, condition: str, seeds: int) -
     while path.exists():
         path = out / f"{path.stem.split('.')[0]}.{i}.json"
         i += 1
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(rec, indent=1) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(path, json.dumps(rec, indent=1) + "\n")
 
 
 if __name__ == "__main__":

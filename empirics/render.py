@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from empirics.atomic import replacing
+
 #: control steps at which the filmstrip's frames are taken
 FRAMES = (0, 15, 40)
 
@@ -80,8 +82,7 @@ def render_all(out_dir: str | Path, names=None) -> list[Path]:
             (out_dir / f"{name}.png", imgs[0]),
             (out_dir / f"{name}_strip.png", strip),
         ):
-            tmp = path.with_suffix(".tmp.png")
-            mpimg.imsave(tmp, img)
-            os.replace(tmp, path)
+            with replacing(path, "wb") as fh:
+                mpimg.imsave(fh, img, format="png")
             written.append(path)
     return written

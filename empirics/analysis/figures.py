@@ -22,7 +22,6 @@ it side by side, each seed joined across them, with per-condition means and 95% 
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from empirics.analysis import stats  # noqa: E402
 from empirics.analysis.rollouts import CrossPlayOutcomes  # noqa: E402
+from empirics.atomic import replacing  # noqa: E402
 
 __all__ = [
     "fig1_coupling",
@@ -255,19 +255,10 @@ def warm_controls(
 
 
 def save(fig: Figure, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically (temp file + rename) and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
+    """Write ``fig`` as PNG to ``path`` atomically (:mod:`empirics.atomic`) and close it."""
     try:
-        fig.savefig(tmp, format="png", dpi=110, metadata={"Software": None})
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with replacing(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=110, metadata={"Software": None})
     finally:
         plt.close(fig)
-    return path
+    return Path(path)

@@ -20,7 +20,7 @@ of a sender/receiver pair with the sender's messages relabeled). Everything down
 on these containers alone and is tested on synthetic ones
 (:mod:`empirics.analysis.synthetic`).
 
-Files are ``.npz`` archives written atomically (temp file + :func:`os.replace`); an existing
+Files are ``.npz`` archives written atomically (:mod:`empirics.atomic`); an existing
 file with different contents is never overwritten.
 """
 
@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Protocol as TypingProtocol
 
 import numpy as np
+
+from empirics.atomic import write_bytes_atomic
 
 __all__ = [
     "SelfPlayRollouts",
@@ -268,18 +268,7 @@ def _write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
         if _same_npz(path, arrays):
             return
         raise FileExistsError(f"{path} exists with different contents; refusing to overwrite it")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_bytes_atomic(path, data)
 
 
 def _same_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> bool:

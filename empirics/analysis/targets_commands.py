@@ -16,6 +16,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from empirics.atomic import write_text_atomic
+
 DEFAULT_OUT = Path("results") / "held_out_targets.json"
 
 
@@ -74,7 +76,6 @@ def read_counts(path: Path) -> dict[str, Any]:
 
 def run_cli(args: argparse.Namespace) -> int:
     """Draw, store and decompose; returns the exit status."""
-    from empirics.analysis.report import write_text_atomic
     from empirics.analysis.targets import held_out_counts
     from empirics.analysis.transfer_commands import parse_seeds
     from empirics.arenas.commands import import_mjx_quietly

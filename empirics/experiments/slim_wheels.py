@@ -15,10 +15,11 @@ dropped files (``empirics/experiments/gpu_queue.sh`` unpacks with ``python3 -m z
 from __future__ import annotations
 
 import argparse
-import os
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
+
+from empirics.atomic import replacing
 
 __all__ = ["UNUSED_PREFIXES", "slim_wheel", "main"]
 
@@ -39,12 +40,11 @@ def slim_wheel(path: Path, drop: Sequence[str] = UNUSED_PREFIXES) -> tuple[int, 
     if not zipfile.is_zipfile(path):
         raise ValueError(f"{path} is not a wheel (not a zip archive)")
     before = path.stat().st_size
-    tmp = path.with_name(path.name + ".tmp")
-    with zipfile.ZipFile(path) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
-        for member in src.infolist():
-            if not member.filename.startswith(tuple(drop)):
-                out.writestr(member, src.read(member.filename))
-    os.replace(tmp, path)
+    with replacing(path, "wb") as fh:
+        with zipfile.ZipFile(path) as src, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as out:
+            for member in src.infolist():
+                if not member.filename.startswith(tuple(drop)):
+                    out.writestr(member, src.read(member.filename))
     return before, path.stat().st_size
 
 

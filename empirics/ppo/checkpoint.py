@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from empirics.atomic import replacing
 
 _META = "__meta__"
 
@@ -41,17 +42,8 @@ def save(path: str | os.PathLike[str], tree: Any, meta: dict[str, Any] | None = 
     leaves = jax.tree_util.tree_leaves(tree)
     arrays = {f"arr_{i}": _to_numpy(x) for i, x in enumerate(leaves)}
     arrays[_META] = np.array(json.dumps(meta or {}, sort_keys=True))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replacing(path, "wb") as fh:
+        np.savez(fh, **arrays)
     return path
 
 

@@ -13,7 +13,6 @@ seed, writes its final parameters and returns the ledger records.
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -23,6 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from empirics.atomic import replacing
 from empirics.ppo import checkpoint, divergence
 from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
@@ -204,10 +204,8 @@ class TrainSession:
 
     def save(self) -> None:
         checkpoint.save(self.run_dir / "state.npz", self.state, self._meta())
-        tmp = self.run_dir / ".history.npz.tmp"
-        with open(tmp, "wb") as fh:
+        with replacing(self.run_dir / "history.npz", "wb") as fh:
             np.savez(fh, **self.history)
-        os.replace(tmp, self.run_dir / "history.npz")
 
     # ----------------------------------------------------------------------- training
     def train(
