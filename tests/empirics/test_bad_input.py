@@ -236,6 +236,31 @@ def test_item3_a_recorded_key_under_another_configuration_is_refused(capsys, mon
     assert rc == 0 and len(Ledger("l.jsonl")) == 4
 
 
+def test_item3_a_warm_start_recorded_at_another_path_is_the_same_configuration(capsys, monkeypatch):
+    """Records of a warm start from the same source folder at another machine's path (the
+    path enters the hash) are this run's configuration: skipped, not refused. A source folder
+    of another name is another configuration and is refused."""
+    from empirics.ppo.session import TrainSession
+
+    calls = _fake_training(monkeypatch)
+    Path("warm/src").mkdir(parents=True)
+    probe = _probe_session()
+
+    def recorded_from(source: str) -> list[dict]:
+        there = TrainSession(
+            probe.config, [0, 1], spec="probe", label="vq_k4", warm_start=Path(source)
+        )
+        return [{**r, "success": 0.5, "warm_start": source} for r in _planned(there)]
+
+    Ledger("l.jsonl").extend(recorded_from("/gpu/scratch/ck/src"))
+    rc, out, err = _run([*TRAIN, "--warm-start", "warm/src"], capsys)
+    assert rc == 0 and "nothing to do" in out and calls == [], err
+    Ledger("other.jsonl").extend(recorded_from("/gpu/scratch/ck/another"))
+    argv = [*TRAIN, "--warm-start", "warm/src", "--ledger", "other.jsonl"]
+    rc, out, err = _run(argv, capsys)
+    assert rc == 2 and "recorded with another configuration" in _one_line_error(err, "train")
+
+
 # ------------------------------------------------------------------------------------ item 4
 def test_item4_a_key_recorded_meanwhile_is_named_and_nothing_is_lost(capsys, monkeypatch):
     """Where another run records seed 0 while this one trains, this run appends seed 1, keeps

@@ -289,3 +289,26 @@ def test_adopt_appends_a_run_folder_once(tmp_path, capsys, finished_run):
     assert len(Ledger(ledger)) == 2
     assert main(["sweep", "adopt", str(tmp_path / "nowhere"), "--ledger", str(ledger)]) == 2
     assert "no records.json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        ("lr=-1", "--set: lr must be a finite number > 0, got -1"),
+        ("gamma=2", "--set: gamma must be a finite number in [0, 1], got 2"),
+        ("no_such_field=1", "no_such_field"),
+    ],
+)
+def test_run_checks_every_chunk_s_configuration_before_training(
+    tmp_path, monkeypatch, capsys, setting, message
+):
+    """`sweep run --set` with a value no run can take, or a field TrainConfig lacks, is a
+    one-line error (exit 2) before the first chunk reaches the runner."""
+    from empirics.experiments import runner
+
+    calls = []
+    monkeypatch.setattr(runner, "run_chunk", lambda jobs, ledger, **kw: calls.append(jobs))
+    argv = ["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "warmstart"]
+    assert main([*argv, "--steps-per-s", "2e5", "--set", setting]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ratebound sweep: error: ") and message in err and calls == []
