@@ -60,9 +60,13 @@ True
 
 from __future__ import annotations
 
+import gzip
+import math
 import os
 import re
 import tempfile
+import warnings
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -71,9 +75,12 @@ from pathlib import Path
 import numpy as np
 
 from theory.decpomdp import DecPOMDP, expected_reward
+from theory.memory_guard import check_memory
 
 __all__ = [
     "DpomdpSyntaxError",
+    "DpomdpTruncationWarning",
+    "decode_dpomdp",
     "dumps_dpomdp",
     "format_number",
     "loads_dpomdp",
@@ -81,11 +88,18 @@ __all__ = [
     "write_dpomdp",
 ]
 
+#: Largest full reward table R[s, a0, a1, s', o0, o1] kept on a model (entries); a file whose
+#: rewards depend on s' or o keeps only the expected reward beyond it.
+FULL_REWARD_LIMIT = 1_000_000
+
 HEADER = ("agents", "discount", "values", "states", "start", "actions", "observations")
 _ENTRY = re.compile(
     r"^\s*(agents|discount|values|states|start|actions|observations|T|O|R)"
     r"(?:\s+(include|exclude))?\s*:(.*)$"
 )
+
+
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0e-\x1f\x7f]")
 
 
 class DpomdpSyntaxError(ValueError):
@@ -101,9 +115,17 @@ class _Entry:
     data: list[tuple[int, str]]
 
 
-def _number(token: str, source: str, line: int) -> Fraction:
+def _number(token: str, source: str, line: int, exact: bool = True) -> Fraction | float:
+    """``token`` as an exact Fraction, or (``exact=False``) as the nearest float."""
     try:
-        return Fraction(token)
+        if exact:
+            return Fraction(token)
+        try:
+            return float(token)
+        except ValueError:
+            if "/" not in token:
+                raise
+            return float(Fraction(token))
     except (ValueError, ZeroDivisionError):
         raise DpomdpSyntaxError(f"{source}:{line}: expected a number, got {token!r}") from None
 
@@ -151,9 +173,29 @@ def _name_list(
 
 
 class _Parser:
-    def __init__(self, text: str, source: str) -> None:
+    def __init__(
+        self, text: str, source: str, exact: bool = True, max_memory: int | None = None
+    ) -> None:
         self.source = source
+        self.exact = exact
+        self.max_memory = max_memory
+        # A float entry is 8 bytes; a Fraction entry a pointer and, where not shared, an object.
+        self.entry_bytes = 64 if exact else 8
+        self.dtype = object if exact else np.float64
         self.entries = _entries(text, source)
+        self._lookups: dict[int, tuple[dict[str, int], Sequence[str]]] = {}
+
+    def check_reward(self, line: int, entries: int) -> None:
+        """Refuse a reward table of ``entries`` entries over the memory limit."""
+        check_memory(
+            2 * entries * self.entry_bytes,
+            self.max_memory,
+            f"{self.source}:{line}: a reward depending on the next state or observation",
+        )
+
+    def ratio(self, p: int, q: int) -> Fraction | float:
+        """``p/q`` in the parser's arithmetic."""
+        return Fraction(p, q) if self.exact else p / q
 
     def err(self, line: int, msg: str) -> DpomdpSyntaxError:
         return DpomdpSyntaxError(f"{self.source}:{line}: {msg}")
@@ -162,8 +204,12 @@ class _Parser:
     def _index(self, token: str, names: Sequence[str], what: str, line: int) -> list[int]:
         if token == "*":
             return list(range(len(names)))
-        if token in names:
-            return [names.index(token)]
+        lookup = self._lookups.get(id(names))
+        if lookup is None:
+            lookup = self._lookups[id(names)] = ({n: k for k, n in enumerate(names)}, names)
+        k = lookup[0].get(token)
+        if k is not None:
+            return [k]
         if token.isdigit() and int(token) < len(names):
             return [int(token)]
         raise self.err(line, f"unknown {what} {token!r} (known: {' '.join(names)})")
@@ -207,28 +253,33 @@ class _Parser:
         if len(words) == 1 and words[0] in ("uniform", "identity"):
             if not keywords:
                 raise self.err(toks[0][0], f"{entry.key}: {words[0]!r} is not allowed here")
-            out = np.empty(shape, dtype=object)
+            out = np.empty(shape, dtype=self.dtype)
             if words[0] == "uniform":
-                out[...] = Fraction(1, shape[-1])
+                out[...] = self.ratio(1, shape[-1])
                 return out
             if len(shape) != 2 or shape[0] != shape[1]:
                 raise self.err(
                     toks[0][0], f"{entry.key}: 'identity' needs a square matrix, not {shape}"
                 )
-            out[...] = Fraction(0)
+            out[...] = self.ratio(0, 1)
             for i in range(shape[0]):
-                out[i, i] = Fraction(1)
+                out[i, i] = self.ratio(1, 1)
             return out
-        size = int(np.prod(shape))
+        size = math.prod(shape)
         if len(words) != size:
             line = toks[min(len(toks), size) - 1][0] if toks else entry.line
             raise self.err(
                 line,
                 f"{entry.key}: expected {size} numbers (shape {shape}), got {len(words)}",
             )
-        vals = [_number(t, self.source, line) for line, t in toks]
-        out = np.empty(size, dtype=object)
-        out[:] = vals
+        out = np.empty(size, dtype=self.dtype)
+        if self.exact:
+            out[:] = [_number(t, self.source, line) for line, t in toks]
+        else:
+            try:
+                out[:] = [float(t) for t in words]
+            except ValueError:
+                out[:] = [_number(t, self.source, line, False) for line, t in toks]
         return out.reshape(shape)
 
     # -------------------------------------------------------------- main
@@ -325,9 +376,25 @@ class _Parser:
         A0, A1 = len(actions[0]), len(actions[1])
         O0, O1 = len(observations[0]), len(observations[1])
 
-        T = np.full((S, A0, A1, S), Fraction(0), dtype=object)
-        O = np.full((A0, A1, S, O0, O1), Fraction(0), dtype=object)
-        R = np.full((S, A0, A1, S, O0, O1), Fraction(0), dtype=object)
+        # Tables built here, then copied by the model and by the solver's float view.
+        entries = S * A0 * A1 * S + A0 * A1 * S * O0 * O1 + S * A0 * A1
+        check_memory(
+            3 * entries * self.entry_bytes,
+            self.max_memory,
+            f"{self.source}: the model's tables ({S} states, actions {A0}x{A1}, "
+            f"observations {O0}x{O1})",
+        )
+        zero = self.ratio(0, 1)
+        T = np.full((S, A0, A1, S), zero, dtype=self.dtype)
+        O = np.full((A0, A1, S, O0, O1), zero, dtype=self.dtype)
+        # R is kept with singleton axes for s' and the joint observation until an entry
+        # depends on them (most files give R(s, a) only): a full (S, A, A, S, O, O) table is
+        # built only when the file needs it.
+        R = np.full((S, A0, A1, 1, 1, 1), zero, dtype=self.dtype)
+        by_next = by_obs = False  # whether R has been widened to s' / to joint observations
+
+        def every(n: int, sel: list[int] | None) -> list[int] | slice:
+            return slice(None) if sel is None or len(sel) == n else sel
 
         for e in body:
             fields = e.rest.split(":")
@@ -342,19 +409,20 @@ class _Parser:
                 tt = self._index(sels[2], states, "state", e.line) if len(sels) > 2 else None
                 if ss is None:
                     block = self._block(e, tail, (S, S), True)
-                    for a0, a1 in jas:
-                        T[:, a0, a1, :] = block
                 elif tt is None:
                     block = self._block(e, tail, (S,), True)
-                    for a0, a1 in jas:
-                        for s in ss:
-                            T[s, a0, a1, :] = block
                 else:
-                    (p,) = self._block(e, tail, (1,), False)
-                    for a0, a1 in jas:
-                        for s in ss:
-                            for t in tt:
-                                T[s, a0, a1, t] = p
+                    block = self._block(e, tail, (1,), False)[0]
+                if ss is not None and tt is not None and len(ss) == len(tt) == len(jas) == 1:
+                    T[ss[0], jas[0][0], jas[0][1], tt[0]] = block  # the common one-entry line
+                    continue
+                for a0, a1 in jas:
+                    if ss is None:
+                        T[:, a0, a1, :] = block
+                    elif tt is None:
+                        T[np.ix_(ss, [a0], [a1])] = block
+                    else:
+                        T[np.ix_(ss, [a0], [a1], tt)] = block
             elif e.key == "O":
                 if len(sels) > 3:
                     raise self.err(e.line, "O: too many fields (O: ja : s' : jo : p)")
@@ -371,14 +439,16 @@ class _Parser:
                 elif jos is None:
                     block = self._block(e, tail, (O0 * O1,), True).reshape(O0, O1)
                     for a0, a1 in jas:
-                        for t in tt:
-                            O[a0, a1, t] = block
+                        O[a0, a1, tt] = block
                 else:
-                    (p,) = self._block(e, tail, (1,), False)
+                    p = self._block(e, tail, (1,), False)[0]
+                    if len(jas) == len(tt) == len(jos) == 1:
+                        O[jas[0][0], jas[0][1], tt[0], jos[0][0], jos[0][1]] = p
+                        continue
+                    x, y = np.array(jos).T
                     for a0, a1 in jas:
                         for t in tt:
-                            for x, y in jos:
-                                O[a0, a1, t, x, y] = p
+                            O[a0, a1, t, x, y] = p
             else:  # R
                 if len(sels) < 2:
                     raise self.err(e.line, "R: needs at least 'R: ja : s :' before the values")
@@ -393,25 +463,34 @@ class _Parser:
                 )
                 if tt is None:
                     block = self._block(e, tail, (S, O0 * O1), False).reshape(S, O0, O1)
-                    for a0, a1 in jas:
-                        for s in ss:
-                            R[s, a0, a1] = block
                 elif jos is None:
                     block = self._block(e, tail, (O0 * O1,), False).reshape(O0, O1)
-                    for a0, a1 in jas:
-                        for s in ss:
-                            for t in tt:
-                                R[s, a0, a1, t] = block
                 else:
-                    (r,) = self._block(e, tail, (1,), False)
-                    for a0, a1 in jas:
-                        for s in ss:
-                            for t in tt:
-                                for x, y in jos:
-                                    R[s, a0, a1, t, x, y] = r
-        if sign < 0:
-            R = -R
-        kwargs = dict(
+                    block = self._block(e, tail, (1,), False)[0]
+                # Widen R where this entry distinguishes next states or observations.
+                if (tt is None or len(tt) < S) and not by_next:
+                    self.check_reward(e.line, R.size * S)
+                    R, by_next = np.repeat(R, S, axis=3), True
+                if (tt is None or jos is None or len(jos) < O0 * O1) and not by_obs:
+                    self.check_reward(e.line, R.size * O0 * O1)
+                    R, by_obs = np.repeat(np.repeat(R, O0, axis=4), O1, axis=5), True
+                nxt = tt if by_next else [0]
+                if not by_obs and len(ss) == len(nxt) == len(jas) == 1 and tt is not None:
+                    R[ss[0], jas[0][0], jas[0][1], nxt[0]] = block  # the common R(s, a) line
+                    continue
+                for a0, a1 in jas:
+                    if tt is None:
+                        R[np.ix_(ss, [a0], [a1])] = block
+                    elif jos is None:
+                        R[np.ix_(ss, [a0], [a1], nxt)] = block
+                    elif not by_obs:
+                        R[np.ix_(ss, [a0], [a1], nxt)] = block
+                    else:
+                        for x, y in jos:
+                            R[np.ix_(ss, [a0], [a1], nxt, [x], [y])] = block
+        return self._model(
+            R if sign > 0 else -R,
+            by_next or by_obs,
             states=states,
             actions=actions,
             observations=observations,
@@ -424,25 +503,36 @@ class _Parser:
             rates=rates,
             name=name,
         )
-        if exact:
-            return DecPOMDP.from_full_reward(reward_full=R, **kwargs)
-        # The expectation is taken exactly, then rounded once: a float file's expected reward
-        # is then the nearest float to the true one, as a constructor would build it.
-        reward = expected_reward(T, O, R)
-        # Where R does not depend on (s', o) its expectation is that constant; taking it as is
-        # keeps float rows that sum to one only within tolerance from perturbing the reward.
-        for idx in np.ndindex(*R.shape[:3]):
-            block = R[idx].reshape(-1)
-            if all(v == block[0] for v in block):
-                reward[idx] = block[0]
-        for key in ("initial", "transition", "observation"):
-            kwargs[key] = np.array(kwargs[key], dtype=np.float64)
-        kwargs["discount"] = float(discount)
-        return DecPOMDP(
-            reward=np.array(reward, dtype=np.float64),
-            reward_full=np.array(R, dtype=np.float64),
-            **kwargs,
-        )
+
+    def _model(self, R: np.ndarray, full_form: bool, **kwargs) -> DecPOMDP:
+        """The model, its expected reward taken from ``R`` (singleton axes: not depending on
+        the next state or the joint observation). The expectation is exact for Fractions; a
+        full reward form is kept when the file has one and it is small."""
+        T, O = kwargs["transition"], kwargs["observation"]
+        S, A0, A1 = T.shape[:3]
+        O0, O1 = O.shape[3:]
+        if not self.exact:
+            for key in ("initial", "transition", "observation"):
+                kwargs[key] = np.array(kwargs[key], dtype=np.float64)
+            kwargs["discount"] = float(kwargs["discount"])
+            T, O = kwargs["transition"], kwargs["observation"]
+        if not full_form:
+            return DecPOMDP(reward=R[:, :, :, 0, 0, 0], **kwargs)
+        if R.shape[4:] == (1, 1):
+            # R(s, a, s'): its expectation needs only T (each O row sums to one).
+            Rs = R[:, :, :, :, 0, 0]
+            if self.exact:
+                reward = np.empty((S, A0, A1), dtype=object)
+                for idx in np.ndindex(S, A0, A1):
+                    reward[idx] = sum((T[idx] * Rs[idx]).tolist(), Fraction(0))
+            else:
+                reward = np.einsum("sabt,sabt->sab", T, Rs)
+        else:
+            reward = expected_reward(T, O, np.broadcast_to(R, (S, A0, A1, S, O0, O1)))
+        full = None
+        if S * A0 * A1 * S * O0 * O1 <= FULL_REWARD_LIMIT:
+            full = np.broadcast_to(R, (S, A0, A1, S, O0, O1))
+        return DecPOMDP(reward=reward, reward_full=full, **kwargs)
 
 
 def loads_dpomdp(
@@ -454,6 +544,7 @@ def loads_dpomdp(
     rates: tuple[float, float] = (0.0, 0.0),
     name: str = "dpomdp",
     source: str = "<string>",
+    max_memory: int | None = None,
 ) -> DecPOMDP:
     """Parse ``.dpomdp`` text into a :class:`~theory.decpomdp.DecPOMDP`.
 
@@ -467,6 +558,9 @@ def loads_dpomdp(
         Keep every number as a Fraction (rows must then sum to one exactly).
     name, source
         The model's name, and the source named in syntax errors.
+    max_memory
+        Refuse (:class:`~theory.memory_guard.MemoryLimitError`) a file whose tables are
+        estimated, from the sizes in its header, to need more bytes; ``None``: no limit.
 
     Raises
     ------
@@ -475,16 +569,70 @@ def loads_dpomdp(
     theory.decpomdp.DecPOMDPError
         A well-formed file describing an invalid model (e.g. a row not summing to one).
     """
-    return _Parser(text, source).parse(
+    return _Parser(text, source, exact, max_memory).parse(
         horizon=horizon, exact=exact, messages=messages, rates=rates, name=name
     )
 
 
+class DpomdpTruncationWarning(UserWarning):
+    """A file that looks cut short: entries it omits would silently default to zero."""
+
+
+def decode_dpomdp(data: bytes, source: str) -> str:
+    r"""The text of a ``.dpomdp`` file's bytes (gzip-compressed or not), or a
+    :class:`DpomdpSyntaxError` naming the byte offset and line of the first bad byte.
+
+    Bad bytes are those that are not UTF-8 and control characters other than tab, newline,
+    carriage return and form feed (a NUL is the usual sign of a binary or corrupted file). A
+    file whose last line has no newline gets a :class:`DpomdpTruncationWarning`: a cut list of
+    sparse entries (``R: ... : r`` lines) parses, and the entries it lost would read as zero.
+
+    >>> decode_dpomdp(b"agents: 2\n", "f")
+    'agents: 2\n'
+    >>> decode_dpomdp(b"agents: 2\n\xff\n", "f")
+    Traceback (most recent call last):
+    ...
+    theory.dpomdp_format.DpomdpSyntaxError: f: byte 10 (line 2): 0xff is not UTF-8 text
+    """
+    if data[:2] == b"\x1f\x8b":
+        try:
+            data = gzip.decompress(data)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise DpomdpSyntaxError(f"{source}: corrupt gzip data ({exc})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise DpomdpSyntaxError(
+            f"{source}: byte {exc.start} (line {line}): 0x{data[exc.start]:02x} is not UTF-8 text"
+        ) from None
+    bad = _CONTROL.search(text)
+    if bad is not None:
+        offset = len(text[: bad.start()].encode("utf-8"))
+        line = text.count("\n", 0, bad.start()) + 1
+        raise DpomdpSyntaxError(
+            f"{source}: byte {offset} (line {line}): control character "
+            f"0x{ord(bad.group()):02x} in a text file"
+        )
+    if text and not text.endswith("\n"):
+        line = text.count("\n") + 1
+        warnings.warn(
+            f"{source}:{line}: the file ends without a newline, as a cut file does; entries "
+            "missing from a truncated list would read as zero",
+            DpomdpTruncationWarning,
+            stacklevel=3,
+        )
+    return text
+
+
 def read_dpomdp(path: str | os.PathLike, **kwargs) -> DecPOMDP:
-    """Read a ``.dpomdp`` file; the model is named after the file's stem unless ``name``."""
+    """Read a ``.dpomdp`` file (or a gzip-compressed one, ``.dpomdp.gz``); the model is named
+    after the file's stem unless ``name``. Bad bytes raise :class:`DpomdpSyntaxError` naming
+    the byte offset (:func:`decode_dpomdp`)."""
     path = Path(path)
-    kwargs.setdefault("name", path.stem)
-    return loads_dpomdp(path.read_text(), source=str(path), **kwargs)
+    stem = path.name.split(".")[0] if path.name.endswith(".gz") else path.stem
+    kwargs.setdefault("name", stem)
+    return loads_dpomdp(decode_dpomdp(path.read_bytes(), str(path)), source=str(path), **kwargs)
 
 
 def format_number(x) -> str:

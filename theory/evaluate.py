@@ -60,6 +60,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from theory.decpomdp import DecPOMDP
+from theory.memory_guard import check_memory
 
 __all__ = [
     "AgentPolicy",
@@ -521,9 +522,10 @@ def _canonical(P: np.ndarray) -> tuple[bytes, np.ndarray, np.ndarray]:
 class _Solver:
     """Dynamic programming over clustered plan-time statistics (see :func:`solve`)."""
 
-    def __init__(self, model: DecPOMDP) -> None:
+    def __init__(self, model: DecPOMDP, max_memory: int | None = None) -> None:
         f = model.as_float()
         self.model = model
+        self.max_memory = max_memory
         self.T = f.transition
         self.O = f.observation
         self.R = f.reward
@@ -611,6 +613,13 @@ class _Solver:
         n0, n1 = P.shape[1:]
         A0, A1 = self.A
         swap = A0**n0 > A1**n1
+        k = min(A0**n0 * n1 * A1, A1**n1 * n0 * A0)
+        check_memory(
+            16 * k,
+            self.max_memory,
+            f"the last step of {self.H} ({n0} x {n1} types, {min(A0**n0, A1**n1)} rules "
+            "of the agent enumerated)",
+        )
         if swap:
             Q = Q.transpose(1, 0, 3, 2)
             n0, n1, A0, A1 = n1, n0, A1, A0
@@ -653,6 +662,13 @@ class _Solver:
             self.memo[key] = (v, d0, d1)
             return v, True
         alph = self.M if kind == "m" else self.A
+        k0, k1 = alph[0] ** n0, alph[1] ** n1
+        check_memory(
+            8 * (k0 * n0 + k1 * n1 + k0 * n1 * alph[1] + 2 * k0 * k1),
+            self.max_memory,
+            f"the search at step {t + 1} of {self.H} ({n0} x {n1} types, "
+            f"{k0} x {k1} joint decision rules)",
+        )
         D0 = np.array(list(itertools.product(range(alph[0]), repeat=n0)), dtype=np.int64)
         D1 = np.array(list(itertools.product(range(alph[1]), repeat=n1)), dtype=np.int64)
         U = self.local_bounds(phase, Pc)
@@ -763,7 +779,7 @@ def _regroup(types: list[list], labels: np.ndarray, k: int) -> list[list]:
     return groups
 
 
-def solve(model: DecPOMDP) -> Solution:
+def solve(model: DecPOMDP, *, max_memory: int | None = None) -> Solution:
     r"""The exact optimal joint policy (messages and actions) and its value.
 
     Method: dynamic programming over *sufficient plan-time statistics* (Oliehoek 2013) with
@@ -812,9 +828,14 @@ def solve(model: DecPOMDP) -> Solution:
     distinct conditionals closer than that would be merged, the only approximation). The
     returned joint policy is re-evaluated with :func:`expected_return` (exactly, for a Fraction
     model) as ``exact_value``; ``value`` and ``exact_value`` agree to rounding error.
+
+    ``max_memory`` (bytes; ``None``: no limit): before each table of joint decision rules is
+    built, its size is estimated from the numbers of types and actions, and a
+    :class:`~theory.memory_guard.MemoryLimitError` naming the estimate and the limit is raised
+    where it exceeds the limit.
     """
     start = time.perf_counter()
-    solver = _Solver(model)
+    solver = _Solver(model, max_memory)
     P0 = model.as_float().initial.reshape(model.n_states, 1, 1).copy()
     value, _ = solver.value(0, P0)
     policies = solver.extract()

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import gzip
+import warnings
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,12 +14,15 @@ from hypothesis import given, settings
 from theory.decpomdp import DecPOMDP, DecPOMDPError
 from theory.dpomdp_format import (
     DpomdpSyntaxError,
+    DpomdpTruncationWarning,
+    decode_dpomdp,
     dumps_dpomdp,
     format_number,
     loads_dpomdp,
     read_dpomdp,
     write_dpomdp,
 )
+from theory.memory_guard import MemoryLimitError
 from theory.strategies import decpomdp_kwargs
 
 HEAD = """agents: 2
@@ -165,3 +171,84 @@ def test_docstring_examples():
     import theory.dpomdp_format as module
 
     assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0
+
+
+# ------------------------------------------------------------------ fast reading and guards
+MADP = Path(__file__).resolve().parents[1] / "data" / "madp"
+SMALL_MADP = [
+    "dectiger",
+    "dectiger_skewed",
+    "broadcastChannel",
+    "recycling",
+    "2generals",
+    "prisoners",
+    "relay4",
+]
+
+
+@pytest.mark.parametrize("name", SMALL_MADP)
+def test_float_reader_agrees_with_exact_reader(name):
+    """The float reader gives, entry by entry, the nearest floats to the exact reader's
+    Fractions (within one rounding of the expected reward), on every small MADP file."""
+    path = MADP / f"{name}.dpomdp"
+    fast = read_dpomdp(path, horizon=2)
+    exact = read_dpomdp(path, horizon=2, exact=True)
+    assert fast.transition.dtype == np.float64
+    for key in ("initial", "transition", "observation"):
+        assert np.array_equal(getattr(fast, key), getattr(exact, key).astype(float)), key
+    assert np.allclose(fast.reward, exact.reward.astype(float), rtol=0, atol=1e-12)
+    assert fast.discount == float(exact.discount)
+
+
+def test_reward_on_next_state_is_marginalised():
+    """R given per next state (``R: ja : s : s' : * : r``, as in fire fighting) is averaged
+    over T; R per joint observation over T and O; the full form is kept for a small model."""
+    text = HEAD + "T: * :\nuniform\nO: * :\nuniform\nR: * : * : s1 : * : 4\n"
+    text += "R: a c : s0 : s0 : yes 0 : 8\n"
+    for exact in (True, False):
+        m = loads_dpomdp(text, exact=exact)
+        assert m.reward[1, 1, 0] == 2  # half the mass moves to s1
+        assert m.reward[0, 0, 0] == 2 + Fraction(1, 2) * Fraction(1, 4) * 8
+        assert m.reward_full is not None and m.reward_full[0, 0, 0, 0, 0, 0] == 8
+
+
+def test_gzip_and_stem(tmp_path):
+    """A gzip-compressed file reads to the same model, named after the stem before .dpomdp."""
+    raw = (MADP / "dectiger.dpomdp").read_bytes()
+    gz = tmp_path / "tiger.dpomdp.gz"
+    gz.write_bytes(gzip.compress(raw))
+    plain = tmp_path / "tiger.dpomdp"
+    plain.write_bytes(raw)
+    assert read_dpomdp(gz, horizon=2) == read_dpomdp(plain, horizon=2)
+    assert read_dpomdp(gz).name == "tiger"
+
+
+def test_bad_bytes_name_offset_and_line():
+    """Bytes that are not UTF-8, control characters and corrupt gzip data raise
+    DpomdpSyntaxError naming the source, the byte offset and the line."""
+    with pytest.raises(DpomdpSyntaxError, match=r"^f: byte 12 \(line 2\): 0xff is not UTF-8"):
+        decode_dpomdp(b"agents: 2\n# \xff\n", "f")
+    with pytest.raises(DpomdpSyntaxError, match=r"^f: byte 3 \(line 1\): control character 0x07"):
+        decode_dpomdp(b"age\x07nts\n", "f")
+    with pytest.raises(DpomdpSyntaxError, match=r"^f: corrupt gzip data"):
+        decode_dpomdp(b"\x1f\x8bnot gzip", "f")
+
+
+def test_missing_final_newline_warns():
+    """Text that ends without a newline (a cut file) warns, naming its last line; a complete
+    file does not."""
+    with pytest.warns(DpomdpTruncationWarning, match=r"^f:3: the file ends without a newline"):
+        decode_dpomdp(b"a\nb\nR: * : * : * : * : 1", "f")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        decode_dpomdp(b"a\nb\n", "f")
+
+
+def test_memory_limit_refuses_from_header():
+    """With max_memory, a header whose tables exceed it is refused before they are built,
+    naming the sizes, the estimate and the limit."""
+    big = HEAD.replace("states: s0 s1", "states: 5000").replace(
+        "start:\n0.25 0.75", "start: uniform"
+    )
+    with pytest.raises(MemoryLimitError, match=r"5000 states.*needs about .* GiB.*1.0 MiB"):
+        loads_dpomdp(big + BODY, max_memory=2**20)
