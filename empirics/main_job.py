@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from empirics.cli import COMMANDS, dispatch
+from empirics.cli import COMMANDS
+from empirics.subcommands import dispatch
 
 #: Published optimal finite-horizon values (peers' results, not ours), for comparison only.
 PUBLISHED = {

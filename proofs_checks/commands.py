@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from empirics.cli import dispatch
+from empirics.subcommands import dispatch
 
 THEOREMS = {
     "t1": ("proofs_checks.t1", "T1: advantage sufficiency, optimal vs state-reconstructing codes"),

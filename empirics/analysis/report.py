@@ -1131,7 +1131,7 @@ def _transfer(root: Path | None) -> tuple[list[str], dict]:
     how many targets each seed's team solves."""
     import json
 
-    from empirics.analysis.targets_commands import read_counts
+    from empirics.analysis.targets import read_counts
     from empirics.analysis.transfer import summarise
 
     lines = ["### Before any update: the inherited agents with fresh channels", ""]
@@ -1230,8 +1230,7 @@ def _followers(records, root: Path | None, n_boot: int) -> tuple[list[str], dict
 def _targets(records, root: Path | None) -> tuple[list[str], dict]:
     """Held-out success decomposed target by target (``results/held_out_targets.json``,
     written by ``ratebound targets``; :mod:`empirics.analysis.targets`)."""
-    from empirics.analysis.targets import summarise_conditions
-    from empirics.analysis.targets_commands import read_counts
+    from empirics.analysis.targets import read_counts, summarise_conditions
 
     lines = ["## Held-out success target by target on the contact-rich arenas", ""]
     path = None if root is None else Path(root) / "held_out_targets.json"
@@ -1383,7 +1382,7 @@ def _upper_bounds(tables: Mapping[str, Any]) -> list[str]:
 
 
 def _progress(records) -> list[str]:
-    from empirics.experiments.commands import status_rows
+    from empirics.experiments.sweep import status_rows
 
     class _L:
         def keys(self):

@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,6 +44,7 @@ __all__ = [
     "consistent_sets",
     "counts_for",
     "held_out_counts",
+    "read_counts",
     "solved_histogram",
     "solved_targets",
     "summarise_conditions",
@@ -246,3 +249,14 @@ def summarise_conditions(
             "per_seed": {r.seed: [list(s) for s in r.sets] for r in rows},
         }
     return out
+
+
+def read_counts(path: Path) -> dict[str, Any]:
+    """The counts file (``{arena: {episodes: {seed: [c_0, ...]}}}``), or ``{}``."""
+    if not path.exists():
+        return {}
+    with open(path, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected an object {{arena: {{episodes: {{seed: counts}}}}}}")
+    return doc

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from empirics.analysis.targets import read_counts
 from empirics.atomic import write_text_atomic
 
 DEFAULT_OUT = Path("results") / "held_out_targets.json"
@@ -61,17 +62,6 @@ def merge_counts(
         entry[str(seed)] = list(c)
     out[arena][str(episodes)] = dict(sorted(entry.items(), key=lambda kv: int(kv[0])))
     return out
-
-
-def read_counts(path: Path) -> dict[str, Any]:
-    """The counts file (``{arena: {episodes: {seed: [c_0, ...]}}}``), or ``{}``."""
-    if not path.exists():
-        return {}
-    with open(path, encoding="utf-8") as fh:
-        doc = json.load(fh)
-    if not isinstance(doc, dict):
-        raise ValueError(f"{path}: expected an object {{arena: {{episodes: {{seed: counts}}}}}}")
-    return doc
 
 
 def run_cli(args: argparse.Namespace) -> int:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from empirics.ppo.commands import field_value  # stdlib only: importing it pulls in no JAX
+from empirics.overrides import field_value
 
 __all__ = ["Target", "parse_target", "target_config", "transfer_success", "summarise"]
 

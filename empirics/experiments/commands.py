@@ -56,6 +56,7 @@ from empirics.experiments.sweep import (
     pack_commands,
     pending,
     plan_chunks,
+    status_rows,
 )
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
@@ -241,19 +242,6 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
             print(f'      RATEBOUND_CODE_VERSION={version} {part}JOBS="{jobs}"')
         else:
             print("      (not a queue job: ratebound sweep run)")
-
-
-def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:
-    """``(spec, arena, condition, recorded, planned)`` for every trained condition."""
-    done = ledger.keys()
-    rows = []
-    for name in spec_names:
-        spec = SPECS[name]
-        for arena in spec.arenas:
-            for condition in spec.conditions:
-                keys = [j.key for j in spec.jobs() if j.arena == arena and j.condition == condition]
-                rows.append((name, arena, condition, sum(k in done for k in keys), len(keys)))
-    return rows
 
 
 def measured_throughput(

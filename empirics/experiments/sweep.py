@@ -42,13 +42,14 @@ import statistics
 from collections.abc import Iterable, Mapping, Sequence
 
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.specs import Job
+from empirics.experiments.specs import SPECS, Job
 
 __all__ = [
     "Throughput",
     "fit_throughput",
     "Chunk",
     "pending",
+    "status_rows",
     "plan_chunks",
     "pack_commands",
     "command_seconds",
@@ -331,3 +332,16 @@ def pack_commands(
         else:
             host.append(chunk)
     return [tuple(c) for c in commands]
+
+
+def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:
+    """``(spec, arena, condition, recorded, planned)`` for every trained condition."""
+    done = ledger.keys()
+    rows = []
+    for name in spec_names:
+        spec = SPECS[name]
+        for arena in spec.arenas:
+            for condition in spec.conditions:
+                keys = [j.key for j in spec.jobs() if j.arena == arena and j.condition == condition]
+                rows.append((name, arena, condition, sum(k in done for k in keys), len(keys)))
+    return rows

@@ -43,22 +43,10 @@ from pathlib import Path
 from typing import Any
 
 from empirics import host_cores
+from empirics.overrides import field_value
 
 #: exit status of a run that stopped at ``--max-wall-s`` with its checkpoint on disk
 EXIT_PAUSED = 3
-
-
-def field_value(text: str) -> tuple[str, Any]:
-    """``FIELD=VALUE`` as ``(field, value)``, the value read as JSON where it parses, else
-    kept as a string; ValueError without an ``=``."""
-    if "=" not in text:
-        raise ValueError(f"expected FIELD=VALUE, got {text!r}")
-    k, v = text.split("=", 1)
-    try:
-        value = json.loads(v)
-    except json.JSONDecodeError:
-        value = v
-    return k, value
 
 
 def _kv(text: str) -> tuple[str, Any]:

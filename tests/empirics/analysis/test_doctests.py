@@ -21,6 +21,7 @@ MODULES = [
     "empirics.host_cores",
     "empirics.provenance",
     "empirics.atomic",
+    "empirics.overrides",
     "empirics.ppo.toy_arena",
 ]
 

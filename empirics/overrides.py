@@ -1,0 +1,27 @@
+"""``FIELD=VALUE`` overrides of a configuration, as the command line and transfer targets
+write them: the value is read as JSON where it parses (``lr=1e-3`` a float, ``hidden=[64]``
+a list, ``init=true`` a bool), else kept as a string (``init_codebook=letters``).
+
+>>> field_value("lr=1e-3"), field_value("init_codebook=letters")
+(('lr', 0.001), ('init_codebook', 'letters'))
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+__all__ = ["field_value"]
+
+
+def field_value(text: str) -> tuple[str, Any]:
+    """``FIELD=VALUE`` as ``(field, value)``, the value read as JSON where it parses, else
+    kept as a string; ValueError without an ``=``."""
+    if "=" not in text:
+        raise ValueError(f"expected FIELD=VALUE, got {text!r}")
+    k, v = text.split("=", 1)
+    try:
+        value = json.loads(v)
+    except json.JSONDecodeError:
+        value = v
+    return k, value
