@@ -2,15 +2,18 @@ r"""Measured properties of ``uav_ugv_balanced`` before any learning (CPU, script
 
 * the informed scripted team's success (:func:`empirics.scripted.informed_policy`), with a
   Wilson interval, and the occupancy of its episodes per context cell: steps
-  :math:`N_c = \sum_{e: c_e = c} L_e` (``L_e`` the episode's length in control steps, every
-  step of it a sender decision step) and shares :math:`N_c / \sum_{c'} N_{c'}`;
+  :math:`N_c = \#\{(e, t) : t < L_e,\ c_{e,t} = c\}` (``L_e`` the episode's length in
+  control steps, every step of it a sender decision step; :math:`c_{e,t}` the heading at
+  step ``t``), shares :math:`N_c / \sum_{c'} N_{c'}`, and the smallest share of any cell
+  within any one episode;
 * the scripted no-channel floor (:func:`empirics.scripted.floor_policy`, the machinery of
   ``ratebound arena floor``) beside its geometric expectation
   (:func:`empirics.scripted.expected_floor`);
-* the context draw of the held-out episode streams the rollout producer uses
-  (:mod:`empirics.analysis.producer`: ``fit`` for self-play, ``eval`` for pairs): episodes
-  per cell at the given counts. Those episodes are the same for every seed, so these counts
-  are what cross-play's cells hold before any policy changes episode lengths.
+* the start headings of the held-out episode streams the rollout producer uses
+  (:mod:`empirics.analysis.producer`: ``fit`` for self-play, ``eval`` for pairs), episodes
+  per start heading at the given counts (the same episodes for every seed); with the heading
+  turning every step the cells' steps do not depend on them, with a start heading held all
+  episode (``turn_every = 0``) they are the cells' episodes.
 
 ``python -m empirics.arenas.balanced_properties --episodes 512 --out results/balanced_arena.json``
 """
@@ -28,29 +31,55 @@ import numpy as np
 ARENA = "uav_ugv_balanced"
 
 
-def cell_occupancy(context: np.ndarray, length: np.ndarray, n_cells: int) -> dict[str, list]:
-    """Episodes, steps and step shares per context cell.
+def episode_cells(start: np.ndarray, length: np.ndarray, turn_every: int) -> np.ndarray:
+    r"""The context cell of every decision step of every episode, concatenated:
+    :math:`c_t = (c_0 + \lfloor t / \tau \rfloor) \bmod 4` for :math:`t < L_e`
+    (``turn_every = 0``: :math:`c_0` throughout), as ``uav_ugv_balanced`` turns its heading.
 
-    >>> cell_occupancy(np.array([0, 1, 1, 3]), np.array([10, 20, 30, 40]), 4)["steps"]
-    [10, 50, 0, 40]
+    >>> episode_cells(np.array([3, 1]), np.array([5, 2]), 1).tolist()
+    [3, 0, 1, 2, 3, 1, 2]
     """
-    context = np.asarray(context, np.int64)
+    start = np.asarray(start, np.int64)
     length = np.asarray(length, np.int64)
-    if context.shape != length.shape or context.ndim != 1:
-        raise ValueError("context and length must be 1-d arrays of one length")
-    if context.size and (context.min() < 0 or context.max() >= n_cells):
-        raise ValueError(f"context outside 0..{n_cells - 1}")
-    steps = np.bincount(context, weights=length, minlength=n_cells).astype(np.int64)
+    if start.shape != length.shape or start.ndim != 1:
+        raise ValueError("start and length must be 1-d arrays of one length")
+    if np.any(length < 0) or int(turn_every) < 0:
+        raise ValueError("lengths and turn_every must be >= 0")
+    parts = []
+    for c0, n in zip(start, length):
+        t = np.arange(n)
+        parts.append((c0 + (t // turn_every if turn_every else np.zeros_like(t))) % 4)
+    return np.concatenate(parts) if parts else np.zeros(0, np.int64)
+
+
+def cell_occupancy(
+    start: np.ndarray, length: np.ndarray, turn_every: int, n_cells: int = 4
+) -> dict[str, Any]:
+    """Steps and step shares per context cell over all episodes, and the smallest share any
+    cell has within any one episode (the per-episode balance the turning heading builds in).
+
+    >>> occ = cell_occupancy(np.array([0, 2]), np.array([8, 5]), 1)
+    >>> occ["steps"], occ["min_episode_share"]
+    ([3, 3, 4, 3], 0.2)
+    """
+    cells = episode_cells(start, length, turn_every)
+    steps = np.bincount(cells, minlength=n_cells)
     total = int(steps.sum())
+    per_episode = [
+        np.bincount(episode_cells(start[i : i + 1], length[i : i + 1], turn_every), minlength=4)
+        for i in range(len(start))
+        if length[i] > 0
+    ]
     return {
-        "episodes": np.bincount(context, minlength=n_cells).astype(int).tolist(),
         "steps": steps.astype(int).tolist(),
-        "share": [float(s / total) if total else float("nan") for s in steps],
+        "share": [float(v / total) if total else float("nan") for v in steps],
+        "min_episode_share": float(min((c.min() / c.sum() for c in per_episode), default=np.nan)),
+        "start_heading_episodes": np.bincount(start, minlength=n_cells).astype(int).tolist(),
     }
 
 
 def episode_contexts(arena, key, episodes: int) -> np.ndarray:
-    """The heading of each episode :func:`empirics.scripted.evaluate` runs from ``key``
+    """The start heading of each episode :func:`empirics.scripted.evaluate` runs from ``key``
     (its layout: episode ``e`` resets from ``split(split(key, episodes)[e])[0]``)."""
     import jax
 
@@ -60,7 +89,7 @@ def episode_contexts(arena, key, episodes: int) -> np.ndarray:
 
 
 def stream_contexts(arena, stream: str, episodes: int) -> np.ndarray:
-    """The heading of each held-out episode of the producer's ``stream``."""
+    """The start heading of each held-out episode of the producer's ``stream``."""
     import jax
 
     from empirics.analysis.producer import EPISODE_SEED, episode_keys, stream_key
@@ -83,7 +112,8 @@ def measure(episodes: int = 512, seed: int = 0, streams=(48, 256)) -> dict[str, 
     res = scripted.summarize(informed)
     res.pop("second_sector")
     length = np.asarray(informed["length"])
-    res["occupancy"] = cell_occupancy(contexts, length, env.n_contexts)
+    tau = int(env.config.turn_every)
+    res["occupancy"] = cell_occupancy(contexts, length, tau)
     res["success_per_cell"] = [
         float(np.mean(np.asarray(informed["success"])[contexts == c])) for c in range(4)
     ]
@@ -91,7 +121,7 @@ def measure(episodes: int = 512, seed: int = 0, streams=(48, 256)) -> dict[str, 
     floor = scripted.evaluate(env, scripted.floor_policy(env), key, episodes)
     res = scripted.summarize(floor)
     res["expected"], res["sectors_reachable"] = scripted.expected_floor(env.config)
-    res["occupancy"] = cell_occupancy(contexts, np.asarray(floor["length"]), env.n_contexts)
+    res["occupancy"] = cell_occupancy(contexts, np.asarray(floor["length"]), tau)
     out["floor"] = res
     out["held_out_streams"] = {
         stream: {
