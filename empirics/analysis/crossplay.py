@@ -28,8 +28,9 @@ Pipeline
    :math:`r_\text{per\_context} - r_\text{global}` with :math:`P(\le 0)`, and the share of the
    gap that, with 95% confidence, the best map leaves standing, :math:`1 - \max_g
    \text{high}(r_g)`.
-4. :func:`occupancy` — steps per context cell (per seed and per pair), and the number of
-   distinct permutations among a pair's per-context map rows.
+4. :func:`occupancy` — steps per context cell (per seed and per pair, and as shares), and
+   the number of distinct permutations among each pair's per-context map rows
+   (:func:`theory.protocol.distinct_permutations`; 1 where Ĝ's map lies in G).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ from theory.protocol import (
     Protocol,
     Relabeling,
     best_alignment,
+    distinct_permutations,
     estimate_protocol,
     random_relabeling,
 )
@@ -224,11 +226,36 @@ def analyse(
 class Occupancy:
     """Context-cell occupancy: ``per_seed[s, c]`` steps, ``per_pair[c]`` mean over ordered
     pairs of the two seeds' mean steps in cell ``c``, and ``distinct_perms`` the mean number
-    of distinct permutations among a pair's per-context map rows."""
+    of distinct permutations among a pair's per-context map rows.
+
+    ``pair_distinct[a, b]`` is that number for sender ``seeds[a]`` and receiver ``seeds[b]``
+    (0 on the diagonal, and everywhere when no plan was given)."""
 
     per_seed: np.ndarray
     per_pair: np.ndarray
     distinct_perms: float
+    pair_distinct: np.ndarray | None = None
+
+    @property
+    def share(self) -> np.ndarray:
+        r"""``per_pair`` as shares of the time-paired steps, :math:`N_c / \sum_{c'} N_{c'}`."""
+        total = float(self.per_pair.sum())
+        return self.per_pair / total if total > 0 else np.full_like(self.per_pair, np.nan)
+
+    @property
+    def seed_share_range(self) -> tuple[float, float]:
+        """The smallest and largest share any seed's rollouts give any cell."""
+        tot = self.per_seed.sum(axis=1, keepdims=True)
+        sh = np.divide(self.per_seed, tot, out=np.full_like(self.per_seed, np.nan), where=tot > 0)
+        return float(np.nanmin(sh)), float(np.nanmax(sh))
+
+    def distinct_histogram(self) -> dict[int, int]:
+        """Ordered pairs by their number of distinct per-cell permutations, ``{d: pairs}``
+        for ``d = 1..C`` (``d = 1``: Ĝ's map lies in G). Empty without a plan."""
+        if self.pair_distinct is None:
+            return {}
+        d = self.pair_distinct[~np.eye(self.pair_distinct.shape[0], dtype=bool)]
+        return {k: int(np.sum(d == k)) for k in range(1, self.per_seed.shape[1] + 1)}
 
 
 def occupancy(rollouts: Sequence[SelfPlayRollouts], plan: AlignmentPlan | None = None) -> Occupancy:
@@ -244,16 +271,17 @@ def occupancy(rollouts: Sequence[SelfPlayRollouts], plan: AlignmentPlan | None =
     else:
         per_pair = per_seed[0]
     distinct = math.nan
+    pair_distinct = None
     if plan is not None and "per_context" in plan.maps:
         m = plan.maps.index("per_context")
-        counts = [
-            len({tuple(row) for row in plan.perms[m, a, b]})
-            for a in range(len(plan.seeds))
-            for b in range(len(plan.seeds))
-            if a != b
-        ]
-        distinct = float(np.mean(counts))
-    return Occupancy(per_seed, per_pair, distinct)
+        k = len(plan.seeds)
+        pair_distinct = np.zeros((k, k), dtype=np.int64)
+        for a in range(k):
+            for b in range(k):
+                if a != b:
+                    pair_distinct[a, b] = distinct_permutations(Relabeling(plan.perms[m, a, b]))
+        distinct = float(pair_distinct[~np.eye(k, dtype=bool)].mean())
+    return Occupancy(per_seed, per_pair, distinct, pair_distinct)
 
 
 def run_crossplay(

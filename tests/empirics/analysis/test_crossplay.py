@@ -100,3 +100,29 @@ def test_run_crossplay_against_a_producer():
     res = X.analyse(out, n_boot=200)
     assert res.selfplay.estimate == 1.0
     assert res.recovered["global"].estimate == pytest.approx(1.0)
+
+
+def test_occupancy_shares_and_distinct_perms_per_pair():
+    """Balanced cells give shares near 1/4 (they sum to 1); planted Ĝ relabelings that are
+    distinct per cell give every pair 4 distinct per-cell permutations, planted G gives 1,
+    and the histogram counts every ordered pair once."""
+    balanced = (0.25, 0.25, 0.25, 0.25)
+    code = PlantedCode(n_seeds=4, group="Ghat", occupancy=balanced, seed=11)
+    rollouts, plan = _pipeline(code, episodes=400)
+    occ = X.occupancy(rollouts, plan)
+    assert occ.share.sum() == pytest.approx(1.0)
+    assert np.all(np.abs(occ.share - 0.25) < 0.05)
+    lo, hi = occ.seed_share_range
+    assert 0.18 < lo <= hi < 0.32
+    for a in range(4):
+        for b in range(4):
+            if a != b:
+                true = code.true_alignment(a, b)
+                assert occ.pair_distinct[a, b] == len({r.tobytes() for r in true.perms})
+    assert sum(occ.distinct_histogram().values()) == 12
+    assert occ.distinct_perms == pytest.approx(np.mean(occ.pair_distinct[~np.eye(4, dtype=bool)]))
+    g_code = PlantedCode(n_seeds=3, group="G", occupancy=balanced, seed=2)
+    occ_g = X.occupancy(*_pipeline(g_code, episodes=200))
+    assert occ_g.distinct_histogram() == {1: 6, 2: 0, 3: 0, 4: 0}
+    assert X.occupancy(rollouts).pair_distinct is None
+    assert X.occupancy(rollouts).distinct_histogram() == {}
