@@ -26,6 +26,7 @@ from bench_rate_distortion import write  # the same never-clobbering writer
 from hypothesis import HealthCheck, Phase, given, settings
 
 from theory import rate_distortion as rd
+from theory.rate_distortion.problem import _prepare
 from theory.rd_strategies import rd_instances
 
 OUT = Path(__file__).resolve().parents[1] / "results" / "benchmarks" / "clarabel_survey.txt"
@@ -38,7 +39,7 @@ def _solve(kind: str, p, d, target: float):
         res = fn(p, d, target)
     except RuntimeError as err:
         return None, f"raised: {str(err)[:60]}", np.nan, None
-    prob = rd._prepare(p, d)
+    prob = _prepare(p, d)
     gap = res.gap if kind == "R(D)" else res.gap / prob.scale
     return rd.CLARABEL_TIERS.index(res.extras["settings"]), res.extras["status"], gap, res
 

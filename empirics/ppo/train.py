@@ -238,20 +238,11 @@ class ProgramLayout:
 
     @classmethod
     def default_for(cls, arena: str) -> ProgramLayout:
-        """The layout a run on ``arena`` gets unless it names one.
-
-        Measured on one H100, 25 seeds x 512 environments, in one process
-        (``results/benchmarks/train_layouts_h100_20261214.json``): on the uncoupled arena,
-        whose physics is cheap, ``4:4:flat`` trains at 4.64 M steps/s against 4.19 M for
-        ``1:1`` (ratio to physics-only 0.512 against 0.463), for 10 s more compilation.
-        On the contact-rich arenas an update is mostly physics (the rollout is 88% of a
-        bi-humanoid update), and unrolling the rollout multiplies the compiled MJX steps:
-        the bi-humanoid program compiled in 79 s under ``4:4:flat`` (28 s under ``1:1`` in an
-        earlier, separate measurement), more than its faster update (1.41 M against 1.33 M
-        steps/s, also not in one process) saves in one 25 x 15 M run -- so they keep ``1:1``.
-        Unrolling only the minibatch scan does not carry the gain: ``1:4:flat`` on the
-        uncoupled arena reached 0.467 against 0.462 for ``1:1`` in one later process
-        (``results/benchmarks/layouts_20261214_session5/``).
+        """The layout a run on ``arena`` gets unless it names one: ``4:4:flat`` on the
+        uncoupled arena, whose physics is cheap, so unrolling the scans speeds its update up;
+        ``1:1`` on the contact-rich arenas, where an update is mostly physics and unrolling the
+        rollout multiplies the compiled MJX steps, costing more compile time than it saves.
+        The measurements are in ``results/benchmarks/README.md``.
         """
         return cls.parse("4:4:flat") if arena == "uav_ugv" else cls()
 

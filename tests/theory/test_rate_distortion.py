@@ -12,6 +12,9 @@ from hypothesis import strategies as st
 
 from theory import info
 from theory import rate_distortion as rd
+from theory.rate_distortion import blahut as rd_ba
+from theory.rate_distortion import clarabel as rd_cl
+from theory.rate_distortion import problem as rd_problem
 from theory.rd_strategies import decision_problems, probability_vectors, rd_instances
 
 
@@ -98,21 +101,23 @@ def test_clarabel_certificate_pieces_on_the_binary_hamming_source():
     line at the optimal slope ln((1 - D)/D) through the optimal output law
     q(1) = (p - D)/(1 - 2D) touches the curve, R(D) = h(p) - h(D), to 1e-12 bits."""
     p, D = 0.3, 0.1
-    prob = rd._prepare([p, 1 - p], rd.hamming_distortion(2))
+    prob = rd_problem._prepare([p, 1 - p], rd.hamming_distortion(2))
     exact = rd.binary_hamming_rate(p, D)
     silent = prob.zero_rate_kernel()  # distortion 0.3, rate 0
-    time_shared = rd._feasible_at_distortion(prob, silent, D)
+    time_shared = rd_cl._feasible_at_distortion(prob, silent, D)
     assert abs(prob.distortion_of(time_shared) - D) < 1e-15
-    assert rd._feasible_at_distortion(prob, time_shared, D) is time_shared
+    assert rd_cl._feasible_at_distortion(prob, time_shared, D) is time_shared
     identity = np.eye(2)[None]  # distortion 0, rate h(p) = 0.88 bits
-    at_rate = rd._feasible_at_rate(prob, identity, 0.5)
-    assert rd._cond_mi_nats(prob.weights, prob.source, at_rate) / rd.LN2 <= 0.5 + 1e-15
+    at_rate = rd_cl._feasible_at_rate(prob, identity, 0.5)
+    assert rd_problem._cond_mi_nats(prob.weights, prob.source, at_rate) / rd.LN2 <= 0.5 + 1e-15
     beta = math.log((1 - D) / D)
     q1 = (p - D) / (1 - 2 * D)
-    line = (rd._line_intercept(prob, beta, np.array([[q1, 1 - q1]])) - beta * D) / rd.LN2
+    line = (rd_cl._line_intercept(prob, beta, np.array([[q1, 1 - q1]])) - beta * D) / rd.LN2
     assert abs(line - exact) < 1e-12
     # a slope off the optimum gives a valid bound, strictly below the curve
-    off = (rd._line_intercept(prob, 1.5 * beta, np.array([[q1, 1 - q1]])) - 1.5 * beta * D) / rd.LN2
+    off = (
+        rd_cl._line_intercept(prob, 1.5 * beta, np.array([[q1, 1 - q1]])) - 1.5 * beta * D
+    ) / rd.LN2
     assert off < exact - 1e-6
 
 
@@ -207,7 +212,7 @@ def test_newton_polish_stays_in_the_simplex_and_never_lowers_the_dual(inst, beta
     optimum bit-for-bit differently can move phi by two), and leaves the optimum (the law
     Blahut-Arimoto certifies to 1e-12 bits) where it is, up to 1e-11."""
     p, d, _ = inst
-    prob = rd._prepare(p, d)
+    prob = rd_problem._prepare(p, d)
     negbd = np.where(prob.mask, -beta * prob.dist, -np.inf)
     start = np.array(data.draw(probability_vectors(d.shape[1])))[None]
 
@@ -217,11 +222,11 @@ def test_newton_polish_stays_in_the_simplex_and_never_lowers_the_dual(inst, beta
     def rounding(value):
         return 16 * np.finfo(float).eps * max(1.0, abs(value))
 
-    polished = rd._newton_polish(negbd, prob.source, start)
+    polished = rd_ba._newton_polish(negbd, prob.source, start)
     assert np.all(polished >= 0) and abs(polished.sum() - 1.0) < 1e-12
     assert phi(polished) >= phi(start) - rounding(phi(start))
-    best = rd._ba(prob, beta, 1e-12, 200_000)
-    again = rd._newton_polish(negbd, prob.source, best.output)
+    best = rd_ba._ba(prob, beta, 1e-12, 200_000)
+    again = rd_ba._newton_polish(negbd, prob.source, best.output)
     top = phi(best.output)
     assert top - rounding(top) <= phi(again) <= top + 1e-11
 
@@ -237,7 +242,9 @@ def test_dominated_letters_are_masked_and_leave_the_curve_unchanged(inst, extra,
     D = d_min + t * (d_max - d_min)
     worse = d[:, :1] + (0.0 if copy else extra)
     big = np.concatenate([d, worse], axis=1)
-    pruned, before = (rd._without_dominated(rd._prepare(p, m)).mask[0] for m in (big, d))
+    pruned, before = (
+        rd_problem._without_dominated(rd_problem._prepare(p, m)).mask[0] for m in (big, d)
+    )
     assert not pruned[:, -1].any()
     assert np.array_equal(pruned[:, :-1], before)
     a, b = rd.rate_distortion(p, d, D, tol=1e-8), rd.rate_distortion(p, big, D, tol=1e-8)
@@ -347,9 +354,9 @@ def test_a_stalled_chord_search_falls_back_to_bisection():
         ]
     )
     R = 0.3363574786379243
-    prob = rd._without_dominated(rd._prepare(p, d))
+    prob = rd_problem._without_dominated(rd_problem._prepare(p, d))
     with pytest.raises(RuntimeError, match="not certified"):
-        rd._certify(prob, "rate", R, 1e-8, 100_000, 200)
+        rd_ba._certify(prob, "rate", R, 1e-8, 100_000, 200)
     ba, cv = rd.distortion_rate(p, d, R, tol=1e-8), rd.distortion_rate_cvxpy(p, d, R)
     assert ba.upper - ba.lower <= 1e-8 and ba.lower - 1e-9 <= cv.value <= ba.upper + 1e-9
 
@@ -421,7 +428,7 @@ class _ScriptedProblem:
 
 def _scripted_certificates(gaps):
     """A ``certify`` callable handing out answers with the given gaps, in order."""
-    answers = [rd._Certified(1.0, 1.0 - g, 1.0, np.eye(2)[None], 1.0) for g in gaps]
+    answers = [rd_cl._Certified(1.0, 1.0 - g, 1.0, np.eye(2)[None], 1.0) for g in gaps]
     return lambda: answers.pop(0)
 
 
@@ -436,7 +443,7 @@ def test_solve_walks_the_tiers_in_order_each_from_a_fresh_start(n_inaccurate):
 
     problem = _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n_inaccurate + [cp.OPTIMAL])
     gaps = [1e-12] * n_inaccurate + [1e-3]
-    answer, used, status = rd._solve(problem, "R(D)", _scripted_certificates(gaps), 1e-8)
+    answer, used, status = rd_cl._solve(problem, "R(D)", _scripted_certificates(gaps), 1e-8)
     assert status == cp.OPTIMAL and answer.gap == pytest.approx(1e-3)
     assert used == rd.CLARABEL_TIERS[n_inaccurate]
     assert len(problem.calls) == n_inaccurate + 1
@@ -453,7 +460,7 @@ def test_solve_keeps_the_tightest_inaccurate_solve_only_when_its_certificate_clo
 
     n = len(rd.CLARABEL_TIERS)
     gaps = [3e-8, 5e-9, 2e-8, 1e-7][:n]
-    answer, used, status = rd._solve(
+    answer, used, status = rd_cl._solve(
         _ScriptedProblem([cp.OPTIMAL_INACCURATE] * n), "R(D)", _scripted_certificates(gaps), 1e-8
     )
     assert status == cp.OPTIMAL_INACCURATE and answer.gap == pytest.approx(min(gaps))
@@ -462,7 +469,7 @@ def test_solve_keeps_the_tightest_inaccurate_solve_only_when_its_certificate_clo
     with pytest.raises(
         RuntimeError, match=r"did not solve D\(R\).*optimal_inaccurate.*gap of 5e-09"
     ):
-        rd._solve(exhausted, "D(R)", _scripted_certificates(gaps), 1e-9)
+        rd_cl._solve(exhausted, "D(R)", _scripted_certificates(gaps), 1e-9)
     assert len(exhausted.calls) == n
 
 
@@ -473,5 +480,16 @@ def test_solve_raises_at_once_when_a_solve_fails_outright():
 
     infeasible = _ScriptedProblem([cp.INFEASIBLE, cp.OPTIMAL])
     with pytest.raises(RuntimeError, match="infeasible"):
-        rd._solve(infeasible, "R(D)", _scripted_certificates([]), 1e-8)
+        rd_cl._solve(infeasible, "R(D)", _scripted_certificates([]), 1e-8)
     assert len(infeasible.calls) == 1
+
+
+@pytest.mark.parametrize("module", ["problem", "blahut", "clarabel", "closed_forms", "decision"])
+def test_doctests(module):
+    """Every docstring example of the package's modules gives the stated output."""
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(f"theory.rate_distortion.{module}")
+    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
