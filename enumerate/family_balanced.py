@@ -288,3 +288,30 @@ def prediction_table() -> list[Prediction]:
         for k in (4, 2):
             rows.append(prediction(BalancedContexts(n_messages=k, payoff=payoff)))
     return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m enumerate.family_balanced [--out results/balanced_t3.json]``: the table."""
+    import argparse
+    import json
+    import sys
+
+    parser = argparse.ArgumentParser(prog="python -m enumerate.family_balanced")
+    parser.add_argument("--out", default=None, help="JSON file (default: stdout)")
+    args = parser.parse_args(argv)
+    doc = {
+        "what": "exact T3 prediction for uav_ugv_balanced (enumerate.family_balanced)",
+        "time_cost": str(TIME_COST),
+        "rows": [r.as_dict() for r in prediction_table()],
+    }
+    text = json.dumps(doc, indent=2)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(text + "\n")
+    else:
+        sys.stdout.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
