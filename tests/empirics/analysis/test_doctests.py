@@ -17,6 +17,7 @@ MODULES = [
     "empirics.analysis.crossplay",
     "empirics.analysis.semantics",
     "empirics.analysis.targets",
+    "empirics.analysis.readme_block",
     "empirics.ppo.warm_parts",
     "empirics.host_cores",
     "empirics.provenance",
