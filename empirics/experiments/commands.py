@@ -225,7 +225,10 @@ def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
     # the machine's git view can lag, so the queue takes the version from here
     version = code_version()
     if not names_a_commit(version):
-        print(f"  note: the checkout is {version}; commit first so the records name their code")
+        print(
+            f"  note: the checkout is {version}; commit first so the records name their code "
+            "(gpu_queue.sh refuses it unless ALLOW_DIRTY=1)"
+        )
     for i, cmd in enumerate(commands):
         jobs, seeds = queue_jobs(cmd), queue_seed_range(cmd)
         seg = f" x {cmd[0].segments} segments" if cmd[0].segments > 1 else ""
