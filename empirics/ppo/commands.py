@@ -490,7 +490,11 @@ def run_cli(args: argparse.Namespace) -> int:
         )
 
     with exclusive_lock(session.run_dir, on_wait=waiting):
-        if ledger is not None and all(ledger.has(keys[s]) for s in todo):
+        try:  # the run waited for, if any, may have recorded them
+            done = ledger is not None and all(ledger.has(keys[s]) for s in todo)
+        except ValueError as err:  # the ledger no longer reads cleanly (LedgerError)
+            return _refuse(str(err))
+        if done:
             print(f"nothing to do: every seed was recorded in {ledger.path} meanwhile")
             return 0
         return _train_and_record(session, ledger, args.max_wall_s)
