@@ -5,7 +5,8 @@ seed; it becomes one :class:`~empirics.ppo.session.TrainSession`: one vmapped pr
 checkpointed every ``checkpoint_every`` updates under ``checkpoint_dir`` and resumed from
 there by the next command. When training completes, every seed's record is appended to the
 ledger, except a seed another run recorded meanwhile, which is reported and left as the ledger
-holds it (:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`). The trainer is imported only when a chunk runs, so planning never imports JAX.
+holds it (:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`). The trainer is
+imported only when a chunk runs, so planning never imports JAX.
 
 Spec trainer options map to the session as follows: ``critic`` -> ``TrainConfig.critic``;
 ``warm_start = "<spec>/<condition>"`` -> the run directory holding that spec's final
