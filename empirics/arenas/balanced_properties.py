@@ -114,7 +114,7 @@ def measure(episodes: int = 512, seed: int = 0, streams=(48, 256)) -> dict[str, 
     length = np.asarray(informed["length"])
     tau = int(env.config.turn_every)
     res["occupancy"] = cell_occupancy(contexts, length, tau)
-    res["success_per_cell"] = [
+    res["success_per_start_heading"] = [
         float(np.mean(np.asarray(informed["success"])[contexts == c])) for c in range(4)
     ]
     out["informed"] = res
