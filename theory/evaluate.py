@@ -477,22 +477,21 @@ def _cluster_axis(P: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, boo
     """
     Q = np.moveaxis(P, axis, 0)  # (n, S, m)
     n = Q.shape[0]
-    mass = Q.reshape(n, -1).sum(axis=1)
+    flat = Q.reshape(n, -1)
+    mass = flat.sum(axis=1)
     labels = np.full(n, -1, dtype=np.int64)
     keep = np.nonzero(mass > 0)[0]
-    cond = np.round(Q[keep].reshape(len(keep), -1) / mass[keep, None], _ROUND)
-    _, first, inverse = np.unique(cond, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    # Number clusters in order of first appearance (stable, deterministic).
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    labels[keep] = rank[inverse]
-    k = len(first)
+    cond = np.round(flat[keep] / mass[keep, None], _ROUND) + 0.0  # + 0.0: no negative zeros
+    # Clusters numbered in order of first appearance (stable, deterministic).
+    seen: dict[bytes, int] = {}
+    for i, row in zip(keep.tolist(), cond):
+        labels[i] = seen.setdefault(row.tobytes(), len(seen))
+    k = len(seen)
+    if k == n:
+        return P, labels, False
     merged = np.zeros((k, *Q.shape[1:]))
     np.add.at(merged, labels[keep], Q[keep])
-    changed = k != n
-    return np.moveaxis(merged, 0, axis), labels, changed
+    return np.moveaxis(merged, 0, axis), labels, True
 
 
 def _cluster(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -522,10 +521,19 @@ def _canonical(P: np.ndarray) -> tuple[bytes, np.ndarray, np.ndarray]:
 class _Solver:
     """Dynamic programming over clustered plan-time statistics (see :func:`solve`)."""
 
-    def __init__(self, model: DecPOMDP, max_memory: int | None = None) -> None:
+    def __init__(
+        self,
+        model: DecPOMDP,
+        max_memory: int | None = None,
+        incremental: bool = True,
+        heuristic: str = "qbg",
+    ) -> None:
+        if heuristic not in ("qbg", "pomdp"):
+            raise ValueError(f"heuristic must be 'qbg' or 'pomdp', got {heuristic!r}")
         f = model.as_float()
         self.model = model
         self.max_memory = max_memory
+        self.incremental = incremental
         self.T = f.transition
         self.O = f.observation
         self.R = f.reward
@@ -545,6 +553,11 @@ class _Solver:
         self.memo: dict = {}
         self.bounds: dict = {}
         self.pomdp_memo: dict = {}
+        self.qbg_memo: dict = {}
+        # Q_BG needs every joint rule of one agent on its observations; silent models only.
+        self.qbg = heuristic == "qbg" and not self.talk
+        if self.qbg and min(self.A[0] ** self.Ob[0], self.A[1] ** self.Ob[1]) > QBG_RULES:
+            self.qbg = False
         self.expanded = 0
         self.pruned = 0
 
@@ -569,6 +582,39 @@ class _Solver:
         self.pomdp_memo[key] = q
         return q
 
+    def qbg_q(self, steps: int, belief: np.ndarray) -> np.ndarray:
+        r"""``Q[a0, a1]``: the Q_BG value (Oliehoek, Spaan and Vlassis 2008) of ``steps`` more
+        steps from ``belief`` starting with ``(a0, a1)``: a controller that knows the joint
+        history up to the previous step, while each agent's newest observation stays private,
+
+        .. math:: Q(b, a) = r(b, a) + \gamma \max_{\beta^0, \beta^1} \sum_{o}
+                  P(o \mid b, a)\, Q(b^{a,o}, \beta^0(o^0), \beta^1(o^1)),
+
+        a one-step Bayesian game per joint action. A silent agent's information is a subset
+        of that controller's, so this bounds the Dec-POMDP value from above, and more tightly
+        than the POMDP value (which also shares the newest observations). Not a bound when
+        messages can carry the newest observations, so it serves silent models only."""
+        key = (steps, np.round(belief, _ROUND).tobytes())
+        hit = self.qbg_memo.get(key)
+        if hit is not None:
+            return hit
+        A0, A1 = self.A
+        O0, O1 = self.Ob
+        q = np.einsum("s,sab->ab", belief, self.R)
+        if steps > 1:
+            nb = np.einsum("s,sabt->abt", belief, self.T)  # (A0, A1, S')
+            joint = nb[:, :, :, None, None] * self.O  # (A0, A1, S', O0, O1)
+            po = joint.sum(axis=2)  # (A0, A1, O0, O1)
+            for a0 in range(A0):
+                for a1 in range(A1):
+                    C = np.zeros((O0, O1, A0, A1))
+                    for o0, o1 in zip(*np.nonzero(po[a0, a1] > 0)):
+                        p = po[a0, a1, o0, o1]
+                        C[o0, o1] = p * self.qbg_q(steps - 1, joint[a0, a1, :, o0, o1] / p)
+                    q[a0, a1] += self.g * _bayesian_game_value(C)
+        self.qbg_memo[key] = q
+        return q
+
     def local_bounds(self, phase: int, P: np.ndarray) -> np.ndarray:
         """``U[c0, c1, d0, d1]``: bound on the contribution of joint type (c0, c1) when it takes
         the joint choice (d0, d1) now; summing over types bounds a joint decision rule."""
@@ -578,8 +624,9 @@ class _Solver:
         alph = self.M if kind == "m" else self.A
         U = np.zeros((n0, n1, *alph))
         mass = P.sum(axis=0)
+        bound = self.qbg_q if self.qbg else self.pomdp_q
         for c0, c1 in zip(*np.nonzero(mass > 0)):
-            q = self.pomdp_q(steps, P[:, c0, c1] / mass[c0, c1])
+            q = bound(steps, P[:, c0, c1] / mass[c0, c1])
             U[c0, c1] = mass[c0, c1] * (q if kind == "a" else q.max())
         return U
 
@@ -608,33 +655,96 @@ class _Solver:
         return N.reshape(S, n0 * M1, n1 * M0)
 
     # -- the last action phase: a one-shot team decision problem
-    def last_stage(self, P: np.ndarray):
+    def last_stage(self, P: np.ndarray, need: float = -math.inf):
+        r"""The last phase, :math:`\max_{\delta^0, \delta^1} \sum_{c_0, c_1}
+        Q[c_0, c_1, \delta^0(c_0), \delta^1(c_1)]` with :math:`Q = \sum_s P\, r`, exactly:
+        ``(v, d0, d1)``, or ``None`` where no joint rule beats ``need``.
+
+        One agent's rule is enumerated, the other best-responds type by type. With
+        ``incremental`` (the default) the enumeration is a breadth-first branch and bound over
+        the enumerated agent's types: a partial rule on its first ``m`` types is bounded by
+        letting each remaining type pick its best action separately for every action of the
+        responder, :math:`\sum_{c_o} \max_{a} (W[c_o, a] + \sum_{c_e \ge m}
+        \max_{a_e} Q[c_e, c_o, a_e, a])`, and partial rules whose bound cannot beat the
+        incumbent (found first by alternating best responses) or ``need`` are dropped.
+        Without it every rule is tabulated."""
         Q = np.einsum("sxy,sab->xyab", P, self.R)  # (n0, n1, A0, A1)
         n0, n1 = P.shape[1:]
         A0, A1 = self.A
         swap = A0**n0 > A1**n1
-        k = min(A0**n0 * n1 * A1, A1**n1 * n0 * A0)
-        check_memory(
-            16 * k,
-            self.max_memory,
-            f"the last step of {self.H} ({n0} x {n1} types, {min(A0**n0, A1**n1)} rules "
-            "of the agent enumerated)",
-        )
         if swap:
             Q = Q.transpose(1, 0, 3, 2)
-            n0, n1, A0, A1 = n1, n0, A1, A0
+        ne, no, ae, ao = Q.shape
+        if self.incremental:
+            found = self._last_stage_bb(Q, need)
+        else:
+            found = self._last_stage_all(Q)
+        if found is None:
+            return None
+        v, d_enum, d_resp = found
+        return (v, d_resp, d_enum) if swap else (v, d_enum, d_resp)
+
+    def _last_stage_all(self, Q: np.ndarray):
+        """Every rule of the enumerated agent tabulated (the reference scheme)."""
+        ne, no, ae, ao = Q.shape
+        check_memory(
+            16 * ae**ne * no * ao,
+            self.max_memory,
+            f"the last step of {self.H} ({ne} x {no} types, {ae**ne} rules enumerated)",
+        )
         # G[k, c1, a1] = sum_c0 Q[c0, c1, d_k(c0), a1] over all rules d_k (lexicographic, c0 = 0
         # most significant), accumulated one type at a time.
-        G = np.zeros((1, n1, A1))
-        for c0 in range(n0):
-            G = (G[:, None] + Q[c0].transpose(1, 0, 2)[None]).reshape(-1, n1, A1)
+        G = np.zeros((1, no, ao))
+        for c in range(ne):
+            G = (G[:, None] + Q[c].transpose(1, 0, 2)[None]).reshape(-1, no, ao)
         vals = G.max(axis=2).sum(axis=1)
         k = int(np.argmax(vals))
-        d_enum = np.array(np.unravel_index(k, (A0,) * n0), dtype=np.int64).reshape(n0)
-        d_resp = G[k].argmax(axis=1)
-        if swap:
-            return float(vals[k]), d_resp, d_enum
-        return float(vals[k]), d_enum, d_resp
+        d_enum = np.array(np.unravel_index(k, (ae,) * ne), dtype=np.int64).reshape(ne)
+        return float(vals[k]), d_enum, G[k].argmax(axis=1)
+
+    def _last_stage_bb(self, Q: np.ndarray, need: float):
+        """Breadth-first branch and bound over the enumerated agent's types (see
+        :meth:`last_stage`); ``None`` where nothing beats ``need``."""
+        ne, no, ae, ao = Q.shape
+        # Incumbent: alternating best responses from each type's greedy action.
+        d_e = Q.max(axis=3).sum(axis=1).argmax(axis=1)
+        best = -math.inf
+        while True:
+            d_o = Q[np.arange(ne), :, d_e].sum(axis=0).argmax(axis=1)  # (no,)
+            val = float(Q[np.arange(ne)[:, None], np.arange(no)[None], d_e[:, None], d_o].sum())
+            if val <= best:
+                break
+            best, inc = val, (d_e.copy(), d_o.copy())
+            d_e = Q[:, np.arange(no), :, d_o].sum(axis=0).argmax(axis=1)  # (no, ne, ae) summed
+        thr = max(best, need)
+        cut = thr + _tol(thr)
+        # rem[m][c_o, a] = sum_{c_e >= m} max_{a_e} Q[c_e, c_o, a_e, a]
+        peak = Q.max(axis=2)  # (ne, no, ao)
+        rem = np.concatenate([np.cumsum(peak[::-1], axis=0)[::-1], np.zeros((1, no, ao))])
+        W = np.zeros((1, no, ao))
+        D = np.zeros((1, 0), dtype=np.int64)
+        for m in range(ne):
+            check_memory(
+                16 * len(W) * ae * (no * ao + m + 1),
+                self.max_memory,
+                f"the last step of {self.H} ({ne} x {no} types, {len(W) * ae} partial rules)",
+            )
+            W = (W[:, None] + Q[m].transpose(1, 0, 2)[None]).reshape(-1, no, ao)
+            D = np.concatenate(
+                [np.repeat(D, ae, axis=0), np.tile(np.arange(ae), len(D))[:, None]], axis=1
+            )
+            keep = (W + rem[m + 1]).max(axis=2).sum(axis=1) > cut
+            W, D = W[keep], D[keep]
+            if not len(W):
+                break
+        if len(W):
+            vals = W.max(axis=2).sum(axis=1)
+            k = int(np.argmax(vals))
+            if vals[k] > best:
+                best, inc = float(vals[k]), (D[k], W[k].argmax(axis=1))
+        if best <= need + _tol(need):
+            return None
+        return best, inc[0], inc[1]
 
     # -- the recursion
     def value(self, phase: int, P: np.ndarray, need: float = -math.inf) -> tuple[float, bool]:
@@ -658,36 +768,37 @@ class _Solver:
         last = phase == len(self.phases) - 1
         Pc = P[:, o0][:, :, o1]
         if last:
-            v, d0, d1 = self.last_stage(Pc)
+            found = self.last_stage(Pc, need)
+            if found is None:  # no rule beats need, so need bounds the value
+                self.bounds[key] = need
+                return need, False
+            v, d0, d1 = found
             self.memo[key] = (v, d0, d1)
             return v, True
         alph = self.M if kind == "m" else self.A
         k0, k1 = alph[0] ** n0, alph[1] ** n1
+        if self.incremental:  # one agent's rules are enumerated, the other's searched
+            need_bytes = 16 * min(k0 * (n0 + n1 * alph[1]), k1 * (n1 + n0 * alph[0]))
+        else:  # every joint rule's bound, and its sort order
+            need_bytes = 8 * (k0 * n0 + k1 * n1 + k0 * n1 * alph[1] + 2 * k0 * k1)
         check_memory(
-            8 * (k0 * n0 + k1 * n1 + k0 * n1 * alph[1] + 2 * k0 * k1),
+            need_bytes,
             self.max_memory,
             f"the search at step {t + 1} of {self.H} ({n0} x {n1} types, "
             f"{k0} x {k1} joint decision rules)",
         )
-        D0 = np.array(list(itertools.product(range(alph[0]), repeat=n0)), dtype=np.int64)
-        D1 = np.array(list(itertools.product(range(alph[1]), repeat=n1)), dtype=np.int64)
         U = self.local_bounds(phase, Pc)
-        # ub[k0, k1] = sum_{c0, c1} U[c0, c1, D0[k0, c0], D1[k1, c1]], accumulated type by type.
-        W = np.zeros((1, n1, alph[1]))
-        for c0 in range(n0):
-            W = (W[:, None] + U[c0].transpose(1, 0, 2)[None]).reshape(-1, n1, alph[1])
-        ub = np.zeros((len(D0), 1))
-        for c1 in range(n1):
-            ub = (ub[:, :, None] + W[:, c1, None, :]).reshape(len(D0), -1)
-        order = np.argsort(-ub, axis=None, kind="stable")
         best, best_d = -math.inf, None
-        for n_done, flat in enumerate(order):
-            k0, k1 = divmod(int(flat), len(D1))
+
+        def threshold() -> float:
             thr = max(best, need)
-            if ub[k0, k1] <= thr + _tol(thr):
-                self.pruned += len(order) - n_done
-                break
-            d0, d1 = D0[k0], D1[k1]
+            return thr + _tol(thr)
+
+        explored = 0
+        rules = self._rules_incremental if self.incremental else self._rules_sorted
+        for d0, d1 in rules(U, alph, threshold):
+            explored += 1
+            thr = max(best, need)
             if kind == "m":
                 r, N, disc = 0.0, self.send(Pc, d0, d1), 1.0
             else:
@@ -703,6 +814,7 @@ class _Solver:
             v = r + disc * child
             if v > best:
                 best, best_d = v, (d0, d1)
+        self.pruned += k0 * k1 - explored
         if best_d is not None and best > need + _tol(need):
             self.memo[key] = (best, best_d[0], best_d[1])
             return best, True
@@ -710,6 +822,82 @@ class _Solver:
         upper = max(best, need)
         self.bounds[key] = upper
         return upper, False
+
+    # -- the joint decision rules of a node, best bound first, while the bound beats thr
+    @staticmethod
+    def _rules_sorted(U: np.ndarray, alph: tuple[int, int], threshold):
+        """Every joint rule's bound ``ub[k0, k1] = sum_{c0,c1} U[c0, c1, d0(c0), d1(c1)]``,
+        sorted once; rules are yielded in that order until a bound falls to ``threshold()``
+        (the plain scheme, kept as the reference of the benchmark's ablation)."""
+        n0, n1 = U.shape[:2]
+        D0 = np.array(list(itertools.product(range(alph[0]), repeat=n0)), dtype=np.int64)
+        D1 = np.array(list(itertools.product(range(alph[1]), repeat=n1)), dtype=np.int64)
+        W = np.zeros((1, n1, alph[1]))
+        for c0 in range(n0):
+            W = (W[:, None] + U[c0].transpose(1, 0, 2)[None]).reshape(-1, n1, alph[1])
+        ub = np.zeros((len(D0), 1))
+        for c1 in range(n1):
+            ub = (ub[:, :, None] + W[:, c1, None, :]).reshape(len(D0), -1)
+        for flat in np.argsort(-ub, axis=None, kind="stable"):
+            k0, k1 = divmod(int(flat), len(D1))
+            if ub[k0, k1] <= threshold():
+                return
+            yield D0[k0], D1[k1]
+
+    @staticmethod
+    def _rules_incremental(U: np.ndarray, alph: tuple[int, int], threshold):
+        r"""The joint rules whose bound beats ``threshold()`` (re-read after every rule, as
+        the caller's best improves), without tabulating all of them (incremental expansion).
+
+        The agent with fewer rules is enumerated: for each of its rules :math:`\delta^e`,
+        :math:`W[c_o, a] = \sum_{c_e} U[c_e, c_o, \delta^e(c_e), a]` gives the other agent's
+        per-type terms, whose best completion is :math:`\sum_{c_o} \max_a W[c_o, a]`. Rules
+        :math:`\delta^e` are taken in decreasing order of that bound, stopping at the first
+        that cannot beat the threshold; under each, the other agent's rule is searched depth
+        first over its types, actions in decreasing order of :math:`W`, cutting a branch as
+        soon as its partial sum plus the best completion of the remaining types cannot beat
+        the threshold. Every rule whose bound beats the threshold is yielded, so pruning stays
+        exact; only those few are ever materialised."""
+        n0, n1 = U.shape[:2]
+        swap = alph[0] ** n0 > alph[1] ** n1
+        if swap:
+            U = U.transpose(1, 0, 3, 2)
+        ne, no, ae, ao = U.shape
+        De = np.array(list(itertools.product(range(ae), repeat=ne)), dtype=np.int64)
+        W = np.zeros((1, no, ao))
+        for ce in range(ne):
+            W = (W[:, None] + U[ce].transpose(1, 0, 2)[None]).reshape(-1, no, ao)
+        top = W.max(axis=2)  # (rules, no)
+        ub = top.sum(axis=1)
+        for k in np.argsort(-ub, kind="stable"):
+            if ub[k] <= threshold():
+                return
+            rest = np.concatenate([np.cumsum(top[k][::-1])[::-1], [0.0]])  # rest[c]: c.. end
+            for chosen in _Solver._completions(W[k], rest, threshold):
+                yield (chosen, De[k]) if swap else (De[k], chosen)
+
+    @staticmethod
+    def _completions(Wk: np.ndarray, rest: np.ndarray, threshold):
+        """Depth first over the types ``c`` of ``Wk`` (``Wk[c, a]``: the term of action ``a``
+        at type ``c``; ``rest[c]``: the best total of types ``c..``), every assignment whose
+        total beats ``threshold()``, actions tried in decreasing order of their term."""
+        no = len(Wk)
+        opts = np.argsort(-Wk, axis=1, kind="stable")
+        chosen = np.zeros(no, dtype=np.int64)
+        stack = [(0, 0.0, 0)]  # (type, partial sum, rank of the next action to try)
+        while stack:
+            c, partial, j = stack.pop()
+            if c == no:
+                yield chosen.copy()
+                continue
+            if j >= opts.shape[1]:
+                continue
+            a = opts[c, j]
+            if partial + Wk[c, a] + rest[c + 1] <= threshold():
+                continue  # later actions of this type have smaller terms
+            stack.append((c, partial, j + 1))
+            chosen[c] = a
+            stack.append((c + 1, partial + Wk[c, a], 0))
 
     # -- policy extraction: replay the optimal decisions on actual histories
     def extract(self) -> tuple[AgentPolicy, AgentPolicy]:
@@ -766,6 +954,23 @@ class _Solver:
         )
 
 
+#: Q_BG is used where one agent has at most this many rules on its observations.
+QBG_RULES = 4096
+
+
+def _bayesian_game_value(C: np.ndarray) -> float:
+    """``max over b0, b1 of sum_{o0, o1} C[o0, o1, b0(o0), b1(o1)]`` (one agent's rules
+    enumerated, the other best-responding per observation)."""
+    O0, O1, A0, A1 = C.shape
+    if A0**O0 > A1**O1:
+        C = C.transpose(1, 0, 3, 2)
+        O0, O1, A0, A1 = O1, O0, A1, A0
+    G = np.zeros((1, O1, A1))
+    for o0 in range(O0):
+        G = (G[:, None] + C[o0].transpose(1, 0, 2)[None]).reshape(-1, O1, A1)
+    return float(G.max(axis=2).sum(axis=1).max())
+
+
 def _tol(x: float) -> float:
     """The pruning tolerance at value ``x`` (relative 1e-9, absolute near zero)."""
     return 1e-9 * max(1.0, abs(x)) if math.isfinite(x) else 0.0
@@ -779,7 +984,13 @@ def _regroup(types: list[list], labels: np.ndarray, k: int) -> list[list]:
     return groups
 
 
-def solve(model: DecPOMDP, *, max_memory: int | None = None) -> Solution:
+def solve(
+    model: DecPOMDP,
+    *,
+    max_memory: int | None = None,
+    heuristic: str = "qbg",
+    incremental: bool = True,
+) -> Solution:
     r"""The exact optimal joint policy (messages and actions) and its value.
 
     Method: dynamic programming over *sufficient plan-time statistics* (Oliehoek 2013) with
@@ -800,26 +1011,32 @@ def solve(model: DecPOMDP, *, max_memory: int | None = None) -> Solution:
       value. Types of probability zero are dropped. Clustering is repeated for both agents
       until nothing merges. After a message phase a type is (type, partner's message); after
       an action phase it is (type, observation).
-    * The last action phase is a one-shot team problem, solved exactly by enumerating the
-      decision rules of the agent with fewer of them and best-responding with the other.
-    * Inside a node, children are ordered by an admissible upper bound (their immediate
-      reward plus the value of a centralised controller that sees both agents' types and all
-      later observations, i.e. the POMDP value of each joint type's belief). Bounds of all
-      joint decision rules are sums of per-type terms and are computed at once.
+    * The last action phase is a one-shot team problem, solved exactly by a breadth-first
+      branch and bound over the rules of the agent with fewer of them (the other
+      best-responding type by type), seeded with an incumbent from alternating best
+      responses, and cut at ``need`` (see :meth:`_Solver.last_stage`).
+    * Inside a node, joint decision rules are bounded by sums of per-joint-type terms: the
+      immediate reward plus an admissible heuristic of each joint type's belief -- Q_BG, the
+      value when the joint history up to the previous step is shared (Oliehoek, Spaan and
+      Vlassis 2008), for silent agents; the centralised POMDP value where agents talk, since
+      messages may share the newest observations and Q_BG would then not be a bound.
+    * Incremental expansion: the rules are generated lazily in (nearly) decreasing bound
+      order -- one agent's rules sorted by their best completion, the other's searched depth
+      first with the remaining types' best terms as the bound -- and only those whose bound
+      beats the threshold are ever built (:meth:`_Solver._rules_incremental`).
     * Branch and bound across the tree: each call carries ``need``, the value its subtree
       must exceed to improve on the best joint policy found so far by its ancestors (the
-      recursion is depth first, children in bound order). A child whose bound does not exceed
-      ``max(best, need)`` (plus a relative 1e-9) is skipped; a subtree that cannot beat
-      ``need`` returns an upper bound instead of its value, memoised as a bound and re-solved
-      if a later caller needs less. Skipping cannot remove a joint policy better than the one
-      kept by more than that tolerance, so the value returned at the root is the optimum.
+      recursion is depth first). A rule whose bound does not exceed ``max(best, need)``
+      (plus a relative 1e-9) is skipped; a subtree that cannot beat ``need`` returns an
+      upper bound instead of its value, memoised as a bound and re-solved if a later caller
+      needs less, and a bound never selects a decision. Skipping cannot remove a joint policy
+      better than the one kept by more than that tolerance, so the value returned at the
+      root is the optimum.
 
-    Reach (measured on the shared 2-core machine, see ``benchmarks/bench_solver.py``):
-    Dec-Tiger h=4 in about 0.1 s, h=5 in about 6 s (h=6 did not finish in 10 minutes); the
-    broadcast channel to h=5 in about 0.1 s. Message phases multiply the types by the
-    alphabet and their rules are not pruned by the centralised bound (a message changes no
-    centralised value), so channels cost more: Dec-Tiger h=3 with a 1-bit sender takes about
-    0.1 s, with 1 bit each way it is slow.
+    Reach (measured on the shared 2-core machine, see ``benchmarks/madp_suite.py``):
+    Dec-Tiger h=5 in about 0.1 s and h=6 in about 2 s. Message phases multiply the types by
+    the alphabet and their rules are not pruned by the centralised bound (a message changes
+    no centralised value), so channels cost more.
 
     Deterministic policies suffice: the value is linear in each agent's randomisation, so some
     deterministic joint policy attains the optimum over randomised ones.
@@ -829,13 +1046,17 @@ def solve(model: DecPOMDP, *, max_memory: int | None = None) -> Solution:
     returned joint policy is re-evaluated with :func:`expected_return` (exactly, for a Fraction
     model) as ``exact_value``; ``value`` and ``exact_value`` agree to rounding error.
 
+    ``heuristic="pomdp"`` (the centralised bound throughout) and ``incremental=False`` (every
+    joint rule's bound tabulated and sorted, every last-stage rule tabulated) switch the two
+    speed-ups off, for the benchmark's ablation; the optimum is the same.
+
     ``max_memory`` (bytes; ``None``: no limit): before each table of joint decision rules is
     built, its size is estimated from the numbers of types and actions, and a
     :class:`~theory.memory_guard.MemoryLimitError` naming the estimate and the limit is raised
     where it exceeds the limit.
     """
     start = time.perf_counter()
-    solver = _Solver(model, max_memory)
+    solver = _Solver(model, max_memory, incremental=incremental, heuristic=heuristic)
     P0 = model.as_float().initial.reshape(model.n_states, 1, 1).copy()
     value, _ = solver.value(0, P0)
     policies = solver.extract()
@@ -850,7 +1071,9 @@ def solve(model: DecPOMDP, *, max_memory: int | None = None) -> Solution:
         value=value,
         exact_value=exact,
         policies=policies,
-        method="plan-time statistic DP with lossless clustering",
+        method="plan-time statistic DP with lossless clustering"
+        + (", Q_BG bound" if solver.qbg else ", POMDP bound")
+        + (", incremental expansion" if incremental else ""),
         seconds=seconds,
         stats={
             "statistics": len(solver.memo),
