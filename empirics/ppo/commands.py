@@ -34,6 +34,7 @@ stderr; a usage error exits 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -136,6 +137,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     from empirics.es.commands import add_es_flags
 
     add_es_flags(p)  # --learner {ppo,es} and the ES hyperparameters
+    add_distributed_flags(p)
     p.add_argument(
         "--layout",
         type=layout_argument,
@@ -144,6 +146,49 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         help="program layout: rollout / minibatch scan unroll, flat optimiser (default: the "
         "arena's, ProgramLayout.default_for)",
     )
+
+
+def add_distributed_flags(p: argparse.ArgumentParser) -> None:
+    """``--coordinator HOST:PORT --num-processes N --process-id I`` and the heartbeat
+    timeout of a run over several processes (:mod:`empirics.ppo.distributed`)."""
+    g = p.add_argument_group(
+        "several processes (jax.distributed; else JAX_COORDINATOR_ADDRESS, JAX_NUM_PROCESSES, "
+        "JAX_PROCESS_ID, or an srun step of several tasks)"
+    )
+    g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="process 0's address")
+    g.add_argument("--num-processes", type=int, default=None, metavar="N")
+    g.add_argument("--process-id", type=int, default=None, metavar="I")
+    g.add_argument(
+        "--heartbeat-timeout-s",
+        type=int,
+        default=100,
+        help="a process silent this long is taken for dead and the run stops (default 100)",
+    )
+
+
+def join_processes(args: argparse.Namespace):
+    """The :class:`~empirics.ppo.distributed.ProcessGroup` of the command line or the
+    environment, joined (``jax.distributed.initialize``); None for one process.
+
+    Raises ValueError for flags or variables that name no run of several processes, and
+    RuntimeError where the processes cannot join.
+    """
+    from empirics.ppo import distributed
+
+    group = distributed.process_group(args.coordinator, args.num_processes, args.process_id)
+    if group is None:
+        return None
+    if args.heartbeat_timeout_s < 1:
+        raise ValueError(f"--heartbeat-timeout-s must be >= 1, got {args.heartbeat_timeout_s}")
+    try:
+        distributed.initialize(group, heartbeat_s=args.heartbeat_timeout_s)
+    except Exception as err:  # JAX raises several types for an unreachable coordinator
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise RuntimeError(
+            f"process {group.process_id} of {group.num_processes} could not join the "
+            f"coordinator {group.coordinator} ({group.source}): {first}"
+        ) from None
+    return group
 
 
 def apply_spec(args: argparse.Namespace) -> str | None:
@@ -416,6 +461,12 @@ def run_cli(args: argparse.Namespace) -> int:
     problem = argument_problem(args) or apply_spec(args)
     if problem is not None:
         return _refuse(problem)
+    try:  # before anything starts JAX's backend
+        group = join_processes(args)
+    except ValueError as err:
+        return _refuse(str(err))
+    except RuntimeError as err:
+        return _refuse(str(err), status=1)
     es = getattr(args, "learner", "ppo") == "es"
     try:
         if es:  # OpenAI-ES on the same networks; records under spec es_<spec>
@@ -489,15 +540,35 @@ def run_cli(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    with exclusive_lock(session.run_dir, on_wait=waiting):
+    from empirics.ppo import distributed
+
+    # a run of several processes: process 0 alone locks, decides and writes
+    writer = group is None or distributed.is_writer()
+    lock = exclusive_lock(session.run_dir, on_wait=waiting) if writer else contextlib.nullcontext()
+    with lock:
         try:  # the run waited for, if any, may have recorded them
-            done = ledger is not None and all(ledger.has(keys[s]) for s in todo)
+            done = writer and ledger is not None and all(ledger.has(keys[s]) for s in todo)
         except ValueError as err:  # the ledger no longer reads cleanly (LedgerError)
             return _refuse(str(err))
-        if done:
+        if distributed.writer_says(done) if group is not None else done:
             print(f"nothing to do: every seed was recorded in {ledger.path} meanwhile")
             return 0
-        return _train_and_record(session, ledger, args.max_wall_s)
+        if group is None:
+            return _train_and_record(session, ledger, args.max_wall_s)
+        try:
+            return _train_and_record(session, ledger if writer else None, args.max_wall_s)
+        except distributed.DisagreementError as err:
+            return _refuse(str(err))
+        except Exception as err:  # a peer died: the next collective fails (gloo, NCCL)
+            text = str(err).strip()
+            first = text.splitlines()[0] if text else ""
+            distributed.stop(
+                f"ratebound train: error: process {group.process_id} of {group.num_processes} "
+                f"stops: the distributed run failed ({type(err).__name__}: {first:.300}); "
+                "another process has probably died, see its log; re-run every process to "
+                "resume from the last checkpoint"
+            )
+            raise  # not reached
 
 
 def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> int:

@@ -23,15 +23,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from empirics.atomic import replacing
-from empirics.ppo import checkpoint, divergence
+from empirics.ppo import checkpoint, distributed, divergence
 from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 
 def device_label() -> str:
-    """``"<platform>:<device kind> x<count>"`` of the local devices."""
-    devs = jax.local_devices()
-    return f"{devs[0].platform}:{devs[0].device_kind} x{len(devs)}"
+    """``"<platform>:<device kind> x<count>"`` of the devices a run trains on, with
+    ``" over <n> processes"`` for a distributed run (its devices are all processes')."""
+    devs = jax.devices()
+    label = f"{devs[0].platform}:{devs[0].device_kind} x{len(devs)}"
+    n = jax.process_count()
+    return label if n == 1 else f"{label} over {n} processes"
 
 
 def _chunk_size(num_updates: int, chunk: int) -> int:
@@ -126,6 +129,8 @@ class TrainSession:
         if self.warm_fresh and self.warm_start is None:
             raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
         self.device_name = device_name or device_label()
+        if devices is None and distributed.is_distributed():
+            devices = jax.devices()  # the global mesh: every process's devices
         if devices is None:
             self.trainer = Trainer.for_config(config, layout)
         else:
@@ -151,7 +156,7 @@ class TrainSession:
     # ----------------------------------------------------------------------- state
     @property
     def updates_done(self) -> int:
-        return 0 if self.state is None else int(np.asarray(self.state.update).reshape(-1)[0])
+        return 0 if self.state is None else int(distributed.first_local(self.state.update))
 
     def _fresh_state(self):
         if self.warm_start is None:
@@ -203,9 +208,26 @@ class TrainSession:
             self.state = self._fresh_state()
 
     def save(self) -> None:
-        checkpoint.save(self.run_dir / "state.npz", self.state, self._meta())
+        """Write the state and history (process 0 of a distributed run; every process
+        takes part in gathering the state)."""
+        state = distributed.fetch(self.state)
+        if not distributed.is_writer():
+            return
+        checkpoint.save(self.run_dir / "state.npz", state, self._meta())
         with replacing(self.run_dir / "history.npz", "wb") as fh:
             np.savez(fh, **self.history)
+
+    def _agreed(self) -> dict[str, Any]:
+        """What every process of a distributed run must share before training."""
+        return {
+            "config_hash": self.config_hash,
+            "seeds": self.seeds,
+            "spec": self.spec,
+            "label": self.label,
+            "code_version": self.code_version,
+            "layout": self.layout.label,
+            "updates_done": self.updates_done,
+        }
 
     # ----------------------------------------------------------------------- training
     def train(
@@ -217,6 +239,8 @@ class TrainSession:
         """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False)."""
         if self.state is None:
             self.load_or_init()
+            # processes that would train different programs stop here, all of them
+            distributed.check_agreement(self._agreed())
         cfg = self.config
         t_start = time.perf_counter()
         last_chunk_s = 0.0
@@ -226,11 +250,13 @@ class TrainSession:
             if max_updates is not None and ran + n > max_updates:
                 return False
             elapsed = time.perf_counter() - t_start
-            if max_wall_s is not None and ran and elapsed + last_chunk_s > max_wall_s:
+            # one clock decides for every process of a distributed run (process 0's)
+            over = max_wall_s is not None and ran and elapsed + last_chunk_s > max_wall_s
+            if max_wall_s is not None and ran and distributed.writer_says(over):
                 return False
             t0 = time.perf_counter()
             self.state, metrics = self.trainer.run(self.state, n)
-            metrics = jax.device_get(metrics)
+            metrics = distributed.fetch(metrics)
             last_chunk_s = time.perf_counter() - t0
             self.train_wall_s += last_chunk_s
             if ran:  # the first chunk of a process includes compilation
@@ -270,14 +296,15 @@ class TrainSession:
 
     # ----------------------------------------------------------------------- the end
     def evaluate(self) -> dict[str, np.ndarray]:
-        return jax.device_get(self.trainer.evaluate(self.state))
+        return distributed.fetch(self.trainer.evaluate(self.state))
 
     def finish(self) -> list[dict[str, Any]]:
         """Evaluate, write per-seed final parameters, and return one record per seed."""
         if self.state is None or self.updates_done < self.config.num_updates:
             raise RuntimeError("finish() before training is complete")
         ev = self.evaluate()
-        params = jax.device_get(self.state.params)
+        params = distributed.fetch(self.state.params)
+        writes = distributed.is_writer()
         curve_idx = np.unique(np.linspace(0, self.config.num_updates - 1, 16).astype(int))
         spu = self.config.steps_per_update
         version = self.code_version
@@ -288,8 +315,9 @@ class TrainSession:
             agents = jax.tree.map(lambda x, i=i: x[i], agents)
             chan = jax.tree.map(lambda x, i=i: x[i], params["channel"])
             final = self.run_dir / f"final_seed{seed}.npz"
-            checkpoint.save(final, agents, {"seed": seed, **self._meta()})
-            checkpoint.save(self.run_dir / f"channel_seed{seed}.npz", chan, {"seed": seed})
+            if writes:
+                checkpoint.save(final, agents, {"seed": seed, **self._meta()})
+                checkpoint.save(self.run_dir / f"channel_seed{seed}.npz", chan, {"seed": seed})
             rec: dict[str, Any] = {
                 "spec": self.spec,
                 "arena": self.config.arena,
@@ -336,6 +364,7 @@ class TrainSession:
                     diverged_at_step=None if bad_update is None else (bad_update + 1) * spu,
                 )
             )
-        with open(self.run_dir / "records.json", "w") as fh:
-            json.dump(records, fh, indent=1, allow_nan=False)
+        if writes:
+            with open(self.run_dir / "records.json", "w") as fh:
+                json.dump(records, fh, indent=1, allow_nan=False)
         return records
