@@ -226,7 +226,13 @@ def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
         )
         lines.append("")
         lines += _table(["statistic", "balanced (ours)", "paper (uncoupled, time cells)"], rows)
-        if g is not None:
+        if g is not None and not np.isfinite(g.estimate):
+            lines += [
+                "Ĝ − G is undefined here: self-play leaves no gap over unaligned cross-play "
+                f"(gap {_f(res.gap.estimate)}), so there is nothing for an alignment to recover.",
+                "",
+            ]
+        elif g is not None:
             verdict = (
                 "recovers more than"
                 if g.low > 0

@@ -123,3 +123,18 @@ def test_training_and_files_are_read(tmp_path):
     assert "0.900 ± " in text
     assert "informed 1.000 [0.500, 1.000]" in text
     assert tables["training"]["vq_minus_silence"].mean == pytest.approx(0.4)
+
+
+def test_no_gap_gives_no_verdict(tmp_path):
+    """Seeds that never succeed leave no gap: the section says the contrast is undefined
+    instead of stating a verdict."""
+    from empirics.analysis.rollouts import CrossPlayOutcomes
+
+    n = 3
+    out = CrossPlayOutcomes(
+        tuple(range(n)), X.MAPS, np.zeros((4, n, n)), np.full((4, n, n), 5, dtype=int)
+    )
+    save_crossplay(out, crossplay_path(B.SPEC, B.ARENA, B.CONDITION, tmp_path))
+    text = "\n".join(B.balanced_section([], tmp_path, n_boot=100)[0])
+    assert "Ĝ − G is undefined here" in text
+    assert "The test of T3's empirical leg" not in text

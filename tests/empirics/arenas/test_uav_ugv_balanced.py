@@ -214,3 +214,46 @@ def test_scripted_policies_are_defined(pair):
         cos = got @ want / (np.linalg.norm(got) * np.linalg.norm(want))
         assert cos > 1 - 1e-5
     scripted.floor_policy(env)  # defined (its success is measured in results/)
+
+
+@pytest.mark.slow
+def test_informed_team_solves_the_variant():
+    """The informed scripted team (receiver: the 2-bit symbol and its own heading) succeeds
+    in at least 95% of 32 episodes (512 are measured in results/balanced_arena.json)."""
+    env = arenas.load(NAME)
+    out = scripted.evaluate(env, scripted.informed_policy(env), jax.random.key(0), 32)
+    assert np.mean(np.asarray(out["success"])) >= 0.95
+
+
+@pytest.mark.slow
+def test_rollouts_carry_the_heading_as_context():
+    """The rollout producer on the variant (fresh tiny nets, 2 episodes): the context of
+    every row is the heading (c_0 + t) mod 4 of its episode, not a time cell; features are
+    present; cross-play of a seed with itself under the identity is its self-play."""
+    from empirics.analysis.producer import CheckpointProducer, episode_keys, stream_key
+    from empirics.ppo.train import TrainConfig, Trainer
+
+    cfg = TrainConfig(
+        arena=NAME,
+        condition="vq_k4",
+        num_envs=2,
+        rollout_len=2,
+        update_epochs=1,
+        num_minibatches=1,
+        hidden=(8,),
+        eval_episodes=2,
+        total_steps=4,
+    )
+    trainer = Trainer.for_config(cfg)
+    params = {s: trainer.init_params(jax.random.PRNGKey(s)) for s in (0, 1)}
+    prod = CheckpointProducer(cfg, params)
+    assert prod.n_contexts == 4 and prod.arena_contexts
+    r = prod.selfplay(0, 2)
+    reset, _ = episode_keys(stream_key(prod.episode_seed, "fit"), 2, 160)
+    c0 = np.array([int(trainer.arena.reset(k).info["heading0"]) for k in reset])
+    np.testing.assert_array_equal(r.context, (c0[r.episode] + r.step) % 4)
+    assert set(r.features) == {"bearing", "range", "aligned"}
+    np.testing.assert_array_equal(
+        prod.crossplay(0, 0, np.tile(np.arange(4), (4, 1)), 2),
+        prod.selfplay(0, 2, stream="eval").success,
+    )
