@@ -15,7 +15,11 @@ Subcommands
     train the pending chunks through the trainer (:mod:`empirics.experiments.runner`, which
     drives ``empirics.ppo.session.TrainSession``), recording every seed in the ledger;
     with ``--max-wall-s`` it stops when the time is spent, leaving checkpoints to resume
-    from (exit status 3). The trainer is imported only here.
+    from (exit status 3). The trainer is imported only here. ``--devices all`` trains the
+    chunks one per local GPU, in one worker process each (:mod:`empirics.experiments.workers`);
+    ``--shard I/N`` (also for ``plan``) keeps every N-th job, for SLURM job arrays;
+    ``--coordinator HOST:PORT --num-processes N --process-id I`` runs every chunk over the
+    devices of N processes (:mod:`empirics.ppo.distributed`; process 0 records).
 ``merge``
     append the records of another ledger (e.g. one copied back from the accelerator's
     ``$OUT``) that are not yet here; identical records are skipped, conflicting ones refused.
@@ -104,6 +108,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--max-seeds", type=int, default=25)
             p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
             p.add_argument("--json", action="store_true", help="machine-readable output")
+        if name in ("plan", "run"):
+            p.add_argument(
+                "--shard",
+                default=None,
+                metavar="I/N",
+                help="every N-th job of the specs from the I-th (0-based), for the tasks of "
+                "an sbatch --array job: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT",
+            )
         if name == "plan":
             p.add_argument(
                 "--commands",
@@ -124,6 +136,16 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 help="where a warm start's source run folders are, if not at the recorded "
                 "path (repeatable; default results/checkpoints)",
             )
+            p.add_argument(
+                "--devices",
+                default=None,
+                metavar="all|D[,D]",
+                help="one worker process per device (CUDA_VISIBLE_DEVICES), each training one "
+                "chunk at a time: 'all' local GPUs or a list of indices",
+            )
+            from empirics.ppo.commands import add_distributed_flags
+
+            add_distributed_flags(p)
             p.add_argument(
                 "--set",
                 type=_kv,
@@ -322,9 +344,14 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
         tp = parse_throughput(args.steps_per_s, args.overhead_s, args.max_seeds)
     else:
         tp = _recorded_throughput(ledger, args)
-    jobs: list[Job] = []
+    everything: list[Job] = []
     for name in _specs(args.spec):
-        jobs.extend(pending(SPECS[name].jobs(), ledger))
+        everything.extend(SPECS[name].jobs())
+    if getattr(args, "shard", None):  # of every job, so that all tasks cut alike
+        from empirics.experiments.workers import parse_shard, shard_jobs
+
+        everything = shard_jobs(everything, *parse_shard(args.shard))
+    jobs = pending(everything, ledger)
     return plan_chunks(jobs, tp, budget_s=args.budget_s)
 
 
@@ -370,6 +397,13 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
     from empirics.ppo.commands import config_problem
 
     todo = chunks[: args.first] if args.first else chunks
+    devices = None
+    if args.devices is not None:  # the flags before the configurations (which import JAX)
+        from empirics.experiments.workers import parse_devices
+
+        if args.coordinator is not None or args.num_processes is not None:
+            raise ValueError("--devices runs one process per device; drop --coordinator")
+        devices = parse_devices(args.devices)
     for c in todo:  # every chunk's configuration, before the first one trains
         try:
             problem = config_problem(train_config(c.head, dict(args.set)))
@@ -377,6 +411,20 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
             problem = str(err)
         if problem is not None:
             raise ValueError(f"--set: {problem}")
+    if devices is not None:
+        return _run_workers(args, todo, ledger, devices)
+    from empirics.ppo.commands import join_processes
+
+    try:
+        group = join_processes(args)
+    except RuntimeError as err:
+        print(f"ratebound sweep: error: {err}", file=sys.stderr)
+        return 1
+    if group is not None:
+        from empirics.ppo import distributed
+
+        if not distributed.is_writer():
+            ledger = _ReadOnly(ledger)  # process 0 appends every chunk's records
     t0 = time.perf_counter()
     for c in todo:
         left = None if args.max_wall_s is None else args.max_wall_s - (time.perf_counter() - t0)
@@ -398,6 +446,42 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
             print("paused with checkpoints on disk; re-run the same command to resume")
             return EXIT_PAUSED
     return 0
+
+
+class _ReadOnly:
+    """A ledger that reads like ``ledger`` and appends nothing: what a process other than
+    process 0 of a distributed ``sweep run`` hands the runner."""
+
+    def __init__(self, ledger: Ledger):
+        self._ledger = ledger
+
+    def __getattr__(self, name):
+        return getattr(self._ledger, name)
+
+    def extend_unrecorded(self, records):
+        return 0, []
+
+
+def _run_workers(args, chunks: list[Chunk], ledger: Ledger, devices: list[str]) -> int:
+    """``sweep run --devices``: the chunks over one worker process per device."""
+    from empirics.experiments.workers import WorkerSettings, run_workers
+
+    if not chunks:
+        print("nothing to do: every job is recorded")
+        return 0
+    settings = WorkerSettings(
+        ledger=str(Path(ledger.path).resolve()),
+        checkpoint_dir=str(Path(args.checkpoint_dir).resolve()),
+        checkpoint_every=args.checkpoint_every,
+        overrides=tuple(args.set),
+        device_name=args.device_name,
+        finals=None if args.finals_dir is None else tuple(args.finals_dir),
+    )
+    print(f"{len(chunks)} chunk(s) over {len(devices)} worker(s): devices {', '.join(devices)}")
+    status, _ = run_workers(
+        [list(c.jobs) for c in chunks], devices, settings, max_wall_s=args.max_wall_s
+    )
+    return status
 
 
 def run_cli(args) -> int:
