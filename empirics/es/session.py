@@ -41,7 +41,7 @@ class ESSession(TrainSession):
     ):
         """As :class:`TrainSession`; ``warm_start``, ``warm_fresh`` and ``layout`` exist so
         that one call builds either session, and must be left unset."""
-        from empirics.experiments.ledger import code_version, config_hash
+        from empirics.provenance import code_version, config_hash
 
         if warm_start or warm_fresh or layout is not None:
             raise ValueError("an ES session has no warm start, fresh parts or program layout")

@@ -96,6 +96,13 @@ def merged(params: dict, theta: dict) -> dict:
     return {"sender": agent("sender"), "receiver": agent("receiver"), "channel": theta["channel"]}
 
 
+def strongly_typed(tree: Any) -> Any:
+    """``tree`` with every weakly typed leaf (a Python scalar evosax stores, such as its
+    generation counter) made a strongly typed array of its dtype, so that a state is of one
+    type before and after a generation and a compiled program is reused, not traced again."""
+    return jax.tree.map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), tree)
+
+
 def member_keys(key: jax.Array, population: int) -> jax.Array:
     """The episode key of each member of one generation: ``split(key, population)``."""
     return jax.random.split(key, population)
@@ -169,7 +176,7 @@ class ESTrainer:
         """The initial state of one seed: the PPO cold start's parameters as the mean."""
         _, k_strategy, k_run, k_eval = split_seed_key(key)
         params = self.scorer.seed_params(key)
-        strategy = self.strategy.init(k_strategy, searched(params), self.es_params)
+        strategy = strongly_typed(self.strategy.init(k_strategy, searched(params), self.es_params))
         return ESState(
             params=params,
             strategy=strategy,
@@ -223,6 +230,7 @@ class ESTrainer:
         strategy, _ = self.strategy.tell(
             k_tell, population, -scores["return"], strategy, self.es_params
         )
+        strategy = strongly_typed(strategy)
         theta = self.strategy.get_mean(strategy)
         metrics = {
             "train/success": scores["success"].mean(),

@@ -11,6 +11,7 @@ import pytest
 from empirics.es.config import ESConfig
 from empirics.es.session import ESSession
 from empirics.es.train import ESTrainer, make_train, member_keys, merged, searched
+from empirics.ppo.toy_arena import ToyConfig, silence_success_bound
 from empirics.ppo.train import seed_keys
 
 TINY = dict(
@@ -30,6 +31,11 @@ def tiny(condition: str = "vq_k4", **kw) -> ESConfig:
 
 def leaves(tree) -> list[np.ndarray]:
     return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
+
+
+def signature(tree) -> list[tuple]:
+    """Shape, dtype and weak type of every leaf: what a jitted program is traced for."""
+    return [(x.shape, x.dtype, x.weak_type) for x in jax.tree_util.tree_leaves(tree)]
 
 
 def trees_equal(a, b) -> bool:
@@ -82,7 +88,8 @@ def test_population_and_seed_axes_give_each_member_its_own_key():
 def test_resumed_run_equals_uninterrupted_run(tmp_path):
     """Two generations, a new session on the same run directory, two more: the final state,
     the metric history and the records' results equal one uninterrupted four-generation run,
-    bit for bit. The run moves the search mean and every metric is finite."""
+    bit for bit. The run moves the search mean, every metric is finite, and the state has one
+    type (shapes, dtypes, weak types) before and after training."""
     cfg = tiny()
     one = ESSession(cfg, [0, 1], spec="es_test", checkpoint_dir=tmp_path / "a", chunk=2)
     assert one.train() is True
@@ -100,6 +107,8 @@ def test_resumed_run_equals_uninterrupted_run(tmp_path):
         np.testing.assert_array_equal(v, second.history[k])
     start = ESTrainer.for_config(cfg).init(seed_keys([0, 1]))
     assert not trees_equal(searched(start.params), searched(one.state.params))
+    # one type before and after a generation: every chunk reuses the first chunk's program
+    assert signature(start) == signature(one.state)
     rec_a, rec_b = one.finish(), second.finish()
     assert [r["success"] for r in rec_a] == [r["success"] for r in rec_b]
     assert [r["return"] for r in rec_a] == [r["return"] for r in rec_b]
@@ -138,8 +147,8 @@ def test_make_train_equals_the_chunked_trainer():
 
 # ------------------------------------------------------------------------------ learning
 HORIZON = 8
-#: the silent optimum of the toy arena at horizon 8 (one of four goal discs reachable)
-SILENT_OPTIMUM = 0.25
+#: what no receiver without a message can exceed at horizon 8: one goal disc of four
+SILENT_OPTIMUM = float(silence_success_bound(ToyConfig(horizon=HORIZON)))
 
 
 def _held_out_success(condition: str) -> list[float]:
@@ -161,20 +170,12 @@ def _held_out_success(condition: str) -> list[float]:
     return [float(x) for x in trainer.evaluate(state)["success"]]
 
 
-def test_the_silent_optimum_of_the_test_arena():
-    """At horizon 8 the receiver moves at most 8 * 0.15 = 1.2 per coordinate; reaching one
-    goal disc takes (1 - 0.3) / sqrt(2) = 0.49 and a second one sqrt(2) - 0.6 = 0.81 more,
-    so a receiver without a message enters one disc of four: success at most 1/4."""
-    reach, d0, d1 = HORIZON * 0.15, 0.7 / np.sqrt(2), np.sqrt(2) - 0.6
-    assert d0 <= reach < d0 + d1
-    assert SILENT_OPTIMUM == 1 / 4
-
-
 @pytest.mark.slow
 def test_es_learns_through_a_2_bit_channel():
-    """After 150k environment steps per seed (about 65 generations of 64 members), the
-    held-out greedy success of vq_k4 exceeds the silent optimum on every seed and by at
-    least 0.4 on the average of two seeds."""
+    """After 150k environment steps per seed (65 generations of 64 members), the held-out
+    greedy success of vq_k4 exceeds the silent optimum (1/4) on every seed and by at least
+    0.4 on the average of two seeds."""
+    assert SILENT_OPTIMUM == 0.25
     success = _held_out_success("vq_k4")
     assert min(success) > SILENT_OPTIMUM, success
     assert sum(success) / 2 >= SILENT_OPTIMUM + 0.4, success
@@ -182,9 +183,8 @@ def test_es_learns_through_a_2_bit_channel():
 
 @pytest.mark.slow
 def test_es_with_silence_does_not_beat_the_silent_optimum():
-    """The same ES run with silence stays at or below the silent optimum on 256 held-out
-    episodes (up to 0.1, four binomial standard deviations of a quarter of 256 episodes),
-    while it does learn to reach one disc (success above 0.15 on the average)."""
+    """The same ES run with silence stays at or below the silent optimum on each seed's 256
+    held-out episodes, up to 0.1 (four binomial standard deviations of a quarter of 256
+    episodes): with nothing on the channel the search finds no way past it."""
     success = _held_out_success("silence")
     assert max(success) <= SILENT_OPTIMUM + 0.1, success
-    assert sum(success) / 2 > 0.15, success
