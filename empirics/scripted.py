@@ -310,7 +310,7 @@ def _informed_bihumanoid(arena, lift_margin: float = 0.05) -> Policy:
 #: on the bi-humanoid the passive follower (1); on the bimanual arena 3, the smallest of the
 #: gains tried (0, 1, 3, 10) at which the follower keeps the bar -- ``results/follower.json``
 #: reports 0 and 1 beside it.
-FOLLOWER_GAIN = {"bimanual": 3.0, "bihumanoid": 1.0}
+FOLLOWER_GAIN = {"bimanual": 3.0, "bimanual_pc": 3.0, "bihumanoid": 1.0}
 
 
 def _follower_bimanual(arena, gain: float, lift_margin: float = 0.03) -> Policy:
@@ -373,7 +373,11 @@ def follower_policy(arena: MultiAgentArena, gain: float | None = None) -> Policy
     moves along its own measured velocity (default :data:`FOLLOWER_GAIN` of the arena).
     """
     name = _arena_name(arena)
-    builders = {"bimanual": _follower_bimanual, "bihumanoid": _follower_bihumanoid}
+    builders = {
+        "bimanual": _follower_bimanual,
+        "bimanual_pc": _follower_bimanual,
+        "bihumanoid": _follower_bihumanoid,
+    }
     if name not in builders:
         raise ValueError(f"no follower for arena {name!r}: defined for {sorted(builders)}")
     gain = FOLLOWER_GAIN[name] if gain is None else float(gain)
@@ -391,6 +395,7 @@ def informed_policy(arena: MultiAgentArena) -> Policy:
     builders = {
         "uav_ugv": _informed_uav_ugv,
         "bimanual": _informed_bimanual,
+        "bimanual_pc": _informed_bimanual,
         "bihumanoid": _informed_bihumanoid,
         "uav_ugv_balanced": _informed_uav_ugv_balanced,
     }

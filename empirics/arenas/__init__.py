@@ -1,7 +1,7 @@
 """The arena registry: ``load(name, **overrides)`` and ``names()``.
 
 >>> names()
-('uav_ugv', 'bimanual', 'bihumanoid', 'uav_ugv_balanced')
+('uav_ugv', 'bimanual', 'bimanual_pc', 'bihumanoid', 'uav_ugv_balanced')
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State, replace_
 _REGISTRY: dict[str, tuple[str, str]] = {
     "uav_ugv": ("empirics.arenas.uav_ugv", "UavUgv"),
     "bimanual": ("empirics.arenas.bimanual", "Bimanual"),
+    "bimanual_pc": ("empirics.arenas.bimanual_pc", "BimanualPC"),
     "bihumanoid": ("empirics.arenas.bihumanoid", "BiHumanoid"),
     "uav_ugv_balanced": ("empirics.arenas.uav_ugv_balanced", "UavUgvBalanced"),
 }

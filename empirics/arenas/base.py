@@ -138,6 +138,7 @@ class MultiAgentArena(abc.ABC):
             "uav_visible",
             "preload",
             "settle_steps",
+            "backdrive",
         ):
             if hasattr(cfg, name):
                 out[name] = getattr(cfg, name)

@@ -31,6 +31,34 @@ Observations (message slots last)::
 With ``partner_blind`` (default on) the receiver's bar pose, bar velocity, tilt and
 partner-hand coordinates (10 of its 17 non-message coordinates) are zeroed; widths do not
 change. ``partner_blind=False`` is the open-channel condition.
+
+The coupling knob, ``backdrive`` (``beta`` in [0, 1]): how far the contact forces of the shared
+bar move the arms' own joints. A hand's slide joints respond to their own servo with their true
+inertia ``M`` and to a contact force ``f`` as if their inertia were ``M / beta``::
+
+    M a = kp (c - (1 - beta) delta - q) - b v + beta f        (per joint, explicit Euler)
+
+with ``c`` the servo target the actions drive, ``b`` the joint damping and ``delta`` the servo
+deflection the settled grip leaves (target minus hand position after settling), so every
+``beta`` rests at the settled grip. Each physics step is MJX's step on a model whose hand
+joints carry the inertia ``M / beta``, corrected by the difference between the hands' free
+servo step at inertia ``M`` and at ``M / beta`` (:func:`backdriven_substeps`). ``beta = 1``
+is a fully backdrivable compliant servo arm, the construction the ``bimanual`` records were
+trained on (MJX's step unmodified); ``beta = 0`` is a non-backdrivable arm -- a geared,
+position-controlled arm whose transmission sends contact loads to its base -- whose joints
+follow their own servo alone while the contact solver sees them as immovable walls
+(inertia ``RIGID_INERTIA_FACTOR M``). The bar feels the contact forces at every ``beta``: the
+arms still interact through the object by friction alone, but at ``beta = 0`` the receiver's
+proprioception, its only unmasked physical signal, is a function of its own commands, so the
+contact does not disclose the target -- the paper's specification of its partially coupled
+arena. Why this mechanism: a stiffer servo only shrinks the contact deflection ``F / kp``,
+which stays readable in noise-free proprioception at every finite stiffness (and MJX's
+explicit step goes unstable near ``kp`` 1e5 at the 5 ms step), while non-backdrivability
+removes the path itself and leaves every quantity of the task (widths, horizon, tolerances,
+rewards, blind mask) as it is. Keeping the solver's hand inertia at ``M`` while discarding the
+hand's contact response would not do: the solver then shares each friction impulse with a
+hand that never moves, and the bar creeps out of the grip. ``empirics.arenas.bimanual_pc``
+registers ``beta = 0`` as the paper's arena; ``bimanual`` keeps ``beta = 1``.
 """
 
 from __future__ import annotations
@@ -87,15 +115,101 @@ class BimanualConfig:
     partner_blind: bool = True
     iterations: int = 2
     ls_iterations: int = 4
+    #: how far contact forces move the arms' joints: 1 backdrivable, 0 not (module docstring)
+    backdrive: float = 1.0
 
     def __post_init__(self):
         _mjx.check_config(self, ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"))
         if self.preload < 0 or self.settle_steps < 0:
             raise ValueError("preload and settle_steps must be >= 0")
+        if not 0.0 <= self.backdrive <= 1.0:
+            raise ValueError(f"backdrive must be in [0, 1], got {self.backdrive}")
 
 
 def default_config() -> BimanualConfig:
     return BimanualConfig()
+
+
+@dataclasses.dataclass(frozen=True)
+class FreeHands:
+    """The hands' own servo dynamics, read from the compiled model (per slide joint).
+
+    ``kp`` the position-servo gain, ``damping`` the joint damping, ``inv_mass`` the inverse of
+    the joint's diagonal inertia (body mass plus armature; the hands' trees are separate from
+    the bar's, so the mass matrix is block diagonal there), ``dt`` the physics timestep.
+    """
+
+    kp: jax.Array
+    damping: jax.Array
+    inv_mass: jax.Array
+    dt: float
+
+    @classmethod
+    def from_model(cls, m: mujoco.MjModel, dofs: slice) -> FreeHands:
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        block = full[dofs, :]
+        diag = np.diag(full)[dofs]
+        rest = np.delete(block, np.arange(m.nv)[dofs], axis=1)
+        if np.any(rest != 0) or np.any(block[:, dofs] != np.diag(diag)):
+            raise ValueError("the hands' joints must have a diagonal inertia of their own")
+        gain, bias = m.actuator_gainprm[:, 0], m.actuator_biasprm[:, :3]
+        if not (np.allclose(bias[:, 0], 0) and np.allclose(bias[:, 1], -gain)):
+            raise ValueError("the hands' actuators must be plain position servos")
+        if np.any(bias[:, 2] != 0):
+            raise ValueError("the hands' servos must carry no velocity gain (kv = 0)")
+        as32 = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
+        return cls(as32(gain), as32(m.dof_damping[dofs]), as32(1.0 / diag), float(m.opt.timestep))
+
+    def scaled(self, factor: float) -> FreeHands:
+        """The same servos on joints whose inertia is ``factor`` times larger."""
+        return dataclasses.replace(self, inv_mass=self.inv_mass / factor)
+
+    def step(self, q: jax.Array, v: jax.Array, target: jax.Array) -> tuple[jax.Array, jax.Array]:
+        """One explicit-Euler step of the unloaded hands: ``(q', v')``."""
+        a = (self.kp * (target - q) - self.damping * v) * self.inv_mass
+        v_next = v + self.dt * a
+        return q + self.dt * v_next, v_next
+
+
+def backdriven_substeps(
+    mx, data, target: jax.Array, own: FreeHands, loaded: FreeHands | None, substeps: int
+):
+    """``substeps`` physics steps in which contacts move the hands only by a fraction ``beta``.
+
+    ``target`` is the servo target held over the control period (``ctrl`` during the steps).
+    ``mx`` gives each hand joint the inertia ``M / beta`` (``loaded``'s), so a contact force
+    ``f`` changes its velocity by ``beta dt f / M``: MJX's step minus ``loaded``'s free step
+    is that contact share, and it is added to ``own``'s free step (true inertia ``M``). With
+    ``loaded = None`` (``beta = 0``) the hands take ``own``'s free step alone, computed from
+    their own previous state and ``target`` only -- bit for bit independent of the bar --
+    while ``mx`` carries a very large hand inertia so the contact solver treats the hands as
+    the immovable walls they are.
+    """
+    qs, vs = _HAND_QPOS, _HAND_QVEL
+
+    def one(_, d):
+        q, v = d.qpos[qs], d.qvel[vs]
+        nxt = _mjx.mjx.step(mx, d)
+        q_new, v_new = own.step(q, v, target)
+        if loaded is not None:
+            q_l, v_l = loaded.step(q, v, target)
+            q_new = q_new + (nxt.qpos[qs] - q_l)
+            v_new = v_new + (nxt.qvel[vs] - v_l)
+        return nxt.replace(qpos=nxt.qpos.at[qs].set(q_new), qvel=nxt.qvel.at[vs].set(v_new))
+
+    return jax.lax.fori_loop(0, substeps, one, data.replace(ctrl=target))
+
+
+#: hand inertia the contact solver sees at ``backdrive = 0``, as a multiple of the true one
+RIGID_INERTIA_FACTOR = 1.0e4
+
+
+#: the hands' six slide joints in ``qpos`` and ``qvel`` (after the bar's free joint)
+_HAND_QPOS = slice(7, 13)
+_HAND_QVEL = slice(6, 12)
 
 
 class Bimanual(CarryArena):
@@ -137,6 +251,17 @@ class Bimanual(CarryArena):
         for _ in range(cfg.settle_steps):
             mujoco.mj_step(m, d)
         self.settled = {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy()}
+        #: servo target minus hand joint position once the grip has settled
+        self._deflection = jnp.asarray(d.ctrl - d.qpos[_HAND_QPOS], jnp.float32)
+        self._own_hands = FreeHands.from_model(m, _HAND_QVEL)
+        self._loaded_hands = None
+        if cfg.backdrive < 1.0:
+            # the contact solver's hands: inertia M / beta (immovable walls at beta = 0)
+            factor = 1.0 / cfg.backdrive if cfg.backdrive > 0 else RIGID_INERTIA_FACTOR
+            inertia = 1.0 / np.asarray(self._own_hands.inv_mass, np.float64)
+            m.dof_armature[_HAND_QVEL] += (factor - 1.0) * inertia
+            if cfg.backdrive > 0:
+                self._loaded_hands = self._own_hands.scaled(factor)
         mujoco.mj_forward(m, d)
         self.mx = _mjx.to_mjx(m)
         self._data0 = _mjx.mjx.put_data(m, d, impl="jax")
@@ -249,6 +374,19 @@ class Bimanual(CarryArena):
         )
         delta = cfg.hand_speed * cfg.substeps * cfg.timestep * a
         return jnp.clip(ctrl + delta, self._ctrl_lo, self._ctrl_hi)
+
+    def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
+        """One control step; below ``backdrive = 1`` through :func:`backdriven_substeps`."""
+        cfg = self.config
+        if cfg.backdrive == 1.0:
+            return super()._step(state, actions)
+        prev = state.pipeline_state
+        ctrl = self.control(prev.ctrl, actions)
+        target = ctrl - (1.0 - cfg.backdrive) * self._deflection
+        data = backdriven_substeps(
+            self.mx, prev, target, self._own_hands, self._loaded_hands, cfg.substeps
+        )
+        return self._finish(state, data.replace(ctrl=ctrl))
 
     # ----------------------------------------------------------------------------- channel hooks
     def scripted_symbol(self, state: State) -> jax.Array:

@@ -6,6 +6,8 @@ Subcommands::
     ratebound arena floor [--episodes 512] [--json]   the uncoupled arena's scripted floor
     ratebound arena informed [--episodes 512] [--json]  informed scripted team per arena
     ratebound arena follower [--gain G ...] [--json]  silent following receiver, contact arenas
+    ratebound arena disclosure --arena A [--set F=V ...] [--episodes 512] [--json] [--out F]
+                                                   bits about the target the physics discloses
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
 
@@ -134,6 +136,82 @@ def _follower(args) -> int:
     return 0
 
 
+def _disclosure_key(arena: str, overrides) -> str:
+    """The entry name of a measurement: the arena, then its sorted overrides.
+
+    >>> _disclosure_key("bimanual", [("partner_blind", False), ("backdrive", 0.5)])
+    'bimanual[backdrive=0.5,partner_blind=False]'
+    """
+    items = sorted(overrides)
+    return arena + (f"[{','.join(f'{k}={v}' for k, v in items)}]" if items else "")
+
+
+def _disclosure(args) -> int:
+    import jax
+
+    from empirics import arenas
+    from empirics.analysis import disclosure
+    from empirics.provenance import code_version
+
+    overrides = sorted(dict(args.set).items())
+    key = _disclosure_key(args.arena, overrides)
+    existing = _read_json_object(args.out) if args.out else {}
+    if key in existing.get("measurements", {}) and not args.replace:
+        raise ValueError(f"{args.out} already holds {key!r}; pass --replace to measure it anew")
+    env = arenas.load(args.arena, **dict(overrides))
+    if args.episodes < 16:
+        raise ValueError(f"--episodes must be >= 16, got {args.episodes}")
+    say = None if args.json else (lambda line: print(line, flush=True))
+    if args.json:
+        say = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    result = disclosure.measure(
+        env, overrides=overrides, episodes=args.episodes, seed=args.seed, stride=args.stride,
+        progress=say,
+    )
+    dev = jax.devices()[0]
+    record = {
+        **result.to_dict(),
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "stride": args.stride,
+        "code_version": code_version(),
+        "device": f"{dev.platform}:{dev.device_kind}",
+    }
+    if args.json:
+        print(json.dumps(record, indent=2))
+    else:
+        lo, hi = record["ci95"]
+        print(
+            f"{key}: disclosure {record['bits']:.3f} bits [{lo:.3f}, {hi:.3f}] "
+            f"(probe {record['probe']}); best probe team success {record['best_probe_success']:.3f}"
+        )
+    if args.out:
+        existing.setdefault("measurements", {})[key] = record
+        existing["what"] = (
+            "bits about the hidden variable reaching the blind agent through the physics: "
+            "max over probes of H(T) - held-out cross-entropy (ratebound arena disclosure)"
+        )
+        from empirics.atomic import write_text_atomic
+
+        write_text_atomic(args.out, json.dumps(existing, indent=2, sort_keys=True) + "\n")
+    return 0
+
+
+def _read_json_object(path: str) -> dict:
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.exists():
+        return {}
+    try:
+        data = json.loads(p.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not JSON ({err.msg} at line {err.lineno})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} must hold a JSON object")
+    return data
+
+
 def _bench(args) -> int:
     from empirics import arenas, host_cores
     from empirics.arenas import bench as bench_arenas
@@ -167,6 +245,15 @@ def _render(args) -> int:
     for path in paths:
         print(path)
     return 0
+
+
+def _kv(text: str):
+    from empirics.overrides import field_value
+
+    try:
+        return field_value(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
@@ -206,6 +293,19 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_follower)
+    p = sub.add_parser(
+        "disclosure", help="bits about the hidden variable that reach the blind agent physically"
+    )
+    p.add_argument("--arena", required=True, help="registry name")
+    p.add_argument("--set", type=_kv, action="append", default=[], metavar="F=V",
+                   help="arena configuration field (repeatable)")
+    p.add_argument("--episodes", type=int, default=512, help="half train the predictor, half score")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--stride", type=int, default=2, help="keep every stride-th observation")
+    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
+    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_disclosure)
     p = sub.add_parser("bench", help="physics-only and full-step control steps per second")
     p.add_argument("--envs", type=int, nargs="+", required=True)
     p.add_argument("--arena", default=None)

@@ -34,6 +34,8 @@ __all__ = [
     "ARENAS",
     "ARENA_LABELS",
     "PAPER_ARENAS",
+    "PARTIAL",
+    "LEGACY_PARTIAL",
     "CONDITIONS",
     "PAPER_STEPS",
     "PAPER_SEEDS",
@@ -46,17 +48,23 @@ __all__ = [
     "get_spec",
 ]
 
+#: the paper's partially coupled arena: non-backdrivable arms, the contact discloses nothing
+PARTIAL = "bimanual_pc"
+#: the earlier construction of it (backdrivable arms, the contact discloses the target); its
+#: records stay in the ledger under this name and are reported as that construction
+LEGACY_PARTIAL = "bimanual"
 #: registry names of the paper's arenas, uncoupled -> rigidly coupled
-PAPER_ARENAS: tuple[str, ...] = ("uav_ugv", "bimanual", "bihumanoid")
-#: every arena a spec may train: the paper's, then our variants
-ARENAS: tuple[str, ...] = PAPER_ARENAS + ("uav_ugv_balanced",)
+PAPER_ARENAS: tuple[str, ...] = ("uav_ugv", PARTIAL, "bihumanoid")
+#: every arena a spec may train: the paper's, then our variants and the earlier construction
+ARENAS: tuple[str, ...] = PAPER_ARENAS + ("uav_ugv_balanced", LEGACY_PARTIAL)
 
 #: the coupling regime of each arena as the paper names it
 ARENA_LABELS: Mapping[str, str] = {
     "uav_ugv": "uncoupled",
-    "bimanual": "partial",
+    PARTIAL: "partial",
     "bihumanoid": "rigid",
     "uav_ugv_balanced": "uncoupled (balanced)",
+    LEGACY_PARTIAL: "partial, backdrivable (earlier construction)",
 }
 
 #: every channel condition a spec may name (the channels package owns their definitions)
@@ -279,16 +287,16 @@ _MAIN = Spec(
     paper="Table 2 (tab:main), Figures 1 and 3",
     arenas=PAPER_ARENAS,
     conditions=("oracle", "engineered", "vq_k4", "silence"),
-    arena_overrides={"bimanual": _BLIND, "bihumanoid": _BLIND},
+    arena_overrides={PARTIAL: _BLIND, "bihumanoid": _BLIND},
     note="success against silence on all three arenas; the matched-rate contrast",
 )
 
 _WARMSTART = Spec(
     name="warmstart",
     paper="Section 4.3 and Figure 4 (fig:warmstart)",
-    arenas=("bimanual",),
+    arenas=(PARTIAL,),
     conditions=("vq_k4",),
-    arena_overrides={"bimanual": _BLIND},
+    arena_overrides={PARTIAL: _BLIND},
     trainer=(("warm_start", "main/engineered"), ("reinit_codebook", True)),
     borrows=(("engineered", "main"), ("silence", "main")),
     note="vq_k4 started from the engineered run's final parameters, same seed",
@@ -321,9 +329,9 @@ SPECS: Mapping[str, Spec] = {
         Spec(
             name="estimator",
             paper="Section 4.2, 'not specific to our channel'",
-            arenas=("bimanual",),
+            arenas=(PARTIAL,),
             conditions=("rial", "stdru_b2"),
-            arena_overrides={"bimanual": _BLIND},
+            arena_overrides={PARTIAL: _BLIND},
             borrows=(("engineered", "main"), ("vq_k4", "main"), ("silence", "main")),
             note="the two stronger estimators carried to the partially coupled arena",
         ),
@@ -349,27 +357,27 @@ SPECS: Mapping[str, Spec] = {
         Spec(
             name="mappo",
             paper="Appendix 'a different learner' (app:learner)",
-            arenas=("bimanual",),
+            arenas=(PARTIAL,),
             conditions=("engineered", "vq_k4", "silence"),
-            arena_overrides={"bimanual": _BLIND},
+            arena_overrides={PARTIAL: _BLIND},
             trainer=(("critic", "mappo"),),
             note="a centralised critic with its own engineered and silent references",
         ),
         Spec(
             name="rate_sweep",
             paper="Table 1 (tab:rate) rows vq_k2 / vq_k8 / vq_k16",
-            arenas=("bimanual",),
+            arenas=(PARTIAL,),
             conditions=("vq_k2", "vq_k8", "vq_k16"),
-            arena_overrides={"bimanual": _BLIND},
+            arena_overrides={PARTIAL: _BLIND},
             borrows=(("vq_k4", "main"), ("engineered", "main"), ("silence", "main")),
             note="does more rate close the matched-rate gap where it is large?",
         ),
         Spec(
             name="open_channel",
             paper="Discussion: 'the open-channel condition is unmeasured'",
-            arenas=("bimanual", "bihumanoid"),
+            arenas=(PARTIAL, "bihumanoid"),
             conditions=("engineered", "vq_k4", "silence"),
-            arena_overrides={"bimanual": _OPEN, "bihumanoid": _OPEN},
+            arena_overrides={PARTIAL: _OPEN, "bihumanoid": _OPEN},
             note="partner_blind off: the physical side channel left open (new measurement)",
         ),
         Spec(

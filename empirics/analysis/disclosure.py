@@ -1,0 +1,391 @@
+"""The disclosure meter: how many bits about the hidden variable reach the blind agent through
+the physics alone.
+
+For an arena, roll out the informed scripted sender with no channel beside a receiver that
+runs a fixed, target-independent *probe* policy, and record the receiver's own observation
+history ``O`` (every non-message coordinate it actually sees, so whatever ``partner_blind``
+or ``uav_visible`` zeroes is constant and carries nothing). For any predictor ``q(t | o)``
+fitted on separate episodes, cross-entropy bounds the mutual information from below::
+
+    I(T; O) = H(T) - H(T | O) >= H(T) - E[-log2 q(T | O)] =: H(T) - CE(q),
+
+since ``CE(q) = H(T | O) + E[KL(p(. | O) || q(. | O))] >= H(T | O)``. The hidden variable is
+drawn uniformly from four values, so ``H(T) = 2`` bits exactly. ``q`` is a standardised
+multinomial logistic regression (:func:`fit_softmax`, scipy's L-BFGS, so the meter runs
+wherever the arenas do) whose L2 strength is chosen by cross-validated log-loss on the
+training episodes; ``CE`` is measured on held-out episodes, with a percentile bootstrap
+over those episodes for its 95% interval. The meter's reading for a probe is
+``max(0, H(T) - CE)``; an arena's *disclosure* is the largest reading over its probe family.
+
+The probe roll-outs run the physics through the whole window without terminating (a drop or
+a success does not end them), so every history has the same length and the episode's end
+time -- which the agent never sees while acting -- cannot carry the target into the meter.
+The physics after an episode would have ended can only add information, so the reading is
+conservative for a claim that an arena discloses nothing.
+
+Probes (:func:`probe_family`): ``still`` (zero commands throughout) on every arena; on the
+object-carrying arenas also the silent followers of :func:`empirics.scripted.follower_policy`
+at each gain of :data:`PROBE_GAINS` (gain 1 on the bi-humanoid is the passive follower). Each
+probe's team success (sender informed, receiver probing) is reported beside its reading: a
+follower that succeeds reads the target through the contact by construction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from empirics import scripted
+from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena
+
+__all__ = [
+    "PROBE_GAINS",
+    "Probe",
+    "ProbeReading",
+    "Disclosure",
+    "probe_family",
+    "probe_histories",
+    "information_lower_bound",
+    "measure",
+]
+
+#: follower gains probed per object-carrying arena family (``bimanual*`` share one list)
+PROBE_GAINS: dict[str, tuple[float, ...]] = {
+    "bimanual": (0.0, 1.0, 3.0, 10.0),
+    "bihumanoid": (0.0, 1.0),
+}
+
+#: candidate inverse L2 strengths of the logistic regression, chosen by cross-validation
+C_GRID: tuple[float, ...] = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Probe:
+    """A target-independent receiver policy: ``name`` and ``make(arena) -> scripted.Policy``
+    (a team whose sender is informed and whose receiver ignores the symbol)."""
+
+    name: str
+    make: Callable[[MultiAgentArena], scripted.Policy]
+
+
+def _family(arena: MultiAgentArena) -> str:
+    name = arena.registry_name
+    return "bimanual" if name.startswith("bimanual") else name
+
+
+def _still(arena: MultiAgentArena) -> scripted.Policy:
+    """The informed team's sender beside a receiver that commands zero throughout."""
+    init, informed = scripted.informed_policy(arena)
+    zero = jnp.zeros(arena.action_size[arena.receiver], jnp.float32)
+
+    def act(obs, symbol, memory):
+        actions, memory = informed(obs, symbol, memory)
+        return {**actions, arena.receiver: zero}, memory
+
+    return init, act
+
+
+def _follower(gain: float) -> Callable[[MultiAgentArena], scripted.Policy]:
+    return lambda arena: scripted.follower_policy(arena, gain)
+
+
+def probe_family(arena: MultiAgentArena) -> tuple[Probe, ...]:
+    """The fixed probe family of ``arena``: ``still``, then one follower per probed gain."""
+    probes = [Probe("still", _still)]
+    for gain in PROBE_GAINS.get(_family(arena), ()):
+        probes.append(Probe(f"follower_{gain:g}", _follower(gain)))
+    return tuple(probes)
+
+
+def probe_histories(
+    arena: MultiAgentArena,
+    probes: Sequence[Probe],
+    key: jax.Array,
+    episodes: int,
+    *,
+    stride: int = 2,
+    chunk: int = scripted.EVAL_CHUNK,
+) -> list[dict[str, np.ndarray]]:
+    """Roll ``episodes`` episodes per probe for the arena's whole horizon, never terminating.
+
+    Every probe sees the same keys (hence the same targets). Per probe, returns ``target``
+    (int[N]), ``history`` (float32[N, F]: the receiver's non-message observation at steps
+    ``0, stride, 2 stride, ...`` up to the horizon, flattened) and ``success`` (bool[N]: the
+    team's success latched at the episode's first end, what :func:`empirics.scripted.evaluate`
+    reports). One program serves all probes (the probe index selects the policy through
+    ``lax.switch``), so the arena compiles once; episodes run ``chunk`` at a time.
+    """
+    if episodes < 1 or stride < 1 or chunk < 1:
+        raise ValueError(f"need episodes, stride, chunk >= 1; got {episodes}, {stride}, {chunk}")
+    policies = [probe.make(arena) for probe in probes]
+    init = policies[0][0]
+    acts = [act for _, act in policies]
+    width = arena.observation_size[arena.receiver] - MESSAGE_SLOTS
+
+    def one(k, which):
+        k_env, k_pol = jax.random.split(k)
+        state = arena.reset(k_env)
+        symbol = scripted.engineered_symbol(arena, state.obs[arena.sender])
+
+        def tick(carry, _):
+            state, memory, ended, success = carry
+            branches = [lambda o, s, m, a=a: a(o, s, m) for a in acts]
+            actions, memory = jax.lax.switch(which, branches, state.obs, symbol, memory)
+            nxt = arena._step(state, actions)
+            success = jnp.where(ended, success, nxt.metrics["success"] > 0.5)
+            ended = ended | nxt.done
+            return (nxt, memory, ended, success), nxt.obs[arena.receiver][:width]
+
+        carry0 = (state, init(k_pol), jnp.zeros((), bool), jnp.zeros((), bool))
+        (_, _, _, success), obs = jax.lax.scan(tick, carry0, None, length=arena.horizon)
+        obs = jnp.concatenate([state.obs[arena.receiver][None, :width], obs])[::stride]
+        return state.info["hidden"], jnp.reshape(obs, (-1,)), success
+
+    run = jax.jit(jax.vmap(one, in_axes=(0, None)))
+    keys = jax.random.split(key, episodes)
+    batch = min(chunk, episodes)
+    out = []
+    for which in range(len(probes)):
+        parts = []
+        for lo in range(0, episodes, batch):
+            idx = jnp.minimum(jnp.arange(lo, lo + batch), episodes - 1)
+            got = jax.device_get(run(keys[idx], jnp.int32(which)))
+            parts.append(tuple(np.asarray(x)[: episodes - lo] for x in got))
+        target, history, success = (np.concatenate(p) for p in zip(*parts))
+        out.append(
+            {
+                "target": target.astype(np.int64),
+                "history": history.astype(np.float32),
+                "success": success.astype(bool),
+            }
+        )
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class ProbeReading:
+    """One probe's meter reading (bits) with its held-out evidence."""
+
+    probe: str
+    bits: float
+    ci95: tuple[float, float]
+    raw_bits: float
+    accuracy: float
+    chance: float
+    success: float
+    train_episodes: int
+    test_episodes: int
+    c: float
+
+
+def fit_softmax(x: np.ndarray, t: np.ndarray, n_values: int, l2: float) -> np.ndarray:
+    """Multinomial logistic regression: ``W`` (``[F + 1, K]``, bias last) minimising
+
+    ``sum_i -log softmax(x_i W)[t_i] + (l2 / 2) ||W without bias||^2`` by L-BFGS (scipy).
+    ``x`` should be standardised. The objective is convex, so the optimum is unique for
+    ``l2 > 0``.
+    """
+    from scipy.optimize import minimize
+
+    n, f = x.shape
+    xb = np.concatenate([x, np.ones((n, 1))], axis=1)
+    onehot = np.eye(n_values)[t]
+    penal = np.ones((f + 1, 1))
+    penal[-1] = 0.0
+
+    def objective(w_flat):
+        w = w_flat.reshape(f + 1, n_values)
+        z = xb @ w
+        z = z - z.max(axis=1, keepdims=True)
+        logp = z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+        loss = -(onehot * logp).sum() + 0.5 * l2 * float((penal * w * w).sum())
+        grad = xb.T @ (np.exp(logp) - onehot) + l2 * penal * w
+        return loss, grad.ravel()
+
+    res = minimize(
+        objective,
+        np.zeros((f + 1) * n_values),
+        jac=True,
+        method="L-BFGS-B",
+        options={"maxiter": 2000},
+    )
+    return res.x.reshape(f + 1, n_values)
+
+
+def softmax_proba(x: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``p(t | x)`` of :func:`fit_softmax`'s weights, ``[N, K]``."""
+    z = np.concatenate([x, np.ones((len(x), 1))], axis=1) @ w
+    z = z - z.max(axis=1, keepdims=True)
+    p = np.exp(z)
+    return p / p.sum(axis=1, keepdims=True)
+
+
+def _standardise(train: np.ndarray, *others: np.ndarray) -> list[np.ndarray]:
+    mean, std = train.mean(axis=0), train.std(axis=0)
+    std = np.where(std > 0, std, 1.0)
+    return [(a - mean) / std for a in (train, *others)]
+
+
+def _folds(t: np.ndarray, k: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """``k`` stratified folds of the indices of ``t`` (each value spread across the folds)."""
+    fold = np.empty(len(t), int)
+    for value in np.unique(t):
+        idx = rng.permutation(np.flatnonzero(t == value))
+        fold[idx] = np.arange(len(idx)) % k
+    return [np.flatnonzero(fold == i) for i in range(k)]
+
+
+def information_lower_bound(
+    train_x: np.ndarray,
+    train_t: np.ndarray,
+    test_x: np.ndarray,
+    test_t: np.ndarray,
+    n_values: int,
+    *,
+    rng: np.random.Generator,
+    n_boot: int = 2000,
+    folds: int = 4,
+) -> dict[str, Any]:
+    """``H(T) - CE`` in bits for a logistic-regression predictor (module docstring).
+
+    ``H(T) = log2(n_values)`` (the hidden variable is uniform by construction). The L2
+    strength ``1 / C`` is chosen from :data:`C_GRID` by ``folds``-fold cross-validated
+    log-loss on the training episodes; the model refitted on all of them is scored on the test
+    episodes. Returns ``bits`` (clipped at 0), ``raw_bits``, ``ci95`` (percentile bootstrap
+    over test episodes, clipped at 0), ``accuracy`` and the chosen ``c``. Features that never
+    vary in training are dropped first; with none left the predictor is the training
+    frequencies (add-one smoothed).
+    """
+    h = math.log2(n_values)
+    keep = np.ptp(train_x, axis=0) > 0
+    if not keep.any() or len(np.unique(train_t)) < 2:
+        counts = np.bincount(train_t, minlength=n_values) + 1.0
+        proba = np.tile(counts / counts.sum(), (len(test_t), 1))
+        c_best = float("nan")
+    else:
+        xtr, xte = _standardise(
+            train_x[:, keep].astype(np.float64), test_x[:, keep].astype(np.float64)
+        )
+        parts = _folds(train_t, folds, rng)
+        scores = []
+        for c in C_GRID:
+            loss = 0.0
+            for held in parts:
+                fit = np.setdiff1d(np.arange(len(train_t)), held)
+                a, b = _standardise(
+                    train_x[fit][:, keep].astype(np.float64),
+                    train_x[held][:, keep].astype(np.float64),
+                )
+                p = softmax_proba(b, fit_softmax(a, train_t[fit], n_values, 1.0 / c))
+                loss -= np.log(np.clip(p[np.arange(len(held)), train_t[held]], 1e-300, 1)).sum()
+            scores.append(loss)
+        c_best = C_GRID[int(np.argmin(scores))]
+        proba = softmax_proba(xte, fit_softmax(xtr, train_t, n_values, 1.0 / c_best))
+    p_true = np.clip(proba[np.arange(len(test_t)), test_t], 1e-300, 1.0)
+    loss = -np.log2(p_true)
+    raw = h - float(loss.mean())
+    idx = rng.integers(0, len(loss), size=(n_boot, len(loss)))
+    boot = h - loss[idx].mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return {
+        "bits": max(0.0, raw),
+        "raw_bits": raw,
+        "ci95": (max(0.0, float(lo)), max(0.0, float(hi))),
+        "accuracy": float(np.mean(np.argmax(proba, axis=1) == test_t)),
+        "c": c_best,
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class Disclosure:
+    """An arena's disclosure: every probe's reading and the headline (the largest)."""
+
+    arena: str
+    overrides: tuple[tuple[str, Any], ...]
+    readings: tuple[ProbeReading, ...]
+
+    @property
+    def headline(self) -> ProbeReading:
+        return max(self.readings, key=lambda r: r.bits)
+
+    @property
+    def best_success(self) -> float:
+        return max(r.success for r in self.readings)
+
+    def to_dict(self) -> dict[str, Any]:
+        head = self.headline
+        return {
+            "arena": self.arena,
+            "overrides": dict(self.overrides),
+            "bits": head.bits,
+            "ci95": list(head.ci95),
+            "probe": head.probe,
+            "best_probe_success": self.best_success,
+            "probes": {r.probe: _reading_dict(r) for r in self.readings},
+        }
+
+
+def _reading_dict(r: ProbeReading) -> dict[str, Any]:
+    d = dataclasses.asdict(r)
+    d.pop("probe")
+    d["ci95"] = list(r.ci95)
+    return d
+
+
+def measure(
+    arena: MultiAgentArena,
+    *,
+    overrides: Sequence[tuple[str, Any]] = (),
+    episodes: int = 512,
+    seed: int = 0,
+    stride: int = 2,
+    probes: Sequence[Probe] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Disclosure:
+    """Run the meter on ``arena``: half the episodes train each probe's predictor, the other
+    half score it; probe episodes share keys across probes (the same targets)."""
+    if episodes < 16:
+        raise ValueError(f"the meter needs at least 16 episodes, got {episodes}")
+    n_values = int(arena.config.n_targets)
+    k_train, k_test = jax.random.split(jax.random.key(seed))
+    n_train = episodes // 2
+    probes = tuple(probes or probe_family(arena))
+    trains = probe_histories(arena, probes, k_train, n_train, stride=stride)
+    tests = probe_histories(arena, probes, k_test, episodes - n_train, stride=stride)
+    readings = []
+    for probe, train, test in zip(probes, trains, tests):
+        bound = information_lower_bound(
+            train["history"],
+            train["target"],
+            test["history"],
+            test["target"],
+            n_values,
+            rng=np.random.default_rng(seed),
+        )
+        success = float(np.mean(np.concatenate([train["success"], test["success"]])))
+        reading = ProbeReading(
+            probe=probe.name,
+            bits=bound["bits"],
+            ci95=bound["ci95"],
+            raw_bits=bound["raw_bits"],
+            accuracy=bound["accuracy"],
+            chance=1.0 / n_values,
+            success=success,
+            train_episodes=n_train,
+            test_episodes=episodes - n_train,
+            c=bound["c"],
+        )
+        readings.append(reading)
+        if progress is not None:
+            lo, hi = reading.ci95
+            progress(
+                f"{arena.registry_name} {probe.name}: {reading.bits:.3f} bits [{lo:.3f}, {hi:.3f}]"
+                f", accuracy {reading.accuracy:.3f}, team success {reading.success:.3f}"
+            )
+    return Disclosure(arena.registry_name, tuple(overrides), tuple(readings))
