@@ -10,6 +10,7 @@ timed after a first, compiling call. Rates are ``envs * steps / seconds``.
 from __future__ import annotations
 
 import datetime
+import math
 import platform
 import time
 from typing import Any
@@ -19,6 +20,7 @@ import jax.numpy as jnp
 
 from empirics import arenas
 from empirics.arenas import _mjx
+from empirics.arenas.base import MultiAgentArena
 
 
 def _timed(fn, *args) -> tuple[float, float]:
@@ -93,3 +95,31 @@ def check_dtypes(state: Any) -> None:
     for leaf in jax.tree.leaves(state):
         if jnp.issubdtype(leaf.dtype, jnp.floating) and leaf.dtype != jnp.float32:
             raise TypeError(f"arena state holds a {leaf.dtype} leaf; expected float32")
+
+
+def physics_steps_per_second(
+    arena: MultiAgentArena, n_envs: int, n_steps: int, key: jax.Array, repeats: int = 3
+) -> float:
+    """Physics-only throughput: ``vmap(arena.step)`` of zero actions, ``lax.scan``-ned.
+
+    Returns environment (control) steps per second, compile time excluded (best of
+    ``repeats`` timed calls).
+    """
+    zeros = {ag: jnp.zeros((n_envs, arena.action_size[ag])) for ag in arena.agents}
+
+    @jax.jit
+    def roll(state):
+        def body(s, _):
+            return jax.vmap(arena.step)(s, zeros), None
+
+        return jax.lax.scan(body, state, None, n_steps)[0]
+
+    state = jax.jit(jax.vmap(arena.reset))(jax.random.split(key, n_envs))
+    jax.block_until_ready(roll(state))
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        state = roll(state)
+        jax.block_until_ready(state)
+        best = min(best, time.perf_counter() - t0)
+    return n_envs * n_steps / best

@@ -14,27 +14,27 @@ parameters). An *environment step* is one control step of one environment; the b
 ``total_steps`` counts them per seed.
 
 Seeds are sharded across all local devices (``Mesh`` + ``NamedSharding``) when there are
-several; with one device nothing changes. See ``shard_state``.
+several; with one device nothing changes. See :mod:`empirics.ppo.layout`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from collections.abc import Callable
 from typing import Any
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 import optax
 from flax import struct
 
 from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena
+from empirics.arenas.bench import physics_steps_per_second
 from empirics.channels import load as load_channel
 from empirics.channels.base import Channel, ChannelContext, perplexity
 from empirics.ppo import losses
+from empirics.ppo.layout import JitCache, ProgramLayout, seed_mesh, shard
 from empirics.ppo.networks import Actor, Critic, gaussian_logp
 
 TOY_ARENA = "toy"
@@ -142,8 +142,6 @@ def load_arena(name: str, **overrides: Any) -> MultiAgentArena:
         return ToySignalling(cfg)
     import empirics.arenas as arenas
 
-    if not hasattr(arenas, "load"):
-        raise ValueError(f"arena registry not available yet; cannot load {name!r}")
     return arenas.load(name, **overrides)
 
 
@@ -175,6 +173,26 @@ class RunnerState:
 
 
 @struct.dataclass
+class Act:
+    """What both agents do in every environment of one seed at one control step (``[B]``).
+
+    ``pi_s`` and ``pi_r`` are the policies' ``(mean, log_std)``; ``out`` is the channel's
+    output and ``ctx`` what the channel saw; ``chan_keys`` its per-environment keys; ``v_s``
+    and ``v_r`` the critics' values.
+    """
+
+    act_s: jax.Array
+    act_r: jax.Array
+    pi_s: tuple[jax.Array, jax.Array]
+    pi_r: tuple[jax.Array, jax.Array]
+    out: Any
+    ctx: ChannelContext
+    chan_keys: jax.Array
+    v_s: jax.Array
+    v_r: jax.Array
+
+
+@struct.dataclass
 class Transition:
     """One control step of every environment (``[B]`` leading; ``[T, B]`` after the scan)."""
 
@@ -197,59 +215,22 @@ class Transition:
     success: jax.Array
 
 
-@dataclasses.dataclass(frozen=True)
-class ProgramLayout:
-    """How the training program is laid out on the device -- not what it computes, so it
-    is not part of ``TrainConfig`` or its hash.
+#: the loss batch's fields that GAE computes rather than the rollout records
+_FROM_GAE = ("adv_s", "adv_r", "ret_s", "ret_r")
 
-    Attributes
-    ----------
-    rollout_unroll, minibatch_unroll : iterations of the rollout scan and of each epoch's
-        minibatch scan unrolled into one loop body (fewer loop trips on the device).
-    flat_optimizer : run gradient clipping and Adam on one flattened vector of every
-        parameter (``optax.flatten``: a few large kernels instead of a few per leaf). Adam
-        is elementwise, so only the summation order of the global norm changes; the
-        optimiser state's tree differs, so a checkpoint resumes only under its own layout.
 
-    ``default_for(arena)`` is the layout a run gets unless it names one; see there.
-    """
-
-    rollout_unroll: int = 1
-    minibatch_unroll: int = 1
-    flat_optimizer: bool = False
-
-    def __post_init__(self):
-        for name in ("rollout_unroll", "minibatch_unroll"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-
-    @classmethod
-    def parse(cls, text: str) -> ProgramLayout:
-        """``"R:M"`` or ``"R:M:flat"`` -> the layout with those unrolls (and flat Adam)."""
-        parts = text.split(":")
-        if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "flat"):
-            raise ValueError(f"a layout is R:M or R:M:flat, got {text!r}")
-        try:
-            r, m = int(parts[0]), int(parts[1])
-        except ValueError:
-            raise ValueError(f"a layout's R and M are integers, got {text!r}") from None
-        return cls(rollout_unroll=r, minibatch_unroll=m, flat_optimizer=len(parts) == 3)
-
-    @classmethod
-    def default_for(cls, arena: str) -> ProgramLayout:
-        """The layout a run on ``arena`` gets unless it names one: ``4:4:flat`` on the
-        uncoupled arena, whose physics is cheap, so unrolling the scans speeds its update up;
-        ``1:1`` on the contact-rich arenas, where an update is mostly physics and unrolling the
-        rollout multiplies the compiled MJX steps, costing more compile time than it saves.
-        The measurements are in ``results/benchmarks/README.md``.
-        """
-        return cls.parse("4:4:flat") if arena == "uav_ugv" else cls()
-
-    @property
-    def label(self) -> str:
-        flat = ":flat" if self.flat_optimizer else ""
-        return f"{self.rollout_unroll}:{self.minibatch_unroll}{flat}"
+def loss_batch(
+    traj: Transition, adv_s: jax.Array, adv_r: jax.Array, ret_s: jax.Array, ret_r: jax.Array
+) -> losses.Batch:
+    """The PPO loss's batch (``[T, B]``): every field the rollout recorded under the batch's
+    field name, the advantages and returns of GAE, and ``valid`` as a float mask."""
+    recorded = {
+        f.name: getattr(traj, f.name)
+        for f in dataclasses.fields(losses.Batch)
+        if f.name not in _FROM_GAE
+    }
+    recorded["valid"] = traj.valid.astype(jnp.float32)
+    return losses.Batch(**recorded, adv_s=adv_s, adv_r=adv_r, ret_s=ret_s, ret_r=ret_r)
 
 
 class Trainer:
@@ -292,7 +273,7 @@ class Trainer:
         )
         self.optimizer = optax.flatten(optimizer) if self.layout.flat_optimizer else optimizer
         self.devices = list(devices) if devices is not None else jax.local_devices()
-        self._jit_cache: dict[Any, Callable] = {}
+        self._jit = JitCache()
 
     @classmethod
     def for_config(cls, config: TrainConfig, layout: ProgramLayout | None = None) -> Trainer:
@@ -366,7 +347,7 @@ class Trainer:
             sender_obs=env_state.obs[a.sender],
         )
 
-    def _act(self, params, env_state, key, training: bool):
+    def _act(self, params, env_state, key, training: bool) -> Act:
         """Actions, channel output and values for every environment of one seed."""
         a = self.arena
         n = self.config.num_envs if training else self.config.eval_episodes
@@ -383,7 +364,7 @@ class Trainer:
             act_r = pi_r[0] + jnp.exp(pi_r[1]) * jax.random.normal(k_r, pi_r[0].shape)
         else:
             act_s, act_r = pi_s[0], pi_r[0]
-        return act_s, act_r, pi_s, pi_r, out, ctx, chan_keys, v_s, v_r
+        return Act(act_s, act_r, pi_s, pi_r, out, ctx, chan_keys, v_s, v_r)
 
     def _rollout(self, params, env_state, key):
         a = self.arena
@@ -392,23 +373,21 @@ class Trainer:
         def step(carry, _):
             env_state, key = carry
             key, k_act = jax.random.split(key)
-            act_s, act_r, pi_s, pi_r, out, ctx, chan_keys, v_s, v_r = self._act(
-                params, env_state, k_act, True
-            )
-            nxt = jax.vmap(a.step)(env_state, {a.sender: act_s, a.receiver: act_r})
+            act = self._act(params, env_state, k_act, True)
+            nxt = jax.vmap(a.step)(env_state, {a.sender: act.act_s, a.receiver: act.act_r})
             tr = Transition(
                 obs_s=env_state.obs[a.sender],
                 obs_r=env_state.obs[a.receiver],
-                scripted=ctx.scripted_symbol,
-                oracle=ctx.oracle,
-                chan_key=chan_keys,
-                symbol=out.symbol,
-                act_s=act_s,
-                act_r=act_r,
-                logp_s=gaussian_logp(act_s, *pi_s) + out.logp,
-                logp_r=gaussian_logp(act_r, *pi_r),
-                v_s=v_s,
-                v_r=v_r,
+                scripted=act.ctx.scripted_symbol,
+                oracle=act.ctx.oracle,
+                chan_key=act.chan_keys,
+                symbol=act.out.symbol,
+                act_s=act.act_s,
+                act_r=act.act_r,
+                logp_s=gaussian_logp(act.act_s, *act.pi_s) + act.out.logp,
+                logp_r=gaussian_logp(act.act_r, *act.pi_r),
+                v_s=act.v_s,
+                v_r=act.v_r,
                 reward_s=nxt.reward[a.sender].astype(jnp.float32),
                 reward_r=nxt.reward[a.receiver].astype(jnp.float32),
                 done=nxt.done,
@@ -427,32 +406,14 @@ class Trainer:
         cfg = self.config
         key, k_last, k_perm = jax.random.split(state.key, 3)
         env_state, key, traj = self._rollout(state.params, state.env_state, key)
-        *_, last_v_s, last_v_r = self._act(state.params, env_state, k_last, True)
+        last = self._act(state.params, env_state, k_last, True)
         adv_s, ret_s = losses.gae(
-            traj.reward_s, traj.v_s, traj.done, last_v_s, cfg.gamma, cfg.gae_lambda
+            traj.reward_s, traj.v_s, traj.done, last.v_s, cfg.gamma, cfg.gae_lambda
         )
         adv_r, ret_r = losses.gae(
-            traj.reward_r, traj.v_r, traj.done, last_v_r, cfg.gamma, cfg.gae_lambda
+            traj.reward_r, traj.v_r, traj.done, last.v_r, cfg.gamma, cfg.gae_lambda
         )
-        batch = losses.Batch(
-            obs_s=traj.obs_s,
-            obs_r=traj.obs_r,
-            scripted=traj.scripted,
-            oracle=traj.oracle,
-            chan_key=traj.chan_key,
-            symbol=traj.symbol,
-            act_s=traj.act_s,
-            act_r=traj.act_r,
-            logp_s=traj.logp_s,
-            logp_r=traj.logp_r,
-            v_s=traj.v_s,
-            v_r=traj.v_r,
-            adv_s=adv_s,
-            adv_r=adv_r,
-            ret_s=ret_s,
-            ret_r=ret_r,
-            valid=traj.valid.astype(jnp.float32),
-        )
+        batch = loss_batch(traj, adv_s, adv_r, ret_s, ret_r)
         n = cfg.steps_per_update
         flat = jax.tree.map(lambda x: x.reshape((n,) + x.shape[2:]), batch)
         grad_fn = jax.value_and_grad(losses.ppo_loss, has_aux=True)
@@ -539,13 +500,13 @@ class Trainer:
 
         def step(carry, k):
             env_state, finished, success, ret = carry
-            act_s, act_r, _, _, out, _, _, _, _ = self._act(params, env_state, k, False)
-            nxt = jax.vmap(a.step)(env_state, {a.sender: act_s, a.receiver: act_r})
+            act = self._act(params, env_state, k, False)
+            nxt = jax.vmap(a.step)(env_state, {a.sender: act.act_s, a.receiver: act.act_r})
             live = ~finished
             ret = ret + jnp.where(live, nxt.reward[a.receiver], 0.0)
             ends = live & nxt.done
             success = success | (ends & (nxt.metrics["success"] > 0.5))
-            return (nxt, finished | nxt.done, success, ret), (out.symbol, live)
+            return (nxt, finished | nxt.done, success, ret), (act.out.symbol, live)
 
         keys = jax.random.split(k_loop, a.horizon + 1)
         init = (env_state, zeros, zeros, jnp.zeros(n, jnp.float32))
@@ -561,70 +522,34 @@ class Trainer:
 
     # --------------------------------------------------------------------------- batched
     def mesh(self, n_seeds: int) -> jax.sharding.Mesh | None:
-        """The device mesh ``("seed", "env")`` for ``n_seeds`` seeds (``None``: one device).
-
-        Seeds are spread over ``gcd(n_seeds, n_devices)`` devices; the remaining factor of
-        the devices splits each seed's environments when ``num_envs`` divides evenly
-        (otherwise those devices stay idle). Sharding only the seed axis keeps every seed's
-        computation on one device, so results match the single-device run bit for bit;
-        splitting environments spreads a seed's reductions over devices.
-        """
-        n_dev = len(self.devices)
-        ds = math.gcd(n_seeds, n_dev)
-        de = n_dev // ds
-        if self.config.num_envs % de or self.config.eval_episodes % de:
-            de = 1
-        if ds * de == 1:
-            return None
-        grid = np.array(self.devices[: ds * de], dtype=object).reshape(ds, de)
-        return jax.sharding.Mesh(grid, ("seed", "env"))
+        """The device mesh of ``n_seeds`` seeds of this configuration (:func:`seed_mesh`)."""
+        return seed_mesh(self.devices, n_seeds, self.config.num_envs, self.config.eval_episodes)
 
     def shard_state(self, tree: Any, n_seeds: int) -> Any:
-        """Place a batched tree on the mesh: the leading (seed) axis over ``seed``; the
-        environment axis of a ``RunnerState``'s ``env_state`` over ``env``."""
-        mesh = self.mesh(n_seeds)
-        if mesh is None:
-            return tree
-        P = jax.sharding.PartitionSpec
-        by_seed = jax.sharding.NamedSharding(mesh, P("seed"))
-        if isinstance(tree, RunnerState):
-            by_env = jax.sharding.NamedSharding(mesh, P("seed", "env"))
-            return tree.replace(
-                params=jax.device_put(tree.params, by_seed),
-                opt_state=jax.device_put(tree.opt_state, by_seed),
-                env_state=jax.device_put(tree.env_state, by_env),
-                key=jax.device_put(tree.key, by_seed),
-                eval_key=jax.device_put(tree.eval_key, by_seed),
-                update=jax.device_put(tree.update, by_seed),
-            )
-        return jax.device_put(tree, by_seed)
-
-    def _jitted(self, name: str, fn: Callable, **kw) -> Callable:
-        if name not in self._jit_cache:
-            self._jit_cache[name] = jax.jit(fn, **kw)
-        return self._jit_cache[name]
+        """``tree`` placed on :meth:`mesh` (:func:`shard`; one device: unchanged)."""
+        return shard(tree, self.mesh(n_seeds))
 
     def init(self, keys: jax.Array, warm_agents: Any = None) -> RunnerState:
         """Initial states of ``len(keys)`` seeds (``warm_agents``: per-seed agent params)."""
         n = keys.shape[0]
         keys = self.shard_state(keys, n)
         if warm_agents is None:
-            state = self._jitted("init", jax.vmap(self.init_one))(keys)
+            state = self._jit.get("init", jax.vmap(self.init_one))(keys)
         else:
             warm_agents = self.shard_state(warm_agents, n)
-            state = self._jitted("init_warm", jax.vmap(self.init_one))(keys, warm_agents)
+            state = self._jit.get("init_warm", jax.vmap(self.init_one))(keys, warm_agents)
         return self.shard_state(state, n)
 
     def run(self, state: RunnerState, n_updates: int):
         """``n_updates`` updates of every seed in one program; returns ``(state, metrics)``."""
         name = f"run{n_updates}"
-        fn = self._jitted(name, jax.vmap(lambda s: self.run_one(s, n_updates)))
+        fn = self._jit.get(name, jax.vmap(lambda s: self.run_one(s, n_updates)))
         state, metrics = fn(state)
         return self.shard_state(state, state.key.shape[0]), metrics
 
     def evaluate(self, state: RunnerState) -> dict[str, jax.Array]:
         """Per-seed greedy evaluation results, each ``[n_seeds]``."""
-        fn = self._jitted("eval", jax.vmap(self.evaluate_one))
+        fn = self._jit.get("eval", jax.vmap(self.evaluate_one))
         return fn(state.params, state.eval_key)
 
 
@@ -665,38 +590,9 @@ def make_train(config: TrainConfig) -> Callable[[jax.Array], dict[str, Any]]:
     return train
 
 
-def physics_steps_per_second(
-    arena: MultiAgentArena, n_envs: int, n_steps: int, key: jax.Array, repeats: int = 3
-) -> float:
-    """Physics-only throughput: ``vmap(arena.step)`` of zero actions, ``lax.scan``-ned.
-
-    Returns environment (control) steps per second, compile time excluded (best of
-    ``repeats`` timed calls).
-    """
-    import time
-
-    zeros = {ag: jnp.zeros((n_envs, arena.action_size[ag])) for ag in arena.agents}
-
-    @jax.jit
-    def roll(state):
-        def body(s, _):
-            return jax.vmap(arena.step)(s, zeros), None
-
-        return jax.lax.scan(body, state, None, n_steps)[0]
-
-    state = jax.jit(jax.vmap(arena.reset))(jax.random.split(key, n_envs))
-    jax.block_until_ready(roll(state))
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        state = roll(state)
-        jax.block_until_ready(state)
-        best = min(best, time.perf_counter() - t0)
-    return n_envs * n_steps / best
-
-
 __all__ = [
     "MESSAGE_SLOTS",
+    "Act",
     "Networks",
     "ProgramLayout",
     "RunnerState",
@@ -704,6 +600,7 @@ __all__ = [
     "Trainer",
     "Transition",
     "load_arena",
+    "loss_batch",
     "make_train",
     "physics_steps_per_second",
     "seed_keys",

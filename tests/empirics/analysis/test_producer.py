@@ -113,8 +113,8 @@ def _reference(trainer: Trainer, params, key):
 
     @jax.jit
     def one(st, k):
-        act_s, act_r, _, _, out, _, _, _, _ = trainer._act(params, st, k, False)
-        return out.symbol, jax.vmap(a.step)(st, {a.sender: act_s, a.receiver: act_r})
+        act = trainer._act(params, st, k, False)
+        return act.out.symbol, jax.vmap(a.step)(st, {a.sender: act.act_s, a.receiver: act.act_r})
 
     for k in jax.random.split(k_loop, a.horizon + 1):
         symbol, nxt = one(st, k)
