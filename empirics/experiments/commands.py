@@ -391,9 +391,8 @@ def _kv(text: str) -> tuple[str, object]:
 
 
 def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
-    import time
 
-    from empirics.experiments.runner import EXIT_PAUSED, run_chunk, train_config
+    from empirics.experiments.runner import train_config
     from empirics.ppo.commands import config_problem
 
     todo = chunks[: args.first] if args.first else chunks
@@ -425,10 +424,32 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
 
         if not distributed.is_writer():
             ledger = _ReadOnly(ledger)  # process 0 appends every chunk's records
+        try:
+            return _run_chunks(args, todo, ledger, distributed.writer_says)
+        except distributed.DisagreementError:
+            raise
+        except Exception as err:  # a peer died: the next collective fails
+            first = (str(err).strip().splitlines() or [""])[0]
+            distributed.stop(
+                f"ratebound sweep: error: process {group.process_id} of {group.num_processes} "
+                f"stops: the distributed run failed ({type(err).__name__}: {first:.300}); "
+                "another process has probably died, see its log; re-run every process to "
+                "resume from the last checkpoints"
+            )
+    return _run_chunks(args, todo, ledger, bool)
+
+
+def _run_chunks(args, todo: list[Chunk], ledger, decide) -> int:
+    """Train ``todo`` in order; ``decide`` turns this process's verdict that the time is
+    spent into the run's (process 0's, in a distributed run)."""
+    import time
+
+    from empirics.experiments.runner import EXIT_PAUSED, run_chunk
+
     t0 = time.perf_counter()
     for c in todo:
         left = None if args.max_wall_s is None else args.max_wall_s - (time.perf_counter() - t0)
-        if left is not None and left <= 0:
+        if decide(left is not None and left <= 0):
             print("wall-clock budget spent; re-run to continue")
             return EXIT_PAUSED
         print(f"running {c.describe()}", flush=True)
