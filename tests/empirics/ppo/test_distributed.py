@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from empirics.cli import main as cli_main
@@ -236,7 +237,8 @@ def test_two_processes_train_the_one_process_run_and_stop_when_one_dies(tmp_path
     assert two[0]["device"] == "cpu:cpu x2 over 2 processes"
     for seed in (0, 1):
         for field in COMPARED:
-            assert two[seed][field] == pytest.approx(one[seed][field], rel=1e-5, abs=1e-6), field
+            got, want = np.asarray(two[seed][field]), np.asarray(one[seed][field])
+            np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6, err_msg=field)
         assert two[seed]["config_hash"] == one[seed]["config_hash"]
 
 
