@@ -13,6 +13,7 @@ from empirics.analysis import commands
 from empirics.analysis import readme_block as B
 from empirics.analysis.synthetic import planted_ledger_records
 from empirics.experiments.ledger import Ledger, default_ledger_path
+from empirics.experiments.specs import SPECS
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -34,11 +35,12 @@ def test_committed_readme_block_is_what_the_report_writes():
 def test_headline_rows_are_the_planted_means():
     """Each cell is the mean and t half-width over the records' seeds at the main budget (a
     below-budget record does not count); the contrast pairs engineered and vq_k4 by seed."""
-    effects = {("main", "bimanual", "engineered"): 0.9, ("main", "bimanual", "vq_k4"): 0.6}
+    arena = SPECS["main"].arenas[1]  # the partially coupled arena, whatever its construction
+    effects = {("main", arena, "engineered"): 0.9, ("main", arena, "vq_k4"): 0.6}
     records = planted_ledger_records(effects, seeds=range(5), seed=2)
-    records += planted_ledger_records({("main", "bimanual", "silence"): 0.3}, seeds=range(3))
-    records += planted_ledger_records({("main", "bimanual", "oracle"): 0.0}, steps=1000)
-    (row,) = [r for r in B.headline_rows(records) if r.arena == "bimanual"]
+    records += planted_ledger_records({("main", arena, "silence"): 0.3}, seeds=range(3))
+    records += planted_ledger_records({("main", arena, "oracle"): 0.0}, steps=1000)
+    (row,) = [r for r in B.headline_rows(records) if r.arena == arena]
     oracle, eng, vq, silence = row.cells
     assert oracle.n == 0 and oracle.render() == "no records"
     assert (eng.n, vq.n, silence.n) == (5, 5, 3)
@@ -77,7 +79,8 @@ def test_report_command_writes_the_block(tmp_path, capsys):
     """`ratebound report` rewrites the block of RESULTS/../README.md from the ledger and keeps
     the rest of the file; a README without markers is refused before the report is written."""
     ledger = Ledger(tmp_path / "results" / "ledger.jsonl")
-    effects = {("main", "uav_ugv", c): m for c, m in (("vq_k4", 0.9), ("silence", 0.4))}
+    arena = SPECS["main"].arenas[0]
+    effects = {("main", arena, c): m for c, m in (("vq_k4", 0.9), ("silence", 0.4))}
     ledger.extend(planted_ledger_records(effects, seeds=range(4)))
     readme = tmp_path / "README.md"
     readme.write_text(f"# front\n{B.BEGIN}\nstale\n{B.END}\nrest\n", encoding="utf-8")
