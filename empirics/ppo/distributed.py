@@ -205,12 +205,16 @@ def fetch(tree: Any) -> Any:
     A leaf spread over other processes' devices is gathered from all of them
     (``multihost_utils.process_allgather``, a collective: every process must call this
     at the same point); a leaf this process holds whole is copied as ``jax.device_get``.
+    A typed PRNG key comes back as a key array over its gathered key data.
     """
     import jax
     import numpy as np
     from jax.experimental import multihost_utils
 
     def one(x: Any) -> Any:
+        if isinstance(x, jax.Array) and jax.numpy.issubdtype(x.dtype, jax.dtypes.prng_key):
+            data = one(jax.random.key_data(x))  # typed keys travel as their raw data
+            return jax.random.wrap_key_data(data, impl=jax.random.key_impl(x))
         if isinstance(x, jax.Array) and not x.is_fully_addressable:
             return np.asarray(multihost_utils.process_allgather(x, tiled=True))
         return np.asarray(jax.device_get(x))

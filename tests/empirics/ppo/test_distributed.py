@@ -118,6 +118,19 @@ def test_one_process_agrees_with_itself():
     assert distributed.writer_says(True) is True
 
 
+def test_fetch_returns_host_values_and_keeps_typed_keys():
+    """On one process ``fetch`` is ``device_get`` leaf by leaf: arrays come back as numpy
+    with their values, typed PRNG keys as key arrays over the same key data."""
+    import jax
+
+    tree = {"x": jax.numpy.arange(3.0), "k": jax.random.split(jax.random.key(1), 2)}
+    got = distributed.fetch(tree)
+    assert isinstance(got["x"], np.ndarray) and got["x"].tolist() == [0.0, 1.0, 2.0]
+    assert jax.numpy.issubdtype(got["k"].dtype, jax.dtypes.prng_key)
+    assert np.array_equal(jax.random.key_data(got["k"]), jax.random.key_data(tree["k"]))
+    assert int(distributed.first_local(jax.numpy.full(4, 7))) == 7
+
+
 def test_train_refuses_half_a_process_group_before_work(capsys):
     """``--coordinator`` without the process count is a one-line usage error (exit 2)."""
     args = ["train", "--arena", "toy", "--condition", "vq_k4", "--seeds", "2", "--steps", "64"]
