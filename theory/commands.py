@@ -31,7 +31,7 @@ __all__ = ["EXACT_ENTRIES", "configure_cli", "run_cli"]
 
 #: Largest S*A0*A1*S + A0*A1*S*O0*O1 (transition plus observation entries) read again as
 #: Fractions for the exact evaluation of the optimal policy.
-EXACT_ENTRIES = 200_000
+EXACT_ENTRIES = 50_000
 
 
 def _size(text: str) -> int:
