@@ -118,3 +118,13 @@ def test_bad_games_are_refused():
         BalancedContexts(stops=5)
     with pytest.raises(ValueError, match="n_contexts"):
         BalancedContexts(n_contexts=0)
+
+
+def test_module_doctests_run():
+    """The module's docstring example (the arena's prediction) gives the stated output."""
+    import doctest
+
+    import enumerate.family_balanced as mod
+
+    result = doctest.testmod(mod)
+    assert result.attempted > 0 and result.failed == 0

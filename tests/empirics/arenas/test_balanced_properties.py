@@ -46,3 +46,15 @@ def test_episode_contexts_follow_evaluates_key_layout():
     keys = jax.random.split(key, 6)
     want = [int(env.reset(jax.random.split(k)[0]).info["context"]) for k in keys]
     assert got.tolist() == want
+
+
+def test_module_doctests_run():
+    """The docstring examples of the measurement helpers and of the arena module hold."""
+    import doctest
+
+    import empirics.arenas.balanced_properties as props
+    import empirics.arenas.uav_ugv_balanced as arena
+
+    for mod in (props, arena):
+        result = doctest.testmod(mod)
+        assert result.attempted > 0 and result.failed == 0, mod.__name__
