@@ -79,6 +79,20 @@ def test_every_paper_job_travels_through_a_job_file():
             assert back == job and back.group == job.group
 
 
+def test_sweep_plan_shards_split_the_pending_jobs(tmp_path, capsys):
+    """``sweep plan --shard I/2`` of one spec: the two shards' chunks hold disjoint seeds
+    that together are the whole spec's."""
+    (tmp_path / "l.jsonl").touch()  # an empty ledger
+    got = []
+    for i in (0, 1):
+        args = ["sweep", "plan", "--spec", "warmstart", "--steps-per-s", "1e5", "--json"]
+        assert cli_main([*args, "--ledger", str(tmp_path / "l.jsonl"), "--shard", f"{i}/2"]) == 0
+        plan = json.loads(capsys.readouterr().out)
+        got.append({(c["arena"], c["condition"], s) for c in plan for s in c["seeds"]})
+    whole = {(j.arena, j.condition, j.seed) for j in SPECS["warmstart"].jobs()}
+    assert got[0] and got[1] and not got[0] & got[1] and got[0] | got[1] == whole
+
+
 @pytest.mark.parametrize(
     "flags, message",
     [
