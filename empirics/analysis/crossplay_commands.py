@@ -90,4 +90,17 @@ def run_cli(args: argparse.Namespace) -> int:
         print(f"ratebound crossplay: error: {err}", file=sys.stderr)
         return 2
     print(f"wrote {len(paths)} self-play rollouts beside {paths[0].parent} and {xpath}")
+    print(occupancy_line(paths[0].parent))
     return 0
+
+
+def occupancy_line(rollout_dir: Path) -> str:
+    """One line: the saved self-play rollouts' steps per context cell (mean over ordered
+    pairs) and their shares (:func:`empirics.analysis.crossplay.occupancy`)."""
+    from empirics.analysis.crossplay import occupancy
+    from empirics.analysis.rollouts import load_selfplay
+
+    occ = occupancy(load_selfplay(rollout_dir))
+    steps = ", ".join(f"{v:.1f}" for v in occ.per_pair)
+    shares = ", ".join(f"{v:.3f}" for v in occ.share)
+    return f"context-cell occupancy: steps [{steps}], shares [{shares}]"

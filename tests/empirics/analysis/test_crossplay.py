@@ -126,3 +126,19 @@ def test_occupancy_shares_and_distinct_perms_per_pair():
     assert occ_g.distinct_histogram() == {1: 6, 2: 0, 3: 0, 4: 0}
     assert X.occupancy(rollouts).pair_distinct is None
     assert X.occupancy(rollouts).distinct_histogram() == {}
+
+
+def test_crossplay_command_reports_the_occupancy(tmp_path):
+    """`ratebound crossplay`'s closing line gives the saved rollouts' steps per cell (mean
+    over ordered pairs) and their shares."""
+    from empirics.analysis.crossplay_commands import occupancy_line
+    from empirics.analysis.rollouts import save_selfplay
+
+    code = PlantedCode(n_seeds=2, occupancy=(0.5, 0.5, 0.0, 0.0), steps_per_episode=10)
+    for s in range(2):
+        save_selfplay(code.selfplay(s, 4), tmp_path)
+    occ = X.occupancy([code.selfplay(s, 4) for s in range(2)])
+    line = occupancy_line(tmp_path)
+    assert line.startswith("context-cell occupancy: steps [")
+    assert ", ".join(f"{v:.1f}" for v in occ.per_pair) in line
+    assert "0.000, 0.000]" in line
