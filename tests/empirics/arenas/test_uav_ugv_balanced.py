@@ -134,15 +134,16 @@ def test_heading_mark_and_spec(rollout, pair):
         assert spec[key] == ref[key]
 
 
-def test_receiver_observes_and_acts_in_its_body_frame(pair):
+def test_receiver_observes_and_acts_in_its_body_frame(pair, built, batch):
     """The receiver's position, velocity and goal offset are the world ones turned by
     -theta_c; a body-frame command moves the UGV exactly as the uncoupled arena moves it
-    under the world command R_c a; the sender's observation is the uncoupled arena's."""
+    under the world command R_c a (both batched steps compiled once per session); the
+    sender's observation is the uncoupled arena's, plus the frame."""
     env, base = pair
     sl = _mjx.layout_slices(env.receiver_layout)
     sl_b = _mjx.layout_slices(base.receiver_layout)
-    step_mine, step_base = jax.jit(env._step), jax.jit(base._step)
-    for seed in range(4):
+    states = []
+    for seed in range(batch):
         state = env.reset(jax.random.key(seed))
         c = int(state.info["context"])
         goal = state.info["goal"]
@@ -152,29 +153,45 @@ def test_receiver_observes_and_acts_in_its_body_frame(pair):
             qpos=data.qpos.at[0:2].set(goal - jnp.array([0.3, 0.2])),
             qvel=data.qvel.at[0:2].set(jnp.array([0.5, -0.25])),
         )
-        obs = env._observe(data, state.info)["ugv"]
-        world = base._observe(data, state.info)["ugv"]
+        obs = env._observe(data, state.info)
+        world = base._observe(data, state.info)
         for seg in ("ugv_pos", "ugv_vel", "goal_offset"):
             np.testing.assert_allclose(
-                np.asarray(obs[sl[seg]]), np.asarray(to_body(c, world[sl_b[seg]])), atol=1e-6
+                np.asarray(obs["ugv"][sl[seg]]),
+                np.asarray(to_body(c, world["ugv"][sl_b[seg]])),
+                atol=1e-6,
             )
-        assert float(obs[sl["goal_sensed"]][0]) == 1.0
-        np.testing.assert_array_equal(np.asarray(obs[sl["uav_pos"]]), 0.0)
-        sender = env._observe(data, state.info)["uav"]
-        base_sender = base._observe(data, state.info)["uav"]
-        n = sender.shape[0] - 8 - 1 - 4  # up to the frame one-hot
-        np.testing.assert_array_equal(np.asarray(sender[:n]), np.asarray(base_sender[:n]))
-        act = {"uav": jnp.array([0.2, -0.4, 0.1]), "ugv": jnp.array([0.9, -1.7])}
-        mine = step_mine(state.replace(pipeline_state=data), act)
-        # the same physics state in the uncoupled arena's scene (one mocap body, the goal)
-        data_b = base._data0.replace(qpos=data.qpos, qvel=data.qvel, mocap_pos=data.mocap_pos[:1])
-        theirs = step_base(
-            state.replace(pipeline_state=data_b), {**act, "ugv": to_world(c, act["ugv"])}
-        )
-        np.testing.assert_array_equal(
-            np.asarray(mine.pipeline_state.qpos), np.asarray(theirs.pipeline_state.qpos)
-        )
-        assert float(mine.reward["ugv"]) == float(theirs.reward["ugv"])
+        assert float(obs["ugv"][sl["goal_sensed"]][0]) == 1.0
+        np.testing.assert_array_equal(np.asarray(obs["ugv"][sl["uav_pos"]]), 0.0)
+        n = world["uav"].shape[0] - 8 - 1  # up to the clock
+        np.testing.assert_array_equal(np.asarray(obs["uav"][:n]), np.asarray(world["uav"][:n]))
+        states.append((state.replace(pipeline_state=data, obs=obs), c))
+    stack = lambda xs: jax.tree.map(lambda *v: jnp.stack(v), *xs)  # noqa: E731
+    mine = stack([s for s, _ in states])
+    # the same physics states in the uncoupled arena's scene (one mocap body, the goal)
+    theirs = stack(
+        [
+            s.replace(
+                pipeline_state=base._data0.replace(
+                    qpos=s.pipeline_state.qpos,
+                    qvel=s.pipeline_state.qvel,
+                    mocap_pos=s.pipeline_state.mocap_pos[:1],
+                ),
+                obs=base._observe(s.pipeline_state, s.info),
+                info={k: v for k, v in s.info.items() if k not in ("context", "heading0")},
+            )
+            for s, _ in states
+        ]
+    )
+    body = jnp.array([[0.9, -1.7], [-0.3, 0.8]])[:batch]
+    uav = jnp.tile(jnp.array([0.2, -0.4, 0.1]), (batch, 1))
+    world_cmd = jnp.stack([to_world(c, body[i]) for i, (_, c) in enumerate(states)])
+    a = built(NAME).step(mine, {"uav": uav, "ugv": body})
+    b = built("uav_ugv").step(theirs, {"uav": uav, "ugv": world_cmd})
+    np.testing.assert_array_equal(
+        np.asarray(a.pipeline_state.qpos), np.asarray(b.pipeline_state.qpos)
+    )
+    np.testing.assert_array_equal(np.asarray(a.reward["ugv"]), np.asarray(b.reward["ugv"]))
 
 
 @pytest.mark.slow
