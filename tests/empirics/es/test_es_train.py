@@ -66,20 +66,20 @@ def test_searched_parameters_are_both_actors_without_log_std_and_the_channel():
 
 
 def test_population_and_seed_axes_give_each_member_its_own_key():
-    """In one generation of 3 seeds x 8 members every member's episode key is distinct (the
+    """In one generation of 2 seeds x 8 members every member's episode key is distinct (the
     two members of an antithetic pair included), none is a seed's held-out key, and the keys
     reach the episodes: the members' first episodes do not all have one hidden goal."""
     trainer = ESTrainer.for_config(tiny())
-    state = trainer.init(seed_keys([0, 1, 2]))
+    state = trainer.init(seed_keys([0, 1]))  # the seeds of the other tests: compiled once
 
     def keys_of(run_key):
         _, _, k_members, _ = trainer.generation_keys(run_key)
         return member_keys(k_members, trainer.config.population)
 
     keys = jax.vmap(keys_of)(state.key)  # [seeds, population, 2]
-    assert keys.shape == (3, 8, 2)
+    assert keys.shape == (2, 8, 2)
     rows = {tuple(k) for k in np.asarray(keys).reshape(-1, 2).tolist()}
-    assert len(rows) == 24
+    assert len(rows) == 16
     assert not rows & {tuple(k) for k in np.asarray(state.eval_key).tolist()}
     hidden = jax.vmap(lambda k: trainer.scorer.held_out_start(k)[0].info["hidden"])(keys[0])
     assert len(np.unique(np.asarray(hidden))) > 1
