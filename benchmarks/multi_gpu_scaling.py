@@ -4,7 +4,8 @@ A fixed sweep of ``--chunks`` chunks (each ``--seeds`` seeds of one condition, `
 environment steps per seed, its own seeds so no two chunks share a ledger key) is trained by
 ``empirics.experiments.workers.run_workers`` on the first ``k`` GPUs, for every ``k`` of
 ``--gpus`` that the machine has (default 1, 2, 4, 8). Each ``k`` is timed from the first
-worker's start to the last one's end, compilation included, as a sweep pays it. The
+worker's start to the last one's end, compilation included, as a sweep pays it (JAX's
+persistent compilation cache is off, so no measurement inherits another's programs). The
 reference is ``k = 1`` in the same run; the speedup is ``T_1 / T_k`` and the efficiency
 ``T_1 / (k T_k)``, against the target of 0.9 (issue 9).
 
@@ -21,7 +22,10 @@ Runs in scratch folders (``--work-dir``, default a temporary one); prints one li
 and writes the JSON record. A CPU smoke run names fake devices and a tiny toy program::
 
     JAX_PLATFORMS=cpu python benchmarks/multi_gpu_scaling.py --devices a,b --gpus 1,2 \
-        --arena toy --chunks 2 --seeds 1 --steps 256 --set num_envs=8 --set rollout_len=8
+        --arena toy --chunks 2 --seeds 1 --steps 256 --set num_envs=8 --set rollout_len=8 \
+        --set update_epochs=1 --set num_minibatches=2 --set 'hidden=[16]' --set eval_episodes=4
+
+(about 80 s on a busy 2-core machine; its numbers say only that the script runs).
 """
 
 from __future__ import annotations
@@ -39,6 +43,10 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 # the workers import the same tree, wherever the command runs from
 os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))
+# every chunk compiles its own program, as the chunks of a sweep of distinct conditions do:
+# a persistent cache filled by one measurement would speed up the next ones
+os.environ.pop("JAX_COMPILATION_CACHE_DIR", None)
+os.environ["JAX_ENABLE_COMPILATION_CACHE"] = "false"
 
 from empirics.experiments.specs import Job  # noqa: E402
 from empirics.experiments.workers import WorkerSettings, parse_devices, run_workers  # noqa: E402
