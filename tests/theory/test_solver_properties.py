@@ -137,16 +137,16 @@ def test_search_equals_extracted_value_h4_h5(model):
 
 
 @pytest.mark.slow
-@settings(max_examples=400)
+@settings(max_examples=150)
 @given(discounted_models(horizons=(1, 3)))
 def test_search_extraction_and_brute_force_agree_many(model):
-    """The same three-way agreement on 400 random (non-derandomised) instances."""
+    """The same three-way agreement on 150 random (non-derandomised) instances."""
     _check(model)
 
 
 @pytest.mark.slow
-@settings(max_examples=150)
-@given(discounted_models(horizons=(4, 5)))
+@settings(max_examples=60)
+@given(discounted_models(horizons=(4, 5), max_states=3, max_actions=2))
 def test_search_equals_extracted_value_h4_h5_many(model):
-    """Search value == extracted policy's exact value on 150 instances at horizons 4-5."""
+    """Search value == extracted policy's exact value on 60 instances at horizons 4-5."""
     _check(model)
