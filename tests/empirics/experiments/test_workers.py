@@ -279,3 +279,13 @@ def test_a_worker_killed_mid_job_leaves_a_valid_ledger_and_the_rerun_finishes(
     status, outcomes = run_workers(pending, ["0", "1"], settings, progress=None)
     assert status == 0 and len(outcomes) == 1
     _one_record_per_job(Path(settings.ledger), chunks)
+
+
+def test_docstring_examples_hold():
+    """The examples in ``empirics.experiments.workers``'s docstrings hold."""
+    import doctest
+
+    from empirics.experiments import workers
+
+    result = doctest.testmod(workers, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

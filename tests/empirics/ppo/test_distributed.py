@@ -270,3 +270,11 @@ def test_processes_of_different_configurations_refuse_together(tmp_path):
         ) in log
         assert "update 1/4" not in log
     assert not (tmp_path / "d.jsonl").exists()
+
+
+def test_docstring_examples_hold():
+    """The examples in ``empirics.ppo.distributed``'s docstrings hold."""
+    import doctest
+
+    result = doctest.testmod(distributed, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
