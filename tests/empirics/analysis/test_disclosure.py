@@ -1,0 +1,98 @@
+"""Tests of the disclosure meter (empirics/analysis/disclosure.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from empirics.analysis import disclosure as D
+
+
+def _symmetric_channel(rng, n, eps):
+    """Target uniform on four values; the history shows it, or one of the other three
+    uniformly with probability ``eps`` (one-hot features)."""
+    t = rng.integers(0, 4, n)
+    y = t.copy()
+    flip = rng.random(n) < eps
+    y[flip] = (t[flip] + rng.integers(1, 4, int(flip.sum()))) % 4
+    return np.eye(4)[y], t
+
+
+def _symmetric_mi(eps):
+    h = 0.0 if eps in (0.0, 1.0) else -(eps * math.log2(eps) + (1 - eps) * math.log2(1 - eps))
+    return 2.0 - h - eps * math.log2(3)
+
+
+@pytest.mark.parametrize("eps", [0.1, 0.35])
+def test_known_information_is_recovered_within_the_interval(eps):
+    """On a symmetric channel with known I(T; O), the bound's 95% interval covers the truth
+    (up to 0.02 bits) and its point estimate is within 0.08 bits of it."""
+    rng = np.random.default_rng(1)
+    xtr, ttr = _symmetric_channel(rng, 2000, eps)
+    xte, tte = _symmetric_channel(rng, 2000, eps)
+    out = D.information_lower_bound(xtr, ttr, xte, tte, 4, rng=rng)
+    truth = _symmetric_mi(eps)
+    lo, hi = out["ci95"]
+    assert lo - 0.02 <= truth <= hi + 0.02, (truth, out)
+    assert abs(out["bits"] - truth) < 0.08
+    assert out["accuracy"] == pytest.approx(1 - eps, abs=0.04)
+
+
+def test_history_independent_of_the_target_reads_zero():
+    """A history drawn independently of the target reads 0 bits, interval within 0.05."""
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(600, 40)).astype(np.float32)
+    t = rng.integers(0, 4, 600)
+    out = D.information_lower_bound(x[:300], t[:300], x[300:], t[300:], 4, rng=rng)
+    assert out["bits"] == 0.0 or out["bits"] < 0.02
+    assert out["ci95"][1] <= 0.05
+
+
+def test_constant_history_falls_back_to_the_training_frequencies():
+    """A history that never varies carries nothing: the predictor is the smoothed training
+    frequencies and the reading stays below 0.05 bits."""
+    rng = np.random.default_rng(3)
+    t = rng.integers(0, 4, 400)
+    x = np.ones((400, 12), np.float32)
+    out = D.information_lower_bound(x[:200], t[:200], x[200:], t[200:], 4, rng=rng)
+    assert math.isnan(out["c"])
+    assert out["ci95"][1] < 0.05
+
+
+def test_perfectly_separable_history_reads_close_to_two_bits():
+    """Histories that name the target exactly read close to H(T) = 2 bits."""
+    rng = np.random.default_rng(4)
+    xtr, ttr = _symmetric_channel(rng, 400, 0.0)
+    xte, tte = _symmetric_channel(rng, 400, 0.0)
+    out = D.information_lower_bound(xtr, ttr, xte, tte, 4, rng=rng)
+    assert out["bits"] > 1.9 and out["accuracy"] == 1.0
+
+
+def test_softmax_fit_matches_the_posterior_of_a_known_model():
+    """With one-hot features and weak regularisation the fitted p(t | o) is the empirical
+    posterior of the symmetric channel, 1 - eps on the diagonal."""
+    rng = np.random.default_rng(5)
+    x, t = _symmetric_channel(rng, 4000, 0.2)
+    w = D.fit_softmax(x, t, 4, l2=1e-3)
+    p = D.softmax_proba(np.eye(4), w)
+    assert np.allclose(np.diag(p), 0.8, atol=0.03)
+
+
+def test_probe_family_names():
+    """The carrying arenas probe holding still and every follower gain; the uncoupled arena
+    only holding still."""
+    from empirics import arenas
+
+    names = [p.name for p in D.probe_family(arenas.load("bimanual_pc"))]
+    assert names == ["still", "follower_0", "follower_1", "follower_3", "follower_10"]
+    assert [p.name for p in D.probe_family(arenas.load("uav_ugv"))] == ["still"]
+
+
+def test_measure_refuses_too_few_episodes():
+    """The meter needs enough episodes to train and score a predictor."""
+    from empirics import arenas
+
+    with pytest.raises(ValueError, match="at least 16"):
+        D.measure(arenas.load("uav_ugv"), episodes=8)
