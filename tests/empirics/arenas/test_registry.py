@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import jax
@@ -12,12 +13,14 @@ import pytest
 from empirics import arenas, scripted
 from empirics.arenas import MESSAGE_SLOTS, MultiAgentArena, commands
 
-NAMES = ("uav_ugv", "bimanual", "bihumanoid", "uav_ugv_balanced")
+NAMES = ("uav_ugv", "bimanual", "bimanual_pc", "bihumanoid", "uav_ugv_balanced")
 
 #: the appendix table, as the specification the configurations must implement
 TABLE = {
     "uav_ugv": dict(horizon=160, obs=(23, 19), act=(3, 2), ring=1.9, tol=0.35, progress=0.35),
     "bimanual": dict(horizon=120, obs=(29, 25), act=(3, 3), ring=0.22, tol=0.07, progress=1.2),
+    # the paper's partial arena: the bimanual row, arms non-backdrivable
+    "bimanual_pc": dict(horizon=120, obs=(29, 25), act=(3, 3), ring=0.22, tol=0.07, progress=1.2),
     "bihumanoid": dict(horizon=150, obs=(30, 26), act=(4, 4), ring=0.95, tol=0.30, progress=0.6),
     # the uncoupled arena's row, with the 4-wide heading one-hot in both observations
     "uav_ugv_balanced": dict(
@@ -32,8 +35,9 @@ def envs():
 
 
 def test_names():
-    """The registry lists the three arenas in order of increasing coupling, then the
-    balanced-context variant of the uncoupled arena."""
+    """The registry lists the arenas in order of increasing coupling (the partial arena's
+    backdrivable construction before its non-backdrivable one), then the balanced-context
+    variant of the uncoupled arena."""
     assert arenas.names() == NAMES
 
 
@@ -70,7 +74,8 @@ def test_sizes_and_config_match_table(envs, name):
 
 
 def test_arena_specific_constants(envs):
-    """Lift, lift shaping, drop penalty, jitter, sensing radius and speed per the table."""
+    """Lift, lift shaping, drop penalty, jitter, sensing radius and speed per the table; the
+    partial arena's configuration differs from the bimanual one in backdrive alone."""
     u, b, h = envs["uav_ugv"].config, envs["bimanual"].config, envs["bihumanoid"].config
     assert (u.goal_jitter, u.sense_radius, u.ugv_speed) == (0.45, 0.7, 1.6)
     assert (b.lift, b.lift_reward, b.drop_penalty, b.preload, b.settle_steps) == (
@@ -82,6 +87,10 @@ def test_arena_specific_constants(envs):
     )
     assert (h.lift, h.lift_reward, h.drop_penalty, h.drop_tilt) == (0.14, 0.9, 0.30, 0.55)
     assert b.partner_blind and h.partner_blind
+    # the partial arena's configuration is the bimanual one with backdrive 0 instead of 1
+    pc = envs["bimanual_pc"].config
+    assert (b.backdrive, pc.backdrive) == (1.0, 0.0)
+    assert dataclasses.replace(pc, backdrive=b.backdrive) == b
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -160,3 +169,10 @@ def test_spec_command(capsys):
         assert spec[name]["control_hz"] == pytest.approx(40.0)
         assert spec[name]["step_cost"] == 0.004
     assert spec["bihumanoid"]["lift_above_start"] and not spec["bimanual"]["lift_above_start"]
+    # the paper's partial arena is the bimanual arena with non-backdrivable arms, nothing else
+    legacy, partial = spec["bimanual"], spec["bimanual_pc"]
+    assert (legacy["backdrive"], partial["backdrive"]) == (1.0, 0.0)
+    assert set(partial) == set(legacy)
+    assert {k: v for k, v in partial.items() if k != "backdrive"} == {
+        k: v for k, v in legacy.items() if k != "backdrive"
+    }
