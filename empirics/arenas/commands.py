@@ -8,6 +8,7 @@ Subcommands::
     ratebound arena follower [--gain G ...] [--json]  silent following receiver, contact arenas
     ratebound arena disclosure --arena A [--set F=V ...] [--episodes 512] [--json] [--out F]
                                                    bits about the target the physics discloses
+    ratebound arena ceiling [--arena bimanual_pc] [--json]  a silent team's geometric ceiling
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
 
@@ -165,7 +166,11 @@ def _disclosure(args) -> int:
     if args.json:
         say = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
     result = disclosure.measure(
-        env, overrides=overrides, episodes=args.episodes, seed=args.seed, stride=args.stride,
+        env,
+        overrides=overrides,
+        episodes=args.episodes,
+        seed=args.seed,
+        stride=args.stride,
         progress=say,
     )
     dev = jax.devices()[0]
@@ -210,6 +215,35 @@ def _read_json_object(path: str) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"{path} must hold a JSON object")
     return data
+
+
+def _ceiling(args) -> int:
+    import dataclasses
+
+    from empirics import arenas
+    from empirics.analysis import silent_ceiling
+
+    env = arenas.load(args.arena)
+    if not hasattr(env, "hand_start"):
+        raise ValueError(f"the silent ceiling is defined for the bimanual arenas, not {args.arena}")
+    result = {k: dataclasses.asdict(v) for k, v in silent_ceiling.for_arena(env).items()}
+    record = {
+        "what": "fraction of targets a silent team reaches at best, its receiver parked at one "
+        "point every episode and the informed sender swinging the bar about it (geometry "
+        "only: empirics/analysis/silent_ceiling.py)",
+        "arena": args.arena,
+        **result,
+    }
+    if args.json:
+        print(json.dumps(record, indent=2))
+    else:
+        for name, r in result.items():
+            point = tuple(round(v, 3) for v in r["receiver_xy"])
+            print(
+                f"{args.arena} {name} bar: {r['fraction']:.2f} of the targets "
+                f"{list(r['reached'])} from receiver point {point}"
+            )
+    return 0
 
 
 def _bench(args) -> int:
@@ -297,8 +331,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         "disclosure", help="bits about the hidden variable that reach the blind agent physically"
     )
     p.add_argument("--arena", required=True, help="registry name")
-    p.add_argument("--set", type=_kv, action="append", default=[], metavar="F=V",
-                   help="arena configuration field (repeatable)")
+    p.add_argument(
+        "--set",
+        type=_kv,
+        action="append",
+        default=[],
+        metavar="F=V",
+        help="arena configuration field (repeatable)",
+    )
     p.add_argument("--episodes", type=int, default=512, help="half train the predictor, half score")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--stride", type=int, default=2, help="keep every stride-th observation")
@@ -306,6 +346,10 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_disclosure)
+    p = sub.add_parser("ceiling", help="geometric ceiling of a silent team on a bimanual arena")
+    p.add_argument("--arena", default="bimanual_pc")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_ceiling)
     p = sub.add_parser("bench", help="physics-only and full-step control steps per second")
     p.add_argument("--envs", type=int, nargs="+", required=True)
     p.add_argument("--arena", default=None)

@@ -96,3 +96,22 @@ def test_measure_refuses_too_few_episodes():
 
     with pytest.raises(ValueError, match="at least 16"):
         D.measure(arenas.load("uav_ugv"), episodes=8)
+
+
+def test_silent_ceiling_of_a_square_of_targets():
+    """Four targets at the corners of a square of half-diagonal 0.22 (the bimanual ring): with
+    a level bar of span 0.61 one receiver point reaches three of them (the fourth sits too
+    close to any point 0.305 from the other three), and a bar tilted enough reaches all four
+    from the ring's centre."""
+    import numpy as np
+
+    from empirics.analysis import silent_ceiling as S
+
+    a = 0.22 / np.sqrt(2)
+    targets = np.array([[a, a], [-a, a], [-a, -a], [a, -a]])
+    level = S.silent_ceiling(targets, span=0.61, tol=0.07, dz_max=0.0, box=0.5, grid=51)
+    tilted = S.silent_ceiling(targets, span=0.61, tol=0.07, dz_max=0.5, box=0.5, grid=51)
+    assert level.fraction == 0.75 and len(level.reached) == 3
+    assert tilted.fraction == 1.0
+    assert S.reachable(targets, np.zeros(2), *tilted.half_span, 0.07).all()
+    assert not S.reachable(targets, np.zeros(2), 0.305, 0.305, 0.07).any()

@@ -24,6 +24,8 @@ MODULES = [
     "empirics.atomic",
     "empirics.overrides",
     "empirics.ppo.toy_arena",
+    "empirics.analysis.silent_ceiling",
+    "empirics.arenas.commands",
 ]
 
 
