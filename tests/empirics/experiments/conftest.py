@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from empirics.experiments.specs import SPECS
+from empirics.experiments.specs import PARTIAL, SPECS
 
 
 def _write_finished_run(tmp_path: Path, nan_seed: int | None = 1) -> Path:
     """A run folder as a GPU command leaves it: records.json written with NaN (as the
     session did before divergence was recorded) and per-seed parameter files."""
-    run = tmp_path / "warmstart_bimanual_vq_k4_seeds0-1_64_h"
+    run = tmp_path / f"warmstart_{PARTIAL}_vq_k4_seeds0-1_64_h"
     run.mkdir()
     recs = []
     for seed in (0, 1):

@@ -9,7 +9,7 @@ import pytest
 from empirics.cli import main
 from empirics.experiments.commands import parse_throughput
 from empirics.experiments.ledger import Ledger, code_version
-from empirics.experiments.specs import SPECS
+from empirics.experiments.specs import PARTIAL, SPECS
 from empirics.experiments.sweep import Throughput
 
 
@@ -143,17 +143,17 @@ def test_plan_uses_measured_throughput(tmp_path, capsys):
     from empirics.experiments.commands import measured_throughput
 
     led = Ledger(tmp_path / "l.jsonl")
-    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][:3]
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][:3]
     led.extend([{**_record(j), "throughput_steps_per_s": v} for j, v in zip(jobs, (1e4, 3e4, 2e4))])
-    pilots = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][3:8]
+    pilots = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][3:8]
     for j, device in zip(pilots, ("cpu:cpu x1", "cpu:2-core sandbox", "cpu", "cpu:x", "cpu")):
         pilot = {**_record(j), "spec": "cpu_pilot", "device": device}
         led.append({**pilot, "throughput_steps_per_s": 50.0})
-    assert measured_throughput(led) == {"bimanual": Throughput(2e4, 90.0, 25)}
+    assert measured_throughput(led) == {PARTIAL: Throughput(2e4, 90.0, 25)}
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--json"])
     assert rc == 0
     captured = capsys.readouterr()
-    assert "bimanual 20,000 (ledger)" in captured.err
+    assert f"{PARTIAL} 20,000 (ledger)" in captured.err
     chunks = json.loads(captured.out)
     assert chunks[0]["segments"] > 1
 
@@ -167,7 +167,7 @@ def test_plan_fits_the_rate_to_the_program_seed_count(tmp_path, capsys):
     def rate(n):
         return 2.4e6 * n / (n + 16)
 
-    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"]
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL]
     led = Ledger(tmp_path / "l.jsonl")
     # the first condition's 25 seeds and seeds 0-19 of the second: seeds 20-24 are left
     for job, n in zip(jobs[:45], [8] * 5 + [24] * 40):
@@ -179,9 +179,9 @@ def test_plan_fits_the_rate_to_the_program_seed_count(tmp_path, capsys):
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"])
     assert rc == 0
     captured = capsys.readouterr()
-    assert "bimanual 2,400,000 x n / (n + 16.0) (ledger)" in captured.err
+    assert f"{PARTIAL} 2,400,000 x n / (n + 16.0) (ledger)" in captured.err
     chunks = json.loads(captured.out)
-    (rest,) = [c for c in chunks if c["arena"] == "bimanual" and len(c["seeds"]) == 5]
+    (rest,) = [c for c in chunks if c["arena"] == PARTIAL and len(c["seeds"]) == 5]
     assert rest["seeds"] == [20, 21, 22, 23, 24]
     assert rest["seconds_per_segment"] == pytest.approx(90.0 + (5 + 16) * 15e6 / 2.4e6, abs=0.1)
 
@@ -194,20 +194,20 @@ def test_plan_falls_back_on_training_benchmarks(tmp_path, capsys):
     bench = tmp_path / "benchmarks"
     bench.mkdir()
     for i, (arena, rate) in enumerate(
-        [("bihumanoid", 1e6), ("bihumanoid", 3e6), ("bihumanoid", 2e6), ("bimanual", 9e9)]
+        [("bihumanoid", 1e6), ("bihumanoid", 3e6), ("bihumanoid", 2e6), (PARTIAL, 9e9)]
     ):
         rec = {"bench": "train_vs_physics", "arena": arena, "train_steps_per_s": rate}
         (bench / f"train_{i}.json").write_text(json.dumps(rec))
     (bench / "other.json").write_text(json.dumps({"arena": "bihumanoid", "rows": []}))
     (bench / "broken.json").write_text("{")
-    assert benchmarked_throughput(bench) == {"bihumanoid": 2e6, "bimanual": 9e9}
+    assert benchmarked_throughput(bench) == {"bihumanoid": 2e6, PARTIAL: 9e9}
     led = Ledger(tmp_path / "l.jsonl")
-    job = [j for j in SPECS["main"].jobs() if j.arena == "bimanual"][0]
+    job = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][0]
     led.append({**_record(job), "throughput_steps_per_s": 2e4})
     rc = main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"])
     assert rc == 0
     captured = capsys.readouterr()
-    assert "bimanual 20,000 (ledger)" in captured.err
+    assert f"{PARTIAL} 20,000 (ledger)" in captured.err
     assert "bihumanoid 2,000,000 (benchmark)" in captured.err
     chunks = json.loads(captured.out)
     humanoid = [c for c in chunks if c["arena"] == "bihumanoid"]
@@ -243,7 +243,7 @@ def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     want = {f"{a}:{c}:main" for a in SPECS["main"].arenas for c in SPECS["main"].conditions}
     assert sorted(words) == sorted(want)
     assert any(
-        "uav_ugv:" in line and ("bimanual:" in line or "bihumanoid:" in line) for line in jobs
+        "uav_ugv:" in line and (f"{PARTIAL}:" in line or "bihumanoid:" in line) for line in jobs
     )
     assert f"{len(want)} chunks in {len(jobs)} accelerator commands" in out
 

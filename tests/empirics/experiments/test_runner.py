@@ -8,7 +8,7 @@ import pytest
 
 from empirics.experiments import runner
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.specs import SPECS
+from empirics.experiments.specs import PARTIAL, SPECS
 
 
 def _record(job, **extra):
@@ -116,7 +116,7 @@ def _finals(run_dir: Path, seeds) -> Path:
 def test_warm_start_found_through_source_checkpoints(tmp_path):
     """Warm-start seeds are grouped by the run dir of their engineered source records."""
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     run_a, run_b = _finals(tmp_path / "runA", range(10)), _finals(tmp_path / "runB", range(10, 25))
     for j in eng:
         run = run_a if j.seed < 10 else run_b
@@ -132,7 +132,7 @@ def test_a_specs_fresh_parts_reach_the_session(tmp_path):
     """Under warmstart_fresh_receiver every session is built with warm_fresh=("receiver",);
     under the plain warm start with none."""
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     run = _finals(tmp_path / "run", range(25))
     for j in eng:
         led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
@@ -145,7 +145,7 @@ def test_a_specs_fresh_parts_reach_the_session(tmp_path):
 def test_warm_start_falls_back_to_the_committed_folder(tmp_path):
     """A source recorded at another machine's path is found by its folder name under finals."""
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     for j in eng:
         led.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
     committed = _finals(tmp_path / "checkpoints" / "main_eng_x", range(25))
@@ -158,27 +158,27 @@ def test_one_warm_start_dir_per_spec_and_arena(tmp_path):
     """warm_start_dir names the single source folder of a warm-start spec's seeds, None for
     a spec without a warm start or outside the paper's, and refuses seeds from two runs."""
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     for j in eng:
         run = "main_eng_x" if j.seed < 20 else "main_eng_y"
         led.append(_record(j, checkpoint=f"/gpu-scratch/ck/{run}/final_seed{j.seed}.npz"))
     finals = [tmp_path / "checkpoints"]
     x = _finals(tmp_path / "checkpoints" / "main_eng_x", range(25))
-    assert runner.warm_start_dir("main", "bimanual", led, finals) is None
-    assert runner.warm_start_dir("my_own_spec", "bimanual", led, finals) is None
+    assert runner.warm_start_dir("main", PARTIAL, led, finals) is None
+    assert runner.warm_start_dir("my_own_spec", PARTIAL, led, finals) is None
     _finals(tmp_path / "checkpoints" / "main_eng_y", range(20, 25))
     with pytest.raises(ValueError, match="2 source runs"):
-        runner.warm_start_dir("warmstart", "bimanual", led, finals)
+        runner.warm_start_dir("warmstart", PARTIAL, led, finals)
     led2 = Ledger(tmp_path / "l2.jsonl")
     for j in eng:
         led2.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
-    assert runner.warm_start_dir("warmstart", "bimanual", led2, finals) == x
+    assert runner.warm_start_dir("warmstart", PARTIAL, led2, finals) == x
 
 
 def test_warm_start_with_absent_parameters_is_a_clear_error(tmp_path):
     """Recorded sources whose parameters are nowhere here are named, with where was looked."""
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "engineered"]
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     for j in eng:
         led.append(_record(j, checkpoint=f"/gpu-scratch/ck/main_eng_x/final_seed{j.seed}.npz"))
     _finals(tmp_path / "checkpoints" / "main_eng_x", [0])  # seed 1's file is missing

@@ -8,15 +8,17 @@ from empirics.experiments import specs as S
 
 
 def test_main_spec_matches_paper_design():
-    """The main table trains 3 arenas x 4 conditions x 25 paired seeds at 15M steps."""
+    """The main table trains the paper's 3 arenas (the partial one non-backdrivable) x 4
+    conditions x 25 paired seeds at 15M steps."""
     main = S.SPECS["main"]
-    assert main.arenas == ("uav_ugv", "bimanual", "bihumanoid")
+    assert main.arenas == S.PAPER_ARENAS == ("uav_ugv", "bimanual_pc", "bihumanoid")
+    assert S.PARTIAL == "bimanual_pc" and S.LEGACY_PARTIAL == "bimanual"
     assert set(main.conditions) == {"oracle", "engineered", "vq_k4", "silence"}
     assert main.seeds == tuple(range(25)) and main.steps == 15_000_000
     jobs = main.jobs()
     assert len(jobs) == 300 == len({j.key for j in jobs})
     blind = {j.arena: dict(j.arena_overrides) for j in jobs}
-    assert blind["bimanual"] == {"partner_blind": True}
+    assert blind[S.PARTIAL] == {"partner_blind": True}
     assert blind["bihumanoid"] == {"partner_blind": True}
     assert blind["uav_ugv"] == {}
 
@@ -34,12 +36,23 @@ def test_every_paper_spec_present():
     }
     assert S.SPECS["baselines"].arenas == ("uav_ugv",)
     assert S.SPECS["estimator"].conditions == ("rial", "stdru_b2")
-    assert S.SPECS["estimator"].arenas == ("bimanual",)
+    assert S.SPECS["estimator"].arenas == (S.PARTIAL,)
     assert dict(S.SPECS["warmstart"].trainer)["warm_start"] == "main/engineered"
     assert dict(S.SPECS["mappo"].trainer) == {"critic": "mappo"}
     assert set(S.SPECS["rate_sweep"].all_conditions) >= {"vq_k2", "vq_k4", "vq_k8", "vq_k16"}
     open_ = S.SPECS["open_channel"]
     assert all(dict(j.arena_overrides) == {"partner_blind": False} for j in open_.jobs())
+
+
+def test_partial_arena_specs_train_the_non_backdrivable_construction():
+    """Every spec on the partially coupled arena trains PARTIAL; the earlier backdrivable
+    construction stays a known arena (its records are read) that no spec trains again."""
+    assert set(S.ARENAS) == set(S.PAPER_ARENAS) | {"uav_ugv_balanced", S.LEGACY_PARTIAL}
+    assert S.ARENA_LABELS[S.PARTIAL] == "partial" and set(S.ARENA_LABELS) == set(S.ARENAS)
+    trained = {a for spec in S.SPECS.values() for a in spec.arenas}
+    assert S.LEGACY_PARTIAL not in trained
+    partial = [n for n, spec in S.SPECS.items() if S.PARTIAL in spec.arenas]
+    assert set(partial) >= {"main", "estimator", "warmstart", "mappo", "rate_sweep"}
 
 
 def test_borrowed_conditions_are_trained_by_the_lender():

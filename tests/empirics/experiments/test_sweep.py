@@ -6,7 +6,7 @@ import pytest
 
 from empirics.experiments import sweep as W
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.specs import SPECS
+from empirics.experiments.specs import PARTIAL, SPECS
 
 
 def _record(job, success=0.5):
@@ -51,7 +51,7 @@ def test_chunks_fit_budget_and_cover_jobs():
 def test_slow_arena_gets_resumable_segments():
     """When one seed cannot fit a command, the chunk is split into resumable segments."""
     jobs = SPECS["warmstart"].jobs()
-    tp = {"bimanual": W.Throughput(steps_per_s=20_000.0, overhead_s=60.0, max_seeds=25)}
+    tp = {PARTIAL: W.Throughput(steps_per_s=20_000.0, overhead_s=60.0, max_seeds=25)}
     (chunk,) = W.plan_chunks(jobs, tp)
     total = 25 * 15_000_000 / 20_000.0
     assert chunk.segments == -(-int(total) // 420)
@@ -95,7 +95,7 @@ def test_half_seeds_prices_a_program_and_shrinks_what_fits():
     15 M steps the 25 seeds of a condition fit one chunk, priced at 41 seeds of work; at
     R = 1e6, 420 s of room hold 28 seeds of work, so with h = 13 a chunk takes 15 seeds (the
     proportional model would take all 25), and the 10 left over are priced at 23."""
-    jobs = [j for j in SPECS["main"].jobs() if j.arena == "bimanual" and j.condition == "vq_k4"]
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "vq_k4"]
     tp = W.Throughput(2e6, overhead_s=60.0, max_seeds=25, half_seeds=16.0)
     (chunk,) = W.plan_chunks(jobs, tp, budget_s=600.0, safety=0.8)
     assert chunk.n_seeds == 25
