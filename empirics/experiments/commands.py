@@ -61,6 +61,7 @@ from empirics.experiments.sweep import (
     pending,
     plan_chunks,
     status_rows,
+    throughput_source,
 )
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
@@ -101,8 +102,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 action="append",
                 default=None,
                 metavar="[ARENA=]RATE",
-                help="aggregate env steps/s of one vmapped program (default: the median "
-                "recorded in the ledger per arena, else 1e5)",
+                help="aggregate env steps/s of one vmapped program (default: fitted to the "
+                "ledger's records per arena, else its training benchmarks, else those of the "
+                "arena whose physics it runs, else 1e5)",
             )
             p.add_argument("--overhead-s", type=float, default=90.0)
             p.add_argument("--max-seeds", type=int, default=25)
@@ -356,8 +358,9 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
 
 
 def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
-    """Per arena, the ledger's fitted rates, else the training benchmarks', else a guess;
-    the sources are printed on stderr."""
+    """Per arena, the ledger's fitted rates, else the training benchmarks', else its twin's
+    (:func:`empirics.experiments.sweep.throughput_source`), else a guess; the sources are
+    printed on stderr."""
     measured = measured_throughput(ledger, args.overhead_s, args.max_seeds)
     # beside the ledger, else the project's results (for a ledger copied elsewhere)
     benched: dict[str, Throughput] = {}
@@ -367,8 +370,13 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
         for a, v in benchmarked_throughput(parent / "benchmarks").items():
             if a not in measured:
                 benched.setdefault(a, Throughput(v, args.overhead_s, args.max_seeds))
+    own = {**benched, **measured}
+    borrowed = {
+        a: src for a in ARENAS if (src := throughput_source(a, own)) is not None and src != a
+    }
     sources = [f"{a} {describe_throughput(t)} (ledger)" for a, t in measured.items()]
     sources += [f"{a} {describe_throughput(t)} (benchmark)" for a, t in benched.items()]
+    sources += [f"{a} as {src} (no records of its own)" for a, src in borrowed.items()]
     print(
         "throughput (steps/s of an n-seed program): "
         + ", ".join(sources)
@@ -377,7 +385,7 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
         file=sys.stderr,
     )
     guess = Throughput(1e5, args.overhead_s, args.max_seeds)
-    return {a: measured.get(a, benched.get(a, guess)) for a in ARENAS}
+    return {a: own.get(borrowed.get(a, a), guess) for a in ARENAS}
 
 
 def _kv(text: str) -> tuple[str, object]:

@@ -18,6 +18,11 @@ many seeds as fit ``safety * budget``. When not even one seed fits, the chunk ke
 ``max_seeds`` seeds and is run as several resumable *segments* (the trainer checkpoints and
 resumes), each within the budget.
 
+An arena with no throughput estimate of its own (no accelerator records, no training
+benchmark) is planned at the estimate of its *twin* (:data:`THROUGHPUT_TWIN`), the registered
+arena whose physics it runs, rather than at a guess; :func:`throughput_source` names the
+arena whose estimate plans each one.
+
 >>> from empirics.experiments.specs import SPECS
 >>> tp = Throughput(steps_per_s=2_000_000.0, overhead_s=60.0, max_seeds=25)
 >>> [c.n_seeds for c in plan_chunks(SPECS["warmstart"].jobs(), tp)]
@@ -39,13 +44,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 
 from empirics.experiments.ledger import Ledger
 from empirics.experiments.specs import SPECS, Job
 
 __all__ = [
     "Throughput",
+    "THROUGHPUT_TWIN",
+    "throughput_source",
     "fit_throughput",
     "Chunk",
     "pending",
@@ -65,6 +72,31 @@ COMMAND_SAFETY = 0.8
 #: the part of a command's overhead paid once however many chunks it runs (installing the
 #: wheels, packing results), seconds; compilation is paid per chunk
 SHARED_OVERHEAD_S = 60.0
+
+#: variant arena -> the registered arena whose physics it runs (its class's registered base):
+#: the same MJX model and step, so the same steps/s up to what the variant adds.
+#: ``bimanual_pc`` only changes how the bar's contact reaches the arms' joints (``backdrive``),
+#: ``uav_ugv_balanced`` adds a heading mark and exact quarter-turn rotations of the UGV's frame
+THROUGHPUT_TWIN: Mapping[str, str] = {"bimanual_pc": "bimanual", "uav_ugv_balanced": "uav_ugv"}
+
+
+def throughput_source(
+    arena: str, known: Collection[str], twins: Mapping[str, str] = THROUGHPUT_TWIN
+) -> str | None:
+    """The arena whose throughput estimate plans ``arena``: itself where ``known`` holds it,
+    else its twin (``twins``) where ``known`` holds that, else None (nothing measured).
+
+    >>> throughput_source("bimanual_pc", {"bimanual", "uav_ugv"})
+    'bimanual'
+    >>> throughput_source("bimanual_pc", {"bimanual", "bimanual_pc"})
+    'bimanual_pc'
+    >>> throughput_source("bihumanoid", {"bimanual"}) is None
+    True
+    """
+    if arena in known:
+        return arena
+    twin = twins.get(arena)
+    return twin if twin is not None and twin in known else None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -9,7 +10,7 @@ import pytest
 from empirics.cli import main
 from empirics.experiments.commands import parse_throughput
 from empirics.experiments.ledger import Ledger, code_version
-from empirics.experiments.specs import PARTIAL, SPECS
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL, SPECS
 from empirics.experiments.sweep import Throughput
 
 
@@ -213,6 +214,42 @@ def test_plan_falls_back_on_training_benchmarks(tmp_path, capsys):
     humanoid = [c for c in chunks if c["arena"] == "bihumanoid"]
     # 25 seeds x 15M steps at 2M steps/s fit one command per condition
     assert humanoid and all(len(c["seeds"]) == 25 and c["segments"] == 1 for c in humanoid)
+
+
+def test_plan_borrows_the_twin_arenas_throughput(tmp_path, capsys, monkeypatch):
+    """An arena without records of its own is planned at its twin's fitted rate: with only
+    bimanual and uav_ugv measured (1.45 M and 4.4 M steps/s), each 25-seed condition of
+    bimanual_pc and uav_ugv_balanced fits one command (90 + 25 x 15 M / 1.45 M = 349 s), not
+    the 13 two-seed chunks of the 100,000 steps/s guess; the arena's own records win."""
+    from empirics.experiments import commands
+
+    monkeypatch.setattr(commands, "default_ledger_path", lambda: tmp_path / "l.jsonl")
+    led = Ledger(tmp_path / "l.jsonl")  # no benchmarks beside it, none read from the project
+    old = [j for j in SPECS["main"].jobs() if j.arena == "uav_ugv"][:2]
+    old += [dataclasses.replace(j, arena=LEGACY_PARTIAL) for j in SPECS["warmstart"].jobs()[:2]]
+    for job in old:
+        rate = 4.4e6 if job.arena == "uav_ugv" else 1.45e6
+        led.append({**_record(job), "throughput_steps_per_s": rate, "n_seeds_program": 25})
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--spec", "balanced"]
+    assert main([*argv, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert f"{PARTIAL} as {LEGACY_PARTIAL} (no records of its own)" in captured.err
+    assert "uav_ugv_balanced as uav_ugv (no records of its own)" in captured.err
+    chunks = json.loads(captured.out)
+    for arena in (PARTIAL, "uav_ugv_balanced"):
+        mine = [c for c in chunks if c["arena"] == arena]
+        assert len(mine) == (4 if arena == PARTIAL else 3)  # main's and balanced's conditions
+        assert all(c["seeds"] == list(range(25)) and c["segments"] == 1 for c in mine)
+    (partial, *_) = [c for c in chunks if c["arena"] == PARTIAL]
+    assert partial["seconds_per_segment"] == pytest.approx(90.0 + 25 * 15e6 / 1.45e6, abs=0.1)
+    # one record of its own, at a tenth of the twin's rate, plans the arena instead
+    own = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "oracle"]
+    led.append({**_record(own[0]), "throughput_steps_per_s": 1.45e5, "n_seeds_program": 25})
+    assert main([*argv, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert f"{PARTIAL} 145,000 (ledger)" in captured.err and f"{PARTIAL} as" not in captured.err
+    mine = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
+    assert max(len(c["seeds"]) for c in mine) == 3  # (480 - 90) s hold 3 seeds of 103 s
 
 
 def test_plan_commands_prints_queue_jobs(tmp_path, capsys):

@@ -90,6 +90,44 @@ def test_fit_throughput_recovers_the_saturation_curve():
         W.Throughput(1e6, half_seeds=-1.0)
 
 
+def test_throughput_source_prefers_the_arena_then_its_twin():
+    """An arena's own estimate plans it; without one its twin's does; without either, or for
+    an arena with no twin, there is no source (the plan's guess applies)."""
+    assert W.throughput_source(PARTIAL, {PARTIAL, "bimanual"}) == PARTIAL
+    assert W.throughput_source(PARTIAL, {"bimanual", "uav_ugv"}) == "bimanual"
+    assert W.throughput_source("uav_ugv_balanced", {"uav_ugv"}) == "uav_ugv"
+    assert W.throughput_source(PARTIAL, {"uav_ugv"}) is None
+    assert W.throughput_source("bihumanoid", {"bimanual", "uav_ugv"}) is None
+    assert W.throughput_source("bimanual", {PARTIAL}) is None  # twins do not run backwards
+    assert W.throughput_source("x", {"y"}, twins={"x": "y"}) == "y"
+
+
+def test_throughput_twins_are_the_registered_base_arenas():
+    """THROUGHPUT_TWIN is exactly the registry's class hierarchy: an arena is twinned with the
+    registered arena whose class its class extends (it runs that arena's physics), and every
+    such variant has its twin, so a new variant cannot be planned at the guess unnoticed."""
+    from empirics import arenas
+
+    for name in arenas.names():
+        arenas.default_config(name)  # imports the arena's module, builds nothing
+
+    def registered(cls):
+        for sub in cls.__subclasses__():
+            if "registry_name" in vars(sub):
+                yield sub.registry_name, sub
+            yield from registered(sub)
+
+    classes = dict(registered(arenas.MultiAgentArena))
+    assert set(classes) == set(arenas.names())
+    derived = {}
+    for name, cls in classes.items():
+        bases = [b for b, base in classes.items() if b != name and issubclass(cls, base)]
+        if bases:
+            (derived[name],) = bases
+    assert derived == dict(W.THROUGHPUT_TWIN)
+    assert derived[PARTIAL] == "bimanual"
+
+
 def test_half_seeds_prices_a_program_and_shrinks_what_fits():
     """With h > 0 a chunk of n seeds costs t0 + (n + h) steps / R: at R = 2e6 steps/s and
     15 M steps the 25 seeds of a condition fit one chunk, priced at 41 seeds of work; at
