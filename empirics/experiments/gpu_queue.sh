@@ -82,6 +82,11 @@ from empirics.experiments.runner import warm_start_dir
 d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"))
 print("" if d is None else d)' "$@"
 }
+py_physics_twin() {
+  "$PYTHON" -c 'import sys
+from empirics.experiments.sweep import THROUGHPUT_TWIN
+print(THROUGHPUT_TWIN.get(sys.argv[1], sys.argv[1]))' "$@"
+}
 pack() {
   tar czf "$OUT/r.tgz" -C "$R" .
   for d in "$R"/final/*/; do
@@ -93,8 +98,9 @@ pack() {
 for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC] ...\"}; do
   IFS=: read -r a c s <<< "$job"; s=${s:-main}
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
-  # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s)
-  need=380; [ "$a" = uav_ugv ] && need=150; need=${NEED:-$need}
+  # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s),
+  # by the physics the arena runs: a variant takes its twin's (sweep.THROUGHPUT_TWIN)
+  need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150; need=${NEED:-$need}
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   # a warm-start spec's source run, as the ledger records it (empty for other specs)
   if ! src=$(py_warm_start_dir "$s" "$a"); then echo "skip $job: no warm-start source"; continue; fi

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import subprocess
 import sys
 import tarfile
@@ -97,6 +98,22 @@ def test_queue_skips_a_job_that_cannot_finish(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "skip toy:vq_k4:queue_test" in proc.stdout
     assert not (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_test.log").exists()
+
+
+def test_assumed_job_time_follows_the_arenas_physics(tmp_path):
+    """A job is assumed to take what its arena's physics takes: ~150 s on the uncoupled arena
+    and on its balanced variant (which runs the uncoupled physics), ~380 s on the bimanual
+    arena and the paper's partial arena bimanual_pc; with under 70 s left none starts."""
+    jobs = [
+        "uav_ugv:vq_k4",
+        "uav_ugv_balanced:vq_k4:balanced",
+        "bimanual:vq_k4",
+        "bimanual_pc:vq_k4",
+    ]
+    proc = _run_queue(tmp_path, " ".join(jobs), 100)
+    assert proc.returncode == 0, proc.stderr
+    skipped = re.findall(r"^skip (\S+): \d+ s left, needs ~(\d+)$", proc.stdout, re.M)
+    assert skipped == list(zip(jobs, ["150", "150", "380", "380"]))
 
 
 def test_need_overrides_the_assumed_job_time(tmp_path):
