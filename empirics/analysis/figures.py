@@ -131,8 +131,11 @@ def fig2_bimodal(
     data: Mapping[str, SeedValues],
     conditions: Sequence[str] = ("oracle", "engineered", "vq_k4", "silence"),
     learned: str = "vq_k4",
+    arena: str = "partially coupled arena",
 ) -> Figure:
-    """Per-seed success with mean (bar) and IQM (triangle); histogram of ``learned``."""
+    """Per-seed success with mean (bar) and IQM (triangle); histogram of ``learned``.
+
+    ``arena`` names, in the title, the arena the seeds come from."""
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8), width_ratios=(2, 1))
     rng = np.random.default_rng(0)
     for k, cond in enumerate(conditions):
@@ -146,7 +149,7 @@ def fig2_bimodal(
     left.set_xticks(range(len(conditions)), list(conditions))
     left.set_ylim(-0.05, 1.05)
     left.set_ylabel("evaluation success per seed")
-    left.set_title("partially coupled arena: bar = mean, triangle = IQM")
+    left.set_title(f"{arena}: bar = mean, triangle = IQM", fontsize=9)
     vals = np.array(list(data.get(learned, {}).values()), dtype=float)
     if vals.size:
         right.hist(vals, bins=np.linspace(0, 1, 11), color="tab:blue")

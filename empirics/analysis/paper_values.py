@@ -7,6 +7,12 @@ analysis reads them to compute anything, and no construction is tuned to them.
 Conventions: ``mean`` and ``hw`` are a mean and its 95% t half-width; ``iqm`` with
 ``(lo, hi)`` its bootstrap interval; ``p`` a Holm-corrected p-value as the paper states it
 (a string where the paper gives a bound such as ``"<0.001"``, None where it gives none).
+
+Per-arena values are keyed by the coupling regime the paper names (``"uncoupled"``,
+``"partial"``, ``"rigid"``), not by a registry name: the paper's numbers describe its arenas,
+and which registry arena builds each regime is :data:`empirics.experiments.specs.ARENA_LABELS`'s
+business (the report maps through :func:`regime`). An arena that is not one of the paper's
+(a variant, or an earlier construction of one) has no paper values.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ from collections.abc import Mapping
 
 __all__ = [
     "SOURCE",
+    "REGIMES",
+    "regime",
     "MAIN",
     "MATCHED_RATE",
     "NULL_BOUND",
@@ -32,51 +40,66 @@ __all__ = [
 
 SOURCE = "seed paper (../shared/spec/seed-paper.tex)"
 
-#: Table tab:main: (arena, condition) -> values
+#: the paper's three coupling regimes, uncoupled -> rigidly coupled
+REGIMES: tuple[str, ...] = ("uncoupled", "partial", "rigid")
+
+
+def regime(arena: str) -> str | None:
+    """The paper's regime that registry ``arena`` builds, or None when it builds none of them.
+
+    >>> regime("bimanual_pc"), regime("bimanual"), regime("uav_ugv_balanced")
+    ('partial', None, None)
+    """
+    from empirics.experiments.specs import ARENA_LABELS, PAPER_ARENAS
+
+    return ARENA_LABELS[arena] if arena in PAPER_ARENAS else None
+
+
+#: Table tab:main: (coupling regime, condition) -> values
 MAIN: Mapping[tuple[str, str], Mapping[str, object]] = {
-    ("uav_ugv", "oracle"): dict(
+    ("uncoupled", "oracle"): dict(
         n=25, mean=1.000, hw=0.000, iqm=(1.000, 1.000, 1.000), vs=(1.000, 0.000), p=None
     ),
-    ("uav_ugv", "engineered"): dict(
+    ("uncoupled", "engineered"): dict(
         n=25, mean=0.999, hw=0.001, iqm=(1.000, 1.000, 1.000), vs=(0.999, 0.001), p="<0.001"
     ),
-    ("uav_ugv", "vq_k4"): dict(
+    ("uncoupled", "vq_k4"): dict(
         n=25, mean=0.983, hw=0.010, iqm=(0.992, 0.977, 0.999), vs=(0.983, 0.010), p="<0.001"
     ),
-    ("uav_ugv", "silence"): dict(
+    ("uncoupled", "silence"): dict(
         n=25, mean=0.000, hw=0.000, iqm=(0.000, 0.000, 0.000), vs=None, p=None
     ),
-    ("bimanual", "oracle"): dict(
+    ("partial", "oracle"): dict(
         n=25, mean=0.984, hw=0.032, iqm=(1.000, 1.000, 1.000), vs=(0.490, 0.124), p="<0.001"
     ),
-    ("bimanual", "engineered"): dict(
+    ("partial", "engineered"): dict(
         n=25, mean=0.936, hw=0.076, iqm=(1.000, 1.000, 1.000), vs=(0.441, 0.129), p="<0.001"
     ),
-    ("bimanual", "vq_k4"): dict(
+    ("partial", "vq_k4"): dict(
         n=25, mean=0.562, hw=0.127, iqm=(0.482, 0.321, 0.719), vs=(0.068, 0.163), p="0.400"
     ),
-    ("bimanual", "silence"): dict(
+    ("partial", "silence"): dict(
         n=25, mean=0.494, hw=0.124, iqm=(0.368, 0.297, 0.583), vs=None, p=None
     ),
-    ("bihumanoid", "oracle"): dict(
+    ("rigid", "oracle"): dict(
         n=25, mean=1.000, hw=0.000, iqm=(1.000, 1.000, 1.000), vs=(0.001, 0.001), p="0.982"
     ),
-    ("bihumanoid", "engineered"): dict(
+    ("rigid", "engineered"): dict(
         n=25, mean=1.000, hw=0.000, iqm=(1.000, 1.000, 1.000), vs=(0.001, 0.001), p="0.982"
     ),
-    ("bihumanoid", "vq_k4"): dict(
+    ("rigid", "vq_k4"): dict(
         n=25, mean=1.000, hw=0.000, iqm=(1.000, 1.000, 1.000), vs=(0.001, 0.001), p="0.982"
     ),
-    ("bihumanoid", "silence"): dict(
+    ("rigid", "silence"): dict(
         n=25, mean=0.999, hw=0.001, iqm=(1.000, 1.000, 1.000), vs=None, p=None
     ),
 }
 
-#: engineered minus vq_k4, paired on seeds, Holm across the arenas: arena -> values
+#: engineered minus vq_k4, paired on seeds, Holm across the arenas: coupling regime -> values
 MATCHED_RATE: Mapping[str, Mapping[str, object]] = {
-    "uav_ugv": dict(mean=0.017, hw=0.010, p="0.002", dz=0.68),
-    "bimanual": dict(mean=0.374, hw=0.125, p="<0.001", dz=1.23),
-    "bihumanoid": dict(mean=0.000, hw=0.000, p=None, dz=None),
+    "uncoupled": dict(mean=0.017, hw=0.010, p="0.002", dz=0.68),
+    "partial": dict(mean=0.374, hw=0.125, p="<0.001", dz=1.23),
+    "rigid": dict(mean=0.000, hw=0.000, p=None, dz=None),
 }
 
 #: one-sided 95% upper bound of vq_k4 over silence on the partial arena, and engineered's gain

@@ -3,17 +3,18 @@
 ``ratebound report`` writes the block between :data:`BEGIN` and :data:`END` in ``README.md``, so
 the front page can never disagree with ``results/ledger.jsonl``; a test checks that the committed
 README holds exactly what :func:`readme_block` computes. One row per arena of the main
-experiment, one column per condition: held-out success, the mean over seeds with its 95%
-t-interval half-width and the number of seeds ``n``, read at the main budget as the report reads
-it (:func:`empirics.analysis.report.seed_values`). The last column is the matched-rate contrast,
-engineered minus ``vq_k4`` (2 bits each), paired by seed. Tests, Holm adjustment and the paper's
-values beside ours are in ``results/REPORT.md``.
+experiment, then one for the earlier construction of the partial arena (its records stay in
+the ledger; it is not the paper's arena), one column per condition: held-out success, the mean
+over seeds with its 95% t-interval half-width and the number of seeds ``n``, read at the main
+budget as the report reads it (:func:`empirics.analysis.report.seed_values`). The last column
+is the matched-rate contrast, engineered minus ``vq_k4`` (2 bits each), paired by seed. Tests,
+Holm adjustment and the paper's values beside ours are in ``results/REPORT.md``.
 
 >>> block = readme_block([])
 >>> block.splitlines()[0] == BEGIN and block.splitlines()[-1] == END
 True
 >>> replace_block(f"intro\\n{BEGIN}\\nold\\n{END}\\nrest\\n", block).count("no records")
-15
+20
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from typing import Any
 
 from empirics.analysis import stats
 from empirics.atomic import write_text_atomic
-from empirics.experiments.specs import ARENA_LABELS, SPECS
+from empirics.experiments.specs import ARENA_LABELS, LEGACY_PARTIAL, SPECS
 
 __all__ = [
     "BEGIN",
@@ -84,16 +85,18 @@ class HeadlineRow:
 
 
 def headline_rows(records: Sequence[Mapping[str, Any]]) -> list[HeadlineRow]:
-    """The headline rows of ``records`` (ledger records), one per main-experiment arena."""
-    from empirics.analysis.report import seed_values
+    """The headline rows of ``records`` (ledger records), one per main-experiment arena and,
+    last, the earlier construction of the partial arena."""
+    from empirics.analysis.report import EARLIER_LABEL, seed_values
 
+    labels = {**ARENA_LABELS, LEGACY_PARTIAL: f"partial, {EARLIER_LABEL}"}
     rows = []
-    for arena in SPECS["main"].arenas:
+    for arena in (*SPECS["main"].arenas, LEGACY_PARTIAL):
         per = {c: seed_values(records, "main", arena, c) for c in CONDITIONS}
         eng, vq = per["engineered"], per["vq_k4"]
         paired = [eng[s] - vq[s] for s in sorted(set(eng) & set(vq))]
         cells = tuple(Cell.of([per[c][s] for s in sorted(per[c])]) for c in CONDITIONS)
-        rows.append(HeadlineRow(arena, ARENA_LABELS.get(arena, arena), cells, Cell.of(paired)))
+        rows.append(HeadlineRow(arena, labels.get(arena, arena), cells, Cell.of(paired)))
     return rows
 
 

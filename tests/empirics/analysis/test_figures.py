@@ -12,7 +12,7 @@ from empirics.analysis import report as R
 from empirics.analysis.rollouts import CrossPlayOutcomes
 from empirics.analysis.synthetic import planted_ledger_records
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.specs import SPECS
+from empirics.experiments.specs import PARTIAL, SPECS
 
 
 def _ledger_records(tmp_path) -> list[dict]:
@@ -20,7 +20,7 @@ def _ledger_records(tmp_path) -> list[dict]:
     them; 6 seeds, with one below-budget record that no figure may show."""
     effects = {
         (arena, c): mean
-        for arena in ("uav_ugv", "bimanual")
+        for arena in ("uav_ugv", PARTIAL)
         for c, mean in (("oracle", 0.95), ("engineered", 0.9), ("vq_k4", 0.6), ("silence", 0.3))
     }
     planted = planted_ledger_records(
@@ -59,7 +59,7 @@ def test_all_four_figures(tmp_path):
     data = {
         a: {c: R.seed_values(records, "main", a, c) for c in main.conditions} for a in main.arenas
     }
-    arenas = ("uav_ugv", "bimanual", "bihumanoid")
+    arenas = ("uav_ugv", PARTIAL, "bihumanoid")
     f1 = F.fig1_coupling(data, arenas, {})
     assert len(f1.axes) == 2
     left, right = f1.axes
@@ -71,14 +71,14 @@ def test_all_four_figures(tmp_path):
             expect = _ledger_mean(records, arena, cond, minus="silence")
             assert bars[k * len(arenas) + i].get_height() == pytest.approx(expect, abs=1e-12)
         assert np.isnan(bars[k * len(arenas) + 2].get_height())
-    expect = _ledger_mean(records, "bimanual", "engineered", minus="vq_k4")
+    expect = _ledger_mean(records, PARTIAL, "engineered", minus="vq_k4")
     assert right.patches[1].get_height() == pytest.approx(expect, abs=1e-12)
-    f2 = F.fig2_bimodal(data["bimanual"])
-    assert len(f2.axes) == 2
+    f2 = F.fig2_bimodal(data[PARTIAL], arena="the named arena")
+    assert len(f2.axes) == 2 and f2.axes[0].get_title().startswith("the named arena:")
     mean_bars = [c for c in f2.axes[0].collections if isinstance(c, LineCollection)]
     heights = [float(c.get_segments()[0][0, 1]) for c in mean_bars]
-    expected = [_ledger_mean(records, "bimanual", c) for c in ("oracle", "engineered")]
-    expected += [_ledger_mean(records, "bimanual", c) for c in ("vq_k4", "silence")]
+    expected = [_ledger_mean(records, PARTIAL, c) for c in ("oracle", "engineered")]
+    expected += [_ledger_mean(records, PARTIAL, c) for c in ("vq_k4", "silence")]
     assert heights == pytest.approx(expected, abs=1e-12)
     rng = np.random.default_rng(0)
     s = rng.random((4, 5, 5))
@@ -89,7 +89,7 @@ def test_all_four_figures(tmp_path):
     f3 = F.fig3_crossplay(out, {"global": 0.2})
     assert len(f3.axes) == 5  # four panels and a colour bar
     assert "recovers 0.200" in f3.axes[1].get_title()
-    per = data["bimanual"]
+    per = data[PARTIAL]
     f4 = F.fig4_warmstart(per["silence"], per["oracle"], per["engineered"], per["silence"])
     assert "6 paired seeds" in f4.axes[0].get_title()
     for i, fig in enumerate((f1, f2, f3, f4)):

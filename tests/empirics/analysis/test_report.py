@@ -22,19 +22,22 @@ from empirics.analysis.synthetic import (
     planted_semantics,
 )
 from empirics.experiments.ledger import Ledger
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL
+
+PC = PARTIAL  # the paper's partially coupled arena
 
 PLANTED = {
     ("main", "uav_ugv", "oracle"): 0.95,
     ("main", "uav_ugv", "engineered"): 0.93,
     ("main", "uav_ugv", "vq_k4"): 0.90,
     ("main", "uav_ugv", "silence"): 0.05,
-    ("main", "bimanual", "oracle"): 0.95,
-    ("main", "bimanual", "engineered"): 0.90,
-    ("main", "bimanual", "vq_k4"): 0.50,
-    ("main", "bimanual", "silence"): 0.48,
-    ("warmstart", "bimanual", "vq_k4"): 0.85,
-    ("warmstart_letters", "bimanual", "vq_k4"): 0.70,
-    ("warmstart_fresh_receiver", "bimanual", "vq_k4"): 0.60,
+    ("main", PC, "oracle"): 0.95,
+    ("main", PC, "engineered"): 0.90,
+    ("main", PC, "vq_k4"): 0.50,
+    ("main", PC, "silence"): 0.48,
+    ("warmstart", PC, "vq_k4"): 0.85,
+    ("warmstart_letters", PC, "vq_k4"): 0.70,
+    ("warmstart_fresh_receiver", PC, "vq_k4"): 0.60,
     ("baselines", "uav_ugv", "rial"): 0.90,
 }
 
@@ -60,8 +63,8 @@ def report():
 def test_main_table_recovers_planted_means(report):
     """Per-condition means equal the planted values within noise; below-budget runs ignored."""
     s = report.tables["main"]["summary"]
-    assert s[("bimanual", "engineered")]["n"] == 25
-    assert s[("bimanual", "engineered")]["mean"] == pytest.approx(0.90, abs=0.04)
+    assert s[(PC, "engineered")]["n"] == 25
+    assert s[(PC, "engineered")]["mean"] == pytest.approx(0.90, abs=0.04)
     assert s[("uav_ugv", "vq_k4")]["mean"] == pytest.approx(0.90, abs=0.04)
     assert s[("bihumanoid", "silence")]["mean"] == 1.0
 
@@ -70,12 +73,12 @@ def test_matched_rate_contrast_and_null(report):
     """Planted 0.40 gap is found significant; a 0.02 advantage over silence is not, and
     carries a one-sided bound below the engineered advantage."""
     m = report.tables["main"]["matched"]
-    assert m["bimanual"]["mean"] == pytest.approx(0.40, abs=0.04)
-    assert m["bimanual"]["p_holm"] < 0.001 and m["bimanual"]["dz"] > 1
+    assert m[PC]["mean"] == pytest.approx(0.40, abs=0.04)
+    assert m[PC]["p_holm"] < 0.001 and m[PC]["dz"] > 1
     assert m["bihumanoid"]["mean"] == 0.0 and math.isnan(m["bihumanoid"]["p"])
-    vs = report.tables["main"]["vs_silence"][("bimanual", "vq_k4")]
+    vs = report.tables["main"]["vs_silence"][(PC, "vq_k4")]
     assert vs["p_holm"] > 0.05
-    nb = report.tables["main"]["null_bound"]["bimanual"]
+    nb = report.tables["main"]["null_bound"][PC]
     assert 0.02 < nb["vq_k4_upper"] < nb["engineered_vs_silence"]
     assert "no test (zero variance)" in report.markdown
 
@@ -129,9 +132,9 @@ def test_conditions_without_records_say_so(report):
 
 
 def test_paper_values_only_in_paper_columns(report):
-    """The paper's 0.562 appears (as a reference) but our bimanual vq_k4 mean is not it."""
+    """The paper's 0.562 appears (as a reference) but our partial-arena vq_k4 mean is not it."""
     assert "0.562 ± 0.127" in report.markdown
-    assert report.tables["main"]["summary"][("bimanual", "vq_k4")]["mean"] != pytest.approx(0.562)
+    assert report.tables["main"]["summary"][(PC, "vq_k4")]["mean"] != pytest.approx(0.562)
 
 
 def test_crossplay_and_semantics_sections(tmp_path):
@@ -196,7 +199,7 @@ def test_empty_ledger_report(tmp_path):
     rep = R.build_report([], n_boot=100)
     assert "0 records" in rep.markdown
     assert all(v == {"n": 0} for v in rep.tables["main"]["summary"].values())
-    assert np.isnan(rep.tables["main"]["matched"]["bimanual"].get("mean", np.nan))
+    assert np.isnan(rep.tables["main"]["matched"][PC].get("mean", np.nan))
 
 
 def test_rate_column_shows_given_rates():
@@ -234,9 +237,9 @@ def test_warmstart_history_in_report(report):
 def test_every_nonsignificant_contrast_has_an_upper_bound(report):
     """Each non-significant contrast is listed with its one-sided bound, none significant."""
     found = dict(R.nonsignificant(report.tables))
-    assert "main/vs_silence/bimanual/vq_k4" in found
+    assert f"main/vs_silence/{PC}/vq_k4" in found
     assert all(c["p_holm"] >= 0.05 and c["upper"] >= c["mean"] for c in found.values())
-    assert "main/matched/bimanual" not in found
+    assert f"main/matched/{PC}" not in found
     assert "## One-sided 95% upper bounds of every non-significant contrast" in report.markdown
 
 
@@ -244,11 +247,11 @@ def test_restated_contrasts_are_listed_once():
     """A section that repeats the main matched-rate contrast does not list it a second time."""
     same = {"n": 25, "mean": 0.05, "hw": 0.05, "p_holm": 0.06, "upper": 0.1}
     tables = {
-        "main": {"matched": {"bimanual": dict(same)}},
-        "mappo": {"ippo": {**same, "same_as": "main/matched/bimanual"}},
-        "warmstart": {"engineered-cold": {**same, "same_as": "main/matched/bimanual"}},
+        "main": {"matched": {PC: dict(same)}},
+        "mappo": {"ippo": {**same, "same_as": f"main/matched/{PC}"}},
+        "warmstart": {"engineered-cold": {**same, "same_as": f"main/matched/{PC}"}},
     }
-    assert [path for path, _ in R.nonsignificant(tables)] == ["main/matched/bimanual"]
+    assert [path for path, _ in R.nonsignificant(tables)] == [f"main/matched/{PC}"]
 
 
 def test_restatements_point_at_a_listed_contrast(report):
@@ -288,17 +291,17 @@ def test_follower_section_reads_follower_json(tmp_path):
 
     rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
     assert "No follower measurement" in rep.markdown
-    (tmp_path / "follower.json").write_text(json.dumps({"bimanual": {}}))
+    (tmp_path / "follower.json").write_text(json.dumps({PC: {}}))
     with pytest.raises(ValueError, match="ratebound arena follower --json"):
         R.build_report(_records(), results_root=tmp_path, n_boot=100)
     by_gain = {
         "3": {"success": 1.0, "ci95": [0.98, 1.0], "episodes": 256, "drop": 0.0},
         "0": {"success": 0.0, "ci95": [0.0, 0.02], "episodes": 256, "drop": 0.5},
     }
-    data = {"code_version": "abc1234", "arenas": {"bimanual": by_gain}}
+    data = {"code_version": "abc1234", "arenas": {PC: by_gain}}
     (tmp_path / "follower.json").write_text(json.dumps(data))
     rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
-    assert rep.tables["followers"] == {("bimanual", 0.0): 0.0, ("bimanual", 3.0): 1.0}
+    assert rep.tables["followers"] == {(PC, 0.0): 0.0, (PC, 3.0): 1.0}
     i = rep.markdown.index("## Without a channel: scripted followers")
     section = rep.markdown[i:].split("\n## ")[0]
     assert "| 0 | 0.000 [0.000, 0.020] (256 episodes) | 0.500 |" in section
@@ -323,12 +326,12 @@ def test_records_outside_the_tables_sort_codebook_sizes_by_number():
     """``vq_k2`` < ``vq_k4`` < ``vq_k8`` < ``vq_k16``: numbers in names sort as numbers."""
     conds = ("vq_k16", "vq_k2", "vq_k8", "vq_k4")
     md = R.build_report(
-        planted_ledger_records({("pilot", "bimanual", c): 0.5 for c in conds}, seeds=(0, 1)),
+        planted_ledger_records({("pilot", PC, c): 0.5 for c in conds}, seeds=(0, 1)),
         n_boot=50,
     ).markdown
     section = md[md.index("## Records outside the paper's tables") :]
     order = ("vq_k2", "vq_k4", "vq_k8", "vq_k16")
-    at = [section.index(f"| pilot | bimanual | {c} |") for c in order]
+    at = [section.index(f"| pilot | {PC} | {c} |") for c in order]
     assert at == sorted(at)
 
 
@@ -386,7 +389,7 @@ def test_diverged_seeds_are_named_and_stay_in_the_tables():
     """A seed recorded as diverged (success 0, return None, a curve reading None) is listed
     in the progress table and still counts in the condition's mean; a None curve reading
     is skipped, not read as a number."""
-    recs = planted_ledger_records({("warmstart", "bimanual", "vq_k4"): 0.5}, noise=0.0,
+    recs = planted_ledger_records({("warmstart", PC, "vq_k4"): 0.5}, noise=0.0,
                                   seed_spread=0.0, seeds=(0, 1, 2, 3))  # fmt: skip
     recs[3] = {**recs[3], "success": 0.0, "return": None, "diverged": True,
                "perplexity_curve": [[1_000_000, 2.0], [2_000_000, None]],
@@ -394,12 +397,12 @@ def test_diverged_seeds_are_named_and_stay_in_the_tables():
     recs[0] = {**recs[0], "perplexity_curve": [[1_000_000, 3.0], [2_000_000, 3.0]],
                "train_success_curve": [[1_000_000, 0.4]]}  # fmt: skip
     rep = R.build_report(recs, n_boot=50)
-    assert "| warmstart | bimanual | vq_k4 | 4/25 | 1 (seed 3) |" in rep.markdown
-    assert R.diverged_seeds(recs) == {("warmstart", "bimanual", "vq_k4"): [3]}
-    t = rep.tables["learning_curves"]["warmstart/bimanual/vq_k4"]["perplexity"]
+    assert f"| warmstart | {PC} | vq_k4 | 4/25 | 1 (seed 3) |" in rep.markdown
+    assert R.diverged_seeds(recs) == {("warmstart", PC, "vq_k4"): [3]}
+    t = rep.tables["learning_curves"][f"warmstart/{PC}/vq_k4"]["perplexity"]
     assert t[1_000_000] == pytest.approx(2.5) and t[2_000_000] == pytest.approx(3.0)
     assert R.curve_at([[1, 0.5], [2, None]], 2) is None
-    means = R.seed_values(recs, "warmstart", "bimanual", "vq_k4")
+    means = R.seed_values(recs, "warmstart", PC, "vq_k4")
     assert means[3] == 0.0 and np.mean(list(means.values())) == pytest.approx(0.375)
 
 
@@ -440,9 +443,9 @@ def test_held_out_success_is_decomposed_by_target(tmp_path):
     import json
 
     counts = {"0": [32, 32, 32, 32], "1": [20, 30, 40, 38]}
-    (tmp_path / "held_out_targets.json").write_text(json.dumps({"bimanual": {"128": counts}}))
+    (tmp_path / "held_out_targets.json").write_text(json.dumps({PC: {"128": counts}}))
     base = dict(
-        spec="main", arena="bimanual", condition="silence", steps=15_000_000,
+        spec="main", arena=PC, condition="silence", steps=15_000_000,
         eval_episodes=128, config_hash="h", code_version="t", device="d", wall_s=1.0,
     )  # fmt: skip
     records = [
@@ -451,11 +454,10 @@ def test_held_out_success_is_decomposed_by_target(tmp_path):
         {**base, "seed": 1, "steps": 16_384, "success": 0.0},
     ]
     rep = R.build_report(records, results_root=tmp_path, n_boot=100)
-    t = rep.tables["targets"]["main/bimanual/silence"]
+    t = rep.tables["targets"][f"main/{PC}/silence"]
     assert t["n"] == 2 and t["histogram"]["2"] == 1 and t["histogram"]["3"] == 1
     row = (
-        "| main | bimanual | silence | 2 | 0.602 | 0.625 | 0 / 0 / 1 / 1 / 0 "
-        "| 1–2 / 1–2 / 1–2 / 0–1 |"
+        f"| main | {PC} | silence | 2 | 0.602 | 0.625 | 0 / 0 / 1 / 1 / 0 | 1–2 / 1–2 / 1–2 / 0–1 |"
     )
     assert row in rep.markdown
     assert "No counts (`results/held_out_targets.json`" in R.build_report([], n_boot=100).markdown
@@ -469,12 +471,93 @@ def test_transfer_rows_name_the_targets_solved_where_counts_exist(tmp_path):
     (tmp_path / "transfer").mkdir()
     doc = {
         "run_dir": "r",
-        "source": {"config": {"arena": "bimanual", "eval_episodes": 128}},
+        "source": {"config": {"arena": PC, "eval_episodes": 128}},
         "targets": [{"label": "silence", "condition": "silence", "channel_overrides": []}],
         "per_seed": {"silence": {"0": {"success": 0.25}, "1": {"success": 33 / 128}}},
     }
     (tmp_path / "transfer" / "r.json").write_text(json.dumps(doc))
-    counts = {"bimanual": {"128": {"0": [32, 32, 32, 32], "1": [32, 32, 32, 32]}}}
+    counts = {PC: {"128": {"0": [32, 32, 32, 32], "1": [32, 32, 32, 32]}}}
     (tmp_path / "held_out_targets.json").write_text(json.dumps(counts))
     md = R.build_report([], results_root=tmp_path, n_boot=100).markdown
     assert "| 0 / 1 / 0 / 0 / 0 + 1 unexplained |" in md
+
+
+def _section(markdown: str, title: str) -> str:
+    i = markdown.index(f"## {title}")
+    return markdown[i:].split("\n## ")[0]
+
+
+def _probe(bits: float, hi: float) -> dict:
+    return {"bits": bits, "ci95": [max(bits - 0.01, 0.0), hi], "raw_bits": bits,
+            "accuracy": 0.61, "chance": 0.25, "success": 0.125}  # fmt: skip
+
+
+def test_disclosure_section_reports_a_planted_measurement(tmp_path):
+    """A planted disclosure of 0.310 bits [0.300, 0.400] on the partial arena is tabled with
+    its probe, device and episodes; it breaks the 0.1-bit requirement, a 0.9 informed team
+    breaks the 0.95 one and a spec that differs outside ``backdrive`` breaks the third, each
+    named; entries the issue asks for and the file lacks read "not measured"."""
+    import json
+
+    probes = {"still": _probe(0.31, 0.40), "follower_3": _probe(0.05, 0.09)}
+    record = {"arena": PC, "overrides": {}, "bits": 0.31, "ci95": [0.30, 0.40],
+              "probe": "still", "best_probe_success": 0.125, "episodes": 384,
+              "device": "cpu:planted", "code_version": "feed123", "probes": probes}  # fmt: skip
+    (tmp_path / "disclosure.json").write_text(
+        json.dumps({"what": "planted", "measurements": {PC: record}})
+    )
+    (tmp_path / f"{PC}_informed.json").write_text(
+        json.dumps({PC: {"success": 0.9, "ci95": [0.87, 0.93], "episodes": 512}})
+    )
+    base = {"horizon": 120, "tolerance": 0.07, "backdrive": 0.0}
+    specs = {PC: base, LEGACY_PARTIAL: {**base, "backdrive": 1.0, "tolerance": 0.08}}
+    rep = R.build_report([], results_root=tmp_path, n_boot=50, specs=specs)
+    sec = _section(rep.markdown, "Disclosure")
+    assert (
+        f"| `{PC}` | partial | — | 0.310 [0.300, 0.400] | still | 0.125 | 384 | cpu:planted |"
+        in sec
+    )
+    assert "| still | 0.310 [0.300, 0.400] | +0.310 | 0.610 | 0.250 | 0.125 |" in sec
+    assert "| follower_3 | 0.050 [0.040, 0.090] |" in sec
+    assert "success 0.900 [0.870, 0.930] over 512 episodes" in sec
+    assert rep.tables["disclosure"]["requirements"] == {
+        "disclosure": False, "informed": False, "appendix": False
+    }  # fmt: skip
+    assert "upper end 0.400 bits | FAILS |" in sec and "differ on `tolerance` | FAILS |" in sec
+    assert "| rigid arena | not measured |" in sec
+    # the same arena meeting all three, and nothing measured at all
+    record.update(bits=0.0, ci95=[0.0, 0.02])
+    (tmp_path / "disclosure.json").write_text(json.dumps({"measurements": {PC: record}}))
+    (tmp_path / f"{PC}_informed.json").write_text(
+        json.dumps({PC: {"success": 0.99, "ci95": [0.98, 1.0], "episodes": 512}})
+    )
+    specs[LEGACY_PARTIAL]["tolerance"] = 0.07
+    rep = R.build_report([], results_root=tmp_path, n_boot=50, specs=specs)
+    assert set(rep.tables["disclosure"]["requirements"].values()) == {True}
+    rep = R.build_report([], results_root=tmp_path / "none", n_boot=50)
+    sec = _section(rep.markdown, "Disclosure")
+    assert sec.count("not measured") == 3 + len(R.DISCLOSURE_EXPECTED)
+
+
+def _paper_part(rep, name: str) -> str:
+    """A section's computed numbers without its earlier-construction part, as text."""
+    return repr({k: v for k, v in rep.tables[name].items() if k != "earlier"})
+
+
+def test_earlier_construction_never_enters_the_paper_arenas_statistics():
+    """Records of the earlier construction (wildly different means on every partial-arena spec)
+    change nothing computed for the paper's arenas, and are tabled beside them, labelled."""
+    earlier = {(s, LEGACY_PARTIAL, c): v for (s, a, c), v in PLANTED.items() if a == PC}
+    earlier = {k: 1.0 - v for k, v in earlier.items()}
+    extra = planted_ledger_records(earlier, noise=0.05, seed_spread=0.05, seed=5)
+    base = R.build_report(_records(), n_boot=200)
+    both = R.build_report(_records() + extra, n_boot=200)
+    for name in ("main", "estimator", "warmstart", "warmstart_letters", "mappo", "rate_sweep"):
+        assert _paper_part(both, name) == _paper_part(base, name), name
+    assert set(both.tables["main"]["matched"]) == set(R.SPECS["main"].arenas)
+    old = both.tables["main"]["earlier"]["summary"][(LEGACY_PARTIAL, "silence")]
+    assert old["n"] == 25 and old["mean"] == pytest.approx(0.52, abs=0.04)
+    assert both.tables["earlier"]["warmstart"]["warm"]["mean"] == pytest.approx(0.15, abs=0.04)
+    assert base.tables["main"]["earlier"]["summary"][(LEGACY_PARTIAL, "silence")] == {"n": 0}
+    assert f"| partial, {R.EARLIER_LABEL} | silence | 25 |" in both.markdown
+    assert both.markdown.count(f": {R.EARLIER_LABEL}") >= 6  # every partial-arena spec section
