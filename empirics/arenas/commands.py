@@ -317,7 +317,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--episodes", type=int, default=256)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--arena", default=None, choices=["bimanual", "bihumanoid"])
+    from empirics.scripted import FOLLOWER_GAIN  # the arenas with a follower policy
+
+    p.add_argument("--arena", default=None, choices=sorted(FOLLOWER_GAIN))
     p.add_argument(
         "--gain",
         type=float,

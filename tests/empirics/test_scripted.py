@@ -18,6 +18,7 @@ import pytest
 from empirics import arenas, scripted
 from empirics.arenas import _mjx, commands
 from empirics.arenas.uav_ugv import default_config
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL
 
 
 @pytest.fixture(scope="module")
@@ -177,18 +178,32 @@ def test_follower_rejects_bad_gain_and_arena(uav):
             scripted.follower_policy(env, bad)
 
 
+def test_follower_command_offers_every_follower_arena(capsys):
+    """`arena follower --arena` takes exactly the arenas with a follower gain (the paper's
+    partial arena bimanual_pc among them) and refuses any other with a usage error."""
+    parser = argparse.ArgumentParser()
+    commands.configure_cli(parser)
+    for name in scripted.FOLLOWER_GAIN:
+        assert parser.parse_args(["follower", "--arena", name]).arena == name
+    assert {PARTIAL, "bihumanoid"} <= set(scripted.FOLLOWER_GAIN)
+    with pytest.raises(SystemExit) as exit_:
+        parser.parse_args(["follower", "--arena", "uav_ugv"])
+    assert exit_.value.code == 2 and "invalid choice: 'uav_ugv'" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_follower_command_bimanual_needs_following(capsys):
-    """On the partially coupled arena without a channel, a receiver that follows its own hand
-    velocity at the default gain succeeds in at least 90% of 16 episodes, and one that only
-    lifts (gain 0) in at most 10%: the coupling carries the target, if followed."""
+    """On the earlier, backdrivable construction of the partially coupled arena without a
+    channel, a receiver that follows its own hand velocity at the default gain succeeds in at
+    least 90% of 16 episodes, and one that only lifts (gain 0) in at most 10%: there the
+    coupling carries the target, if followed."""
     parser = argparse.ArgumentParser()
     commands.configure_cli(parser)
     args = parser.parse_args(
         [
             "follower",
             "--arena",
-            "bimanual",
+            LEGACY_PARTIAL,
             "--gain",
             "0",
             "--gain",
@@ -201,7 +216,7 @@ def test_follower_command_bimanual_needs_following(capsys):
     assert commands.run_cli(args) == 0
     record = json.loads(capsys.readouterr().out)
     assert record["seed"] == 0 and record["code_version"]
-    result = record["arenas"]["bimanual"]
+    result = record["arenas"][LEGACY_PARTIAL]
     assert result["3"]["success"] >= 0.9 and result["3"]["drop"] == 0.0
     assert result["0"]["success"] <= 0.1
 
