@@ -304,6 +304,11 @@ def _null_line(nb: Mapping[str, Any] | None, where: str, paper: bool) -> str:
     )
 
 
+def _matched_path(arena: str) -> str:
+    """Where in the report's tables the main table's matched-rate contrast of ``arena`` is."""
+    return "main/earlier/matched" if arena == LEGACY_PARTIAL else f"main/matched/{arena}"
+
+
 def _main(records, n_boot) -> tuple[list[str], dict]:
     """The main table on the paper's arenas (``SPECS["main"].arenas``) beside the paper's
     values, and, in a table of its own, the same conditions on the earlier construction of
@@ -511,7 +516,7 @@ def _warmstart(records, n_boot, arena: str | None = None) -> tuple[list[str], di
         }
     )
     # the main table's matched-rate contrast again (both sides come from spec main)
-    ec = {**_cdict(_contrast(eng, cold)), "same_as": f"main/matched/{arena}"}
+    ec = {**_cdict(_contrast(eng, cold)), "same_as": _matched_path(arena)}
     out = {
         "warm": _summary(warm, n_boot),
         "cold": _summary(cold, n_boot),
@@ -750,7 +755,7 @@ def _mappo(records, n_boot, arena: str | None = None) -> tuple[list[str], dict]:
     )
     ip_l = seed_values(records, "main", arena, "vq_k4")
     ip_e = seed_values(records, "main", arena, "engineered")
-    ip = {**_cdict(_contrast(ip_e, ip_l)), "same_as": f"main/matched/{arena}"}
+    ip = {**_cdict(_contrast(ip_e, ip_l)), "same_as": _matched_path(arena)}
     out = {
         "learned": _summary(learned, n_boot),
         "contrasts": h,

@@ -254,19 +254,20 @@ def test_restated_contrasts_are_listed_once():
     assert [path for path, _ in R.nonsignificant(tables)] == [f"main/matched/{PC}"]
 
 
+def _contrasts(obj, path=""):
+    """``(path, contrast)`` of every contrast dict in a report's tables."""
+    if isinstance(obj, dict):
+        if "p_holm" in obj:
+            yield path, obj
+            return
+        for k, v in obj.items():
+            key = "/".join(k) if isinstance(k, tuple) else str(k)
+            yield from _contrasts(v, f"{path}/{key}" if path else key)
+
+
 def test_restatements_point_at_a_listed_contrast(report):
     """Every ``same_as`` in the report's tables names a contrast path that exists there."""
-
-    def contrasts(obj, path=""):
-        if isinstance(obj, dict):
-            if "p_holm" in obj:
-                yield path, obj
-                return
-            for k, v in obj.items():
-                key = "/".join(k) if isinstance(k, tuple) else str(k)
-                yield from contrasts(v, f"{path}/{key}" if path else key)
-
-    found = dict(contrasts(report.tables))
+    found = dict(_contrasts(report.tables))
     marked = {p: c["same_as"] for p, c in found.items() if "same_as" in c}
     assert set(marked) == {"warmstart/engineered-cold", "mappo/ippo"}
     assert all(target in found and "same_as" not in found[target] for target in marked.values())
@@ -560,4 +561,8 @@ def test_earlier_construction_never_enters_the_paper_arenas_statistics():
     assert both.tables["earlier"]["warmstart"]["warm"]["mean"] == pytest.approx(0.15, abs=0.04)
     assert base.tables["main"]["earlier"]["summary"][(LEGACY_PARTIAL, "silence")] == {"n": 0}
     assert f"| partial, {R.EARLIER_LABEL} | silence | 25 |" in both.markdown
+    found = dict(_contrasts(both.tables))
+    marked = {p: c["same_as"] for p, c in found.items() if "same_as" in c}
+    assert marked["earlier/warmstart/engineered-cold"] == "main/earlier/matched"
+    assert all(target in found and "same_as" not in found[target] for target in marked.values())
     assert both.markdown.count(f": {R.EARLIER_LABEL}") >= 6  # every partial-arena spec section
