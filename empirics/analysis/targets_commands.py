@@ -1,11 +1,12 @@
 """``ratebound targets``: held-out episodes per target, and what each record's success names.
 
-``ratebound targets --arena bimanual --seeds 0-24`` draws every seed's held-out episodes as
+``ratebound targets --arena bimanual_pc --seeds 0-24`` draws every seed's held-out episodes as
 the trainer does, checks that episodes of one target begin identically, and writes the
 per-target counts to ``results/held_out_targets.json`` (merged with what is there; a count
 that differs from a stored one is refused, never overwritten). With the ledger it then
 prints, per condition, how many targets each seed's team solves
-(:mod:`empirics.analysis.targets`). The report reads the same file.
+(:mod:`empirics.analysis.targets`). The report reads the same file. The ledger must exist
+(a typo in ``--ledger`` is an error before anything is drawn, not an empty decomposition).
 """
 
 from __future__ import annotations
@@ -18,8 +19,13 @@ from typing import Any
 
 from empirics.analysis.targets import read_counts
 from empirics.atomic import write_text_atomic
+from empirics.experiments.ledger import Ledger, LedgerError, default_ledger_path
+from empirics.experiments.specs import PAPER_ARENAS
 
 DEFAULT_OUT = Path("results") / "held_out_targets.json"
+#: the paper's contact arenas, partial then rigid: the uncoupled arena's goals are jittered
+#: within their sector, so its success does not decompose by target
+DEFAULT_ARENAS: tuple[str, ...] = PAPER_ARENAS[1:]
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +34,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         "--arena",
         action="append",
         default=None,
-        help="arena (repeatable; default: bimanual and bihumanoid)",
+        help=f"arena (repeatable; default: {' and '.join(DEFAULT_ARENAS)})",
     )
     parser.add_argument("--seeds", default="0-24", help="e.g. 0-24 or 0,3,5 (default 0-24)")
     parser.add_argument("--episodes", type=int, default=128, help="held-out episodes per seed")
@@ -84,8 +90,13 @@ def run_cli(args: argparse.Namespace) -> int:
     except (ValueError, json.JSONDecodeError) as err:
         print(f"ratebound targets: error: {out}: {err}", file=sys.stderr)
         return 2
+    try:
+        records = _records(args.ledger)
+    except LedgerError as err:  # a missing ledger among them
+        print(f"ratebound targets: error: {err}", file=sys.stderr)
+        return 2
     import_mjx_quietly()
-    for arena in args.arena or ["bimanual", "bihumanoid"]:
+    for arena in args.arena or DEFAULT_ARENAS:
         try:
             counts = held_out_counts(arena, seeds, episodes=args.episodes)
             doc = merge_counts(doc, arena, args.episodes, counts)
@@ -95,16 +106,15 @@ def run_cli(args: argparse.Namespace) -> int:
         print(f"{arena}: counts of {len(seeds)} seeds x {args.episodes} episodes")
     write_text_atomic(out, json.dumps(doc, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
-    for line in decomposition_lines(doc, _records(args.ledger)):
+    for line in decomposition_lines(doc, records):
         print(line)
     return 0
 
 
 def _records(ledger: str | None) -> list[dict[str, Any]]:
-    from empirics.experiments.ledger import Ledger, default_ledger_path
-
+    """The records of ``ledger`` (default ``results/ledger.jsonl``), which must exist."""
     path = Path(ledger) if ledger else default_ledger_path()
-    return list(Ledger(path).records()) if path.exists() else []
+    return list(Ledger(path, must_exist=True).records())
 
 
 def decomposition_lines(doc: dict[str, Any], records: list[dict[str, Any]]) -> list[str]:

@@ -1,5 +1,5 @@
 """Held-out success decomposed by target: planted target sets are recovered from a synthetic
-ledger, a success no set explains is flagged, and on the bimanual arena held-out episodes of
+ledger, a success no set explains is flagged, and on the partial arena held-out episodes of
 one target are copies of one episode (while the uncoupled arena's jittered goals are refused)."""
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import pytest
 
 from empirics.analysis import targets as T
 from empirics.analysis import targets_commands as TC
+from empirics.experiments.specs import PARTIAL
 
 COUNTS = {0: [31, 46, 25, 26], 1: [40, 18, 43, 27], 2: [25, 36, 31, 36]}
 
@@ -79,16 +80,17 @@ def _held_out(seeds=(0, 1), episodes=16):
     trainer's own initial state holds (not a re-derivation of it)."""
     from empirics.ppo.train import TrainConfig, Trainer, seed_keys
 
-    config = TrainConfig(arena="bimanual", condition="silence", num_envs=2, eval_episodes=episodes)
+    config = TrainConfig(arena=PARTIAL, condition="silence", num_envs=2, eval_episodes=episodes)
     trainer = Trainer(config)
     eval_keys = trainer.init(seed_keys(list(seeds))).eval_key
     return trainer, [trainer.held_out_start(k)[0] for k in eval_keys]
 
 
 def test_bimanual_counts_are_the_trainers_held_out_draw():
-    """The counts are those of the trainer's own held-out episodes, and episodes of one
-    target begin in identical states (every leaf but the PRNG key)."""
-    counts = T.held_out_counts("bimanual", [0, 1], episodes=16)
+    """On the paper's partial arena the counts are those of the trainer's own held-out
+    episodes, and episodes of one target begin in identical states (every leaf but the PRNG
+    key)."""
+    counts = T.held_out_counts(PARTIAL, [0, 1], episodes=16)
     _, starts = _held_out()
     for seed, states in zip((0, 1), starts):
         hidden = np.asarray(states.info["hidden"])
@@ -122,6 +124,8 @@ def test_jittered_goals_are_refused():
 
 
 def test_counts_file_is_merged_never_overwritten(tmp_path, capsys):
+    """Stored counts are kept and a seed's differing counts refused, leaving the file as it
+    was; a missing ledger is an error before any drawing; new counts are added."""
     out = tmp_path / "counts.json"
     stored = TC.merge_counts({}, "bimanual", 128, {0: [1, 2, 3, 122]})
     assert TC.merge_counts(stored, "bimanual", 128, {0: [1, 2, 3, 122], 1: [32] * 4}) == {
@@ -129,12 +133,40 @@ def test_counts_file_is_merged_never_overwritten(tmp_path, capsys):
     with pytest.raises(ValueError, match="stored counts .* differ"):
         TC.merge_counts(stored, "bimanual", 128, {0: [32] * 4})
     out.write_text(json.dumps({"bimanual": {"16": {"0": [16, 0, 0, 0]}}}))
+    ledger = tmp_path / "l.jsonl"
     args = argparse.Namespace(arena=["bimanual"], seeds="0", episodes=16, out=str(out),
-                              ledger=str(tmp_path / "none.jsonl"))  # fmt: skip
+                              ledger=str(ledger))  # fmt: skip
     before = out.read_text()
+    # a ledger path that holds nothing is refused before any episode is drawn
+    assert TC.run_cli(args) == 2
+    assert f"no ledger at {ledger}" in capsys.readouterr().err
+    assert out.read_text() == before
+    ledger.touch()
     assert TC.run_cli(args) == 2
     assert "differ from the ones drawn now" in capsys.readouterr().err
     assert out.read_text() == before
     out.unlink()
     assert TC.run_cli(args) == 0
     assert sum(json.loads(out.read_text())["bimanual"]["16"]["0"]) == 16
+
+
+def test_default_arenas_are_the_papers_contact_arenas(tmp_path, monkeypatch, capsys):
+    """Without --arena the counts are drawn on the paper's partial (non-backdrivable) and
+    rigid arenas, in that order, and stored under their registry names; with the ledger
+    missing nothing is drawn."""
+    drawn = []
+
+    def fake_counts(arena, seeds, episodes):
+        drawn.append(arena)
+        return {s: [episodes, 0, 0, 0] for s in seeds}
+
+    monkeypatch.setattr(T, "held_out_counts", fake_counts)
+    ledger, out = tmp_path / "l.jsonl", tmp_path / "counts.json"
+    args = argparse.Namespace(arena=None, seeds="0-1", episodes=8, out=str(out),
+                              ledger=str(ledger))  # fmt: skip
+    assert TC.run_cli(args) == 2 and drawn == [] and not out.exists()  # no ledger: no drawing
+    assert "no ledger at" in capsys.readouterr().err
+    ledger.touch()
+    assert TC.run_cli(args) == 0
+    assert drawn == list(TC.DEFAULT_ARENAS) == [PARTIAL, "bihumanoid"]
+    assert sorted(json.loads(out.read_text())) == sorted(drawn)

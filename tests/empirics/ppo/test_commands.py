@@ -6,6 +6,7 @@ import argparse
 
 import pytest
 
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL
 from empirics.ppo import commands
 
 
@@ -18,7 +19,7 @@ def _args(*argv: str) -> argparse.Namespace:
 def test_open_channel_spec_turns_the_blind_mask_off():
     """Under `open_channel` the arena override comes from the spec, so a run cannot be
     recorded there with the receiver still blind; the critic defaults to the spec's."""
-    args = _args("--arena", "bimanual", "--condition", "silence", "--spec", "open_channel")
+    args = _args("--arena", PARTIAL, "--condition", "silence", "--spec", "open_channel")
     assert commands.apply_spec(args) is None
     config = commands.config_from_args(args)
     assert config.arena_overrides == (("partner_blind", False),) and config.critic == "ippo"
@@ -26,7 +27,7 @@ def test_open_channel_spec_turns_the_blind_mask_off():
 
 def test_spec_settings_merge_with_other_overrides():
     args = _args(
-        "--arena", "bimanual", "--condition", "vq_k4", "--spec", "mappo",
+        "--arena", PARTIAL, "--condition", "vq_k4", "--spec", "mappo",
         "--arena-set", "horizon=60",
     )  # fmt: skip
     assert commands.apply_spec(args) is None
@@ -38,7 +39,7 @@ def test_spec_settings_merge_with_other_overrides():
 def test_spec_channel_overrides_reach_the_config():
     """Under warmstart_letters the channel's codebook initialisation comes from the spec."""
     args = _args(
-        "--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart_letters",
+        "--arena", PARTIAL, "--condition", "vq_k4", "--spec", "warmstart_letters",
         "--warm-start", "d",
     )  # fmt: skip
     assert commands.apply_spec(args) is None
@@ -50,23 +51,26 @@ def test_spec_channel_overrides_reach_the_config():
     "argv, message",
     [
         (("--arena", "toy", "--condition", "vq_k4"), "trains the arenas"),
+        # the earlier construction of the partial arena is no paper spec's arena
+        (("--arena", LEGACY_PARTIAL, "--condition", "vq_k4", "--spec", "main"),
+         f"trains the arenas ['uav_ugv', '{PARTIAL}', 'bihumanoid'], not '{LEGACY_PARTIAL}'"),
         (("--arena", "uav_ugv", "--condition", "vq_k4", "--spec", "baselines"), "reads 'vq_k4'"),
         (
-            ("--arena", "bimanual", "--condition", "silence", "--spec", "open_channel",
+            ("--arena", PARTIAL, "--condition", "silence", "--spec", "open_channel",
              "--arena-set", "partner_blind=true"),
             "sets partner_blind=false",
         ),
-        (("--arena", "bimanual", "--condition", "vq_k4", "--spec", "mappo", "--critic", "ippo"),
+        (("--arena", PARTIAL, "--condition", "vq_k4", "--spec", "mappo", "--critic", "ippo"),
          "mappo critic"),
-        (("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart"), "--warm-start"),
-        (("--arena", "bimanual", "--condition", "vq_k4", "--warm-start", "d"), "not a warm start"),
+        (("--arena", PARTIAL, "--condition", "vq_k4", "--spec", "warmstart"), "--warm-start"),
+        (("--arena", PARTIAL, "--condition", "vq_k4", "--warm-start", "d"), "not a warm start"),
         (
-            ("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart_letters",
+            ("--arena", PARTIAL, "--condition", "vq_k4", "--spec", "warmstart_letters",
              "--warm-start", "d", "--channel-set", "init_codebook=normal"),
             "sets the channel's init_codebook=\"letters\"",
         ),
         (
-            ("--arena", "bimanual", "--condition", "vq_k4", "--spec", "warmstart",
+            ("--arena", PARTIAL, "--condition", "vq_k4", "--spec", "warmstart",
              "--warm-start", "d", "--warm-fresh", "log_std"),
             "takes [] fresh in its warm start; got --warm-fresh log_std",
         ),
