@@ -1682,7 +1682,31 @@ def _disclosure(
              "`backdrive`)", a_txt, verdict(req["appendix"])],
         ],
     )  # fmt: skip
+    lines += _silent_ceiling_lines(root)
     return lines, out
+
+
+def _silent_ceiling_lines(root) -> list[str]:
+    """The silent team's geometric ceiling on the paper's partial arena, from
+    ``results/<PARTIAL>_silent_ceiling.json`` (``ratebound arena ceiling --json``)."""
+    path = None if root is None else Path(root) / f"{PARTIAL}_silent_ceiling.json"
+    if path is None or not path.exists():
+        return [f"No silent-ceiling measurement (`results/{PARTIAL}_silent_ceiling.json`).", ""]
+    import json
+
+    data = json.loads(path.read_text(encoding="utf-8"))
+    rows = [
+        [name, _f(float(data[name]["fraction"])), ", ".join(str(k) for k in data[name]["reached"])]
+        for name in ("level", "tilted")
+    ]
+    return [
+        f"A silent team's geometric ceiling on `{PARTIAL}` (`ratebound arena ceiling`): the "
+        "receiver parked at one point in every episode, the informed sender swinging the bar "
+        "about it. Geometry only, an upper bound on what any silent team reaches without "
+        "information; read the silence row against it.",
+        "",
+        *_table(["bar", "fraction of targets", "targets reached"], rows),
+    ]
 
 
 def _earlier(section: tuple[list[str], dict]) -> tuple[list[str], dict]:
