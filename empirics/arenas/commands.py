@@ -291,6 +291,11 @@ def _kv(text: str):
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
+    from empirics import render
+
+    # MuJoCo reads MUJOCO_GL once, when first imported, and building this parser imports it
+    # (the follower choices come from empirics.scripted): choose the render backend first
+    render._gl_default()
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = __doc__.split("\n\n", 1)[1]
     sub = parser.add_subparsers(dest="action", required=True)

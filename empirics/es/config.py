@@ -66,7 +66,7 @@ class ESConfig:
     weight_decay : L2 coefficient added to the ES gradient.
     """
 
-    arena: str = "bimanual"
+    arena: str = "bimanual_pc"
     condition: str = "vq_k4"
     arena_overrides: tuple[tuple[str, Any], ...] = ()
     channel_overrides: tuple[tuple[str, Any], ...] = ()
