@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-__all__ = ["field_value"]
+__all__ = ["field_value", "field_value_argument"]
 
 
 def field_value(text: str) -> tuple[str, Any]:
@@ -25,3 +25,17 @@ def field_value(text: str) -> tuple[str, Any]:
     except json.JSONDecodeError:
         value = v
     return k, value
+
+
+def field_value_argument(text: str) -> tuple[str, Any]:
+    """:func:`field_value` as an argparse ``type``: its error becomes a usage error (exit 2).
+
+    >>> field_value_argument("hidden=[64]")
+    ('hidden', [64])
+    """
+    import argparse
+
+    try:
+        return field_value(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None

@@ -25,6 +25,8 @@ import sys
 
 import numpy as np
 
+from empirics.overrides import field_value_argument
+
 
 def _spec(args) -> int:
     from empirics import arenas
@@ -281,15 +283,6 @@ def _render(args) -> int:
     return 0
 
 
-def _kv(text: str):
-    from empirics.overrides import field_value
-
-    try:
-        return field_value(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-
-
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     from empirics import render
 
@@ -340,7 +333,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--arena", required=True, help="registry name")
     p.add_argument(
         "--set",
-        type=_kv,
+        type=field_value_argument,
         action="append",
         default=[],
         metavar="F=V",

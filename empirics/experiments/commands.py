@@ -63,6 +63,7 @@ from empirics.experiments.sweep import (
     status_rows,
     throughput_source,
 )
+from empirics.overrides import field_value_argument
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
 QUEUE_SEEDS, QUEUE_STEPS = 25, 15_000_000
@@ -150,7 +151,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             add_distributed_flags(p)
             p.add_argument(
                 "--set",
-                type=_kv,
+                type=field_value_argument,
                 action="append",
                 default=[],
                 metavar="F=V",
@@ -386,16 +387,6 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
     )
     guess = Throughput(1e5, args.overhead_s, args.max_seeds)
     return {a: own.get(borrowed.get(a, a), guess) for a in ARENAS}
-
-
-def _kv(text: str) -> tuple[str, object]:
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
-    k, v = text.split("=", 1)
-    try:
-        return k, json.loads(v)
-    except json.JSONDecodeError:
-        return k, v
 
 
 def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:

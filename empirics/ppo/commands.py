@@ -44,17 +44,10 @@ from pathlib import Path
 from typing import Any
 
 from empirics import host_cores
-from empirics.overrides import field_value
+from empirics.overrides import field_value_argument
 
 #: exit status of a run that stopped at ``--max-wall-s`` with its checkpoint on disk
 EXIT_PAUSED = 3
-
-
-def _kv(text: str) -> tuple[str, Any]:
-    try:
-        return field_value(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def _fold(given: Any, fixed: Any) -> tuple[list, tuple[str, Any, Any] | None]:
@@ -111,8 +104,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--lr", type=float, default=d["lr"].default)
     p.add_argument("--hidden", default="128,128", help="trunk widths, comma separated (>= 1)")
     p.add_argument("--eval-episodes", type=int, default=d["eval_episodes"].default)
-    p.add_argument("--arena-set", type=_kv, action="append", default=[], metavar="F=V")
-    p.add_argument("--channel-set", type=_kv, action="append", default=[], metavar="F=V")
+    p.add_argument(
+        "--arena-set", type=field_value_argument, action="append", default=[], metavar="F=V"
+    )
+    p.add_argument(
+        "--channel-set", type=field_value_argument, action="append", default=[], metavar="F=V"
+    )
     p.add_argument("--checkpoint-dir", default="checkpoints")
     p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
     p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
