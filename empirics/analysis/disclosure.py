@@ -55,9 +55,10 @@ __all__ = [
     "measure",
 ]
 
-#: follower gains probed per object-carrying arena family (``bimanual*`` share one list)
+#: follower gains probed per object-carrying arena (both ends of the bimanual knob alike)
 PROBE_GAINS: dict[str, tuple[float, ...]] = {
     "bimanual": (0.0, 1.0, 3.0, 10.0),
+    "bimanual_pc": (0.0, 1.0, 3.0, 10.0),
     "bihumanoid": (0.0, 1.0),
 }
 
@@ -72,11 +73,6 @@ class Probe:
 
     name: str
     make: Callable[[MultiAgentArena], scripted.Policy]
-
-
-def _family(arena: MultiAgentArena) -> str:
-    name = arena.registry_name
-    return "bimanual" if name.startswith("bimanual") else name
 
 
 def _still(arena: MultiAgentArena) -> scripted.Policy:
@@ -98,7 +94,7 @@ def _follower(gain: float) -> Callable[[MultiAgentArena], scripted.Policy]:
 def probe_family(arena: MultiAgentArena) -> tuple[Probe, ...]:
     """The fixed probe family of ``arena``: ``still``, then one follower per probed gain."""
     probes = [Probe("still", _still)]
-    for gain in PROBE_GAINS.get(_family(arena), ()):
+    for gain in PROBE_GAINS.get(arena.registry_name, ()):
         probes.append(Probe(f"follower_{gain:g}", _follower(gain)))
     return tuple(probes)
 

@@ -162,11 +162,11 @@ def _disclosure(args) -> int:
     if key in existing.get("measurements", {}) and not args.replace:
         raise ValueError(f"{args.out} already holds {key!r}; pass --replace to measure it anew")
     env = arenas.load(args.arena, **dict(overrides))
-    if args.episodes < 16:
-        raise ValueError(f"--episodes must be >= 16, got {args.episodes}")
-    say = None if args.json else (lambda line: print(line, flush=True))
-    if args.json:
-        say = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    stream = sys.stderr if args.json else sys.stdout  # a --json stdout stays JSON
+
+    def say(line: str) -> None:
+        print(line, file=stream, flush=True)
+
     result = disclosure.measure(
         env,
         overrides=overrides,

@@ -46,7 +46,7 @@ def test_history_independent_of_the_target_reads_zero():
     x = rng.normal(size=(600, 40)).astype(np.float32)
     t = rng.integers(0, 4, 600)
     out = D.information_lower_bound(x[:300], t[:300], x[300:], t[300:], 4, rng=rng)
-    assert out["bits"] == 0.0 or out["bits"] < 0.02
+    assert out["bits"] < 0.02
     assert out["ci95"][1] <= 0.05
 
 
