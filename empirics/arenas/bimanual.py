@@ -59,11 +59,39 @@ rewards, blind mask) as it is. Keeping the solver's hand inertia at ``M`` while 
 hand's contact response would not do: the solver then shares each friction impulse with a
 hand that never moves, and the bar creeps out of the grip. ``empirics.arenas.bimanual_pc``
 registers ``beta = 0`` as the paper's arena; ``bimanual`` keeps ``beta = 1``.
+
+Proprioceptive noise, ``proprio_noise`` (``sigma``, metres; default 0, the noise-free arena):
+the receiver reads its own hand through encoders, not exactly. With it, the receiver's
+hand-position and hand-velocity readings at every control step ``t`` (reset is ``t = 0``) are::
+
+    p_hat_t = p_t + sigma e_t,    v_hat_t = v_t + (sqrt(2) sigma / dt_c) e'_t,
+    e_t, e'_t ~ N(0, I_3) independent across coordinates, steps and episodes,
+
+with ``dt_c = substeps * timestep`` the control period. The velocity std is that of a
+finite-difference estimate ``(p_hat_t - p_hat_{t-1}) / dt_c`` from two independent position
+readings one control period apart (its lag-one correlation is not modelled: each step's draws
+are fresh). The draws come from the environment's own key: ``e`` and ``e'`` of step ``t`` are
+``normal(fold_in(fold_in(info["key"], NOISE_STREAM), t))`` -- ``fold_in`` consumes no key, so
+the key that ``step`` splits for the auto-reset is used once, and the noise is fresh at every
+step even where a caller advances the physics with ``_step`` and never splits the key. Only the
+receiver's own proprioception is perturbed: the sender's observation, the receiver's clock and
+message slots, the coordinates ``partner_blind`` zeroes (they stay exactly 0), the physics and
+the reward are unchanged bit for bit, and ``sigma = 0`` draws nothing and is bit for bit the
+noise-free arena. Why this noise: at any ``beta > 0`` the noise-free receiver's history is a
+deterministic, target-dependent function of the contact, so the disclosure meter reads the
+full ``log2 4`` bits however small ``beta`` is; a real arm's encoders and velocity estimate
+bury a contact deflection of order ``beta F / kp`` once it falls below their noise, which
+turns the knob into a continuous one. A realistic level: a linear axis's encoder resolves
+about 1-5 um, and a hand position computed through a revolute arm's joint encoders (17-bit,
+about 5e-5 rad, over links of about 0.5 m) and its backlash and link compliance is good to
+tens of um to a few tenths of a mm (the repeatability of collaborative arms is quoted at
+0.03-0.1 mm); ``sigma`` of order 1e-4 m is in that range.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import jax
 import jax.numpy as jnp
@@ -88,6 +116,8 @@ SENDER_LAYOUT = _SHARED + (("target", 4), ("clock", 1), ("message", MESSAGE_SLOT
 RECEIVER_LAYOUT = _SHARED + (("clock", 1), ("message", MESSAGE_SLOTS))
 #: receiver segments zeroed by ``partner_blind``
 BLIND_SEGMENTS = ("bar_pos", "bar_vel", "tilt", "partner_hand")
+#: the receiver's proprioception, the segments ``proprio_noise`` perturbs (in this order)
+PROPRIO_SEGMENTS = ("hand_pos", "hand_vel")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,6 +147,9 @@ class BimanualConfig:
     ls_iterations: int = 4
     #: how far contact forces move the arms' joints: 1 backdrivable, 0 not (module docstring)
     backdrive: float = 1.0
+    #: std (m) of the receiver's hand-position reading; its velocity reading's std is
+    #: sqrt(2) proprio_noise / (substeps timestep) (module docstring); 0 reads exactly
+    proprio_noise: float = 0.0
 
     def __post_init__(self):
         _mjx.check_config(self, ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"))
@@ -124,6 +157,8 @@ class BimanualConfig:
             raise ValueError("preload and settle_steps must be >= 0")
         if not 0.0 <= self.backdrive <= 1.0:
             raise ValueError(f"backdrive must be in [0, 1], got {self.backdrive}")
+        if not (math.isfinite(self.proprio_noise) and self.proprio_noise >= 0.0):
+            raise ValueError(f"proprio_noise must be finite and >= 0, got {self.proprio_noise}")
 
 
 def default_config() -> BimanualConfig:
@@ -207,6 +242,32 @@ def backdriven_substeps(
 RIGID_INERTIA_FACTOR = 1.0e4
 
 
+#: the stream of the environment's key that the receiver's proprioceptive noise is drawn from
+NOISE_STREAM = 0x6E6F6973
+
+
+def proprio_noise_scale(cfg: BimanualConfig) -> np.ndarray:
+    """``float32[6]``: the reading-noise std of the receiver's :data:`PROPRIO_SEGMENTS`.
+
+    ``proprio_noise`` on the hand position, ``sqrt(2) proprio_noise / (substeps timestep)`` on
+    the hand velocity (the module docstring's finite-difference estimate):
+
+    >>> [round(float(s), 6) for s in proprio_noise_scale(BimanualConfig(proprio_noise=1e-4))]
+    [0.0001, 0.0001, 0.0001, 0.005657, 0.005657, 0.005657]
+    """
+    dt_c = cfg.substeps * cfg.timestep
+    pos, vel = cfg.proprio_noise, math.sqrt(2.0) * cfg.proprio_noise / dt_c
+    widths = dict(RECEIVER_LAYOUT)
+    scale = [pos] * widths["hand_pos"] + [vel] * widths["hand_vel"]
+    return np.asarray(scale, np.float32)
+
+
+def noise_key(info) -> jax.Array:
+    """The key of this step's proprioceptive noise: the episode's key, stream
+    :data:`NOISE_STREAM`, step ``info["step"]`` (``fold_in`` consumes neither key)."""
+    return jax.random.fold_in(jax.random.fold_in(info["key"], NOISE_STREAM), info["step"])
+
+
 #: the hands' six slide joints in ``qpos`` and ``qvel`` (after the bar's free joint)
 _HAND_QPOS = slice(7, 13)
 _HAND_QVEL = slice(6, 12)
@@ -275,6 +336,9 @@ class Bimanual(CarryArena):
         if cfg.partner_blind:
             mask[list(self.blind_zeroed)] = 0.0
         self._receiver_mask = jnp.asarray(mask)
+        #: receiver coordinates of its proprioception and their reading-noise std
+        self.proprio_indices = blind_indices(RECEIVER_LAYOUT, PROPRIO_SEGMENTS)
+        self._proprio_scale = jnp.asarray(proprio_noise_scale(cfg))
 
     # ----------------------------------------------------------------------------- sizes
     @property
@@ -287,6 +351,10 @@ class Bimanual(CarryArena):
     @property
     def action_size(self) -> dict[str, int]:
         return {"left": 3, "right": 3}
+
+    def spec(self) -> dict:
+        """:meth:`MultiAgentArena.spec` and the receiver's ``proprio_noise`` (m)."""
+        return {**super().spec(), "proprio_noise": float(self.config.proprio_noise)}
 
     # ----------------------------------------------------------------------------- geometry
     def hands(self, data) -> jax.Array:
@@ -313,10 +381,12 @@ class Bimanual(CarryArena):
         target = _mjx.one_hot(info["hidden"], cfg.n_targets)
         sender = jnp.concatenate([hands[0], hand_vel[0], bar, hands[1], target, clock, msg])
         receiver = jnp.concatenate([hands[1], hand_vel[1], bar, hands[0], clock, msg])
-        return {
-            "left": sender.astype(jnp.float32),
-            "right": (receiver * self._receiver_mask).astype(jnp.float32),
-        }
+        receiver = receiver * self._receiver_mask
+        if cfg.proprio_noise > 0:  # sigma = 0 draws nothing: the noise-free arena bit for bit
+            idx = jnp.asarray(self.proprio_indices)
+            e = jax.random.normal(noise_key(info), (len(self.proprio_indices),), jnp.float32)
+            receiver = receiver.at[idx].add(self._proprio_scale * e)
+        return {"left": sender.astype(jnp.float32), "right": receiver.astype(jnp.float32)}
 
     def _progress(self, data, info):
         cfg = self.config
