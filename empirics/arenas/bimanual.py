@@ -60,6 +60,14 @@ hand's contact response would not do: the solver then shares each friction impul
 hand that never moves, and the bar creeps out of the grip. ``empirics.arenas.bimanual_pc``
 registers ``beta = 0`` as the paper's arena; ``bimanual`` keeps ``beta = 1``.
 
+Packing (``empirics.ppo.packing``): ``backdrive`` below 1 and ``proprio_noise`` are data to
+the compiled step, so jobs that differ only in them train in one program. A packed seed
+carries what its arena alone derives from its values when built -- the solver's hand armature
+(``mx.dof_armature``), the settled state, the loaded hands' inverse inertia, whether the
+contact share is added (``beta > 0``) and the noise scales -- so its step is the step of its
+own arena. ``beta = 1`` runs MJX's unmodified step, another program: it packs with no
+``beta < 1``.
+
 Proprioceptive noise, ``proprio_noise`` (``sigma``, metres; default 0, the noise-free arena):
 the receiver reads its own hand through encoders, not exactly. With it, the receiver's
 hand-position and hand-velocity readings at every control step ``t`` (reset is ``t = 0``) are::
@@ -92,6 +100,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -151,6 +160,9 @@ class BimanualConfig:
     #: sqrt(2) proprio_noise / (substeps timestep) (module docstring); 0 reads exactly
     proprio_noise: float = 0.0
 
+    #: fields the compiled step reads as data (:meth:`packable`; ``empirics.ppo.packing``)
+    PACKABLE: ClassVar[tuple[str, ...]] = ("backdrive", "proprio_noise")
+
     def __post_init__(self):
         _mjx.check_config(self, ("timestep", "ring_radius", "tolerance", "hand_speed", "drop_slip"))
         if self.preload < 0 or self.settle_steps < 0:
@@ -159,6 +171,15 @@ class BimanualConfig:
             raise ValueError(f"backdrive must be in [0, 1], got {self.backdrive}")
         if not (math.isfinite(self.proprio_noise) and self.proprio_noise >= 0.0):
             raise ValueError(f"proprio_noise must be finite and >= 0, got {self.proprio_noise}")
+
+    def packable(self) -> tuple[str, ...]:
+        """The :data:`PACKABLE` fields that may vary within one program at these values:
+        ``backdrive`` only below 1 (at 1 the step is MJX's own, another program).
+
+        >>> BimanualConfig(backdrive=0.0).packable(), BimanualConfig().packable()
+        (('backdrive', 'proprio_noise'), ('proprio_noise',))
+        """
+        return tuple(f for f in self.PACKABLE if f != "backdrive" or self.backdrive < 1.0)
 
 
 def default_config() -> BimanualConfig:
@@ -210,7 +231,13 @@ class FreeHands:
 
 
 def backdriven_substeps(
-    mx, data, target: jax.Array, own: FreeHands, loaded: FreeHands | None, substeps: int
+    mx,
+    data,
+    target: jax.Array,
+    own: FreeHands,
+    loaded: FreeHands | None,
+    substeps: int,
+    share: jax.Array | None = None,
 ):
     """``substeps`` physics steps in which contacts move the hands only by a fraction ``beta``.
 
@@ -222,6 +249,9 @@ def backdriven_substeps(
     their own previous state and ``target`` only -- bit for bit independent of the bar --
     while ``mx`` carries a very large hand inertia so the contact solver treats the hands as
     the immovable walls they are.
+
+    ``share`` (a traced 0 or 1, packed programs) multiplies the contact share: 0 adds exactly
+    nothing to ``own``'s free step, so one program steps ``beta = 0`` and ``beta > 0`` alike.
     """
     qs, vs = _HAND_QPOS, _HAND_QVEL
 
@@ -231,8 +261,11 @@ def backdriven_substeps(
         q_new, v_new = own.step(q, v, target)
         if loaded is not None:
             q_l, v_l = loaded.step(q, v, target)
-            q_new = q_new + (nxt.qpos[qs] - q_l)
-            v_new = v_new + (nxt.qvel[vs] - v_l)
+            dq, dv = nxt.qpos[qs] - q_l, nxt.qvel[vs] - v_l
+            if share is not None:
+                dq, dv = share * dq, share * dv
+            q_new = q_new + dq
+            v_new = v_new + dv
         return nxt.replace(qpos=nxt.qpos.at[qs].set(q_new), qvel=nxt.qvel.at[vs].set(v_new))
 
     return jax.lax.fori_loop(0, substeps, one, data.replace(ctrl=target))
@@ -339,6 +372,10 @@ class Bimanual(CarryArena):
         #: receiver coordinates of its proprioception and their reading-noise std
         self.proprio_indices = blind_indices(RECEIVER_LAYOUT, PROPRIO_SEGMENTS)
         self._proprio_scale = jnp.asarray(proprio_noise_scale(cfg))
+        #: whether observations draw noise (a packed program's noise scales are data: always)
+        self._draws_noise = cfg.proprio_noise > 0
+        #: a packed seed's backdrive data (None: the values this arena was built with)
+        self._packed_backdrive = None
 
     # ----------------------------------------------------------------------------- sizes
     @property
@@ -382,7 +419,7 @@ class Bimanual(CarryArena):
         sender = jnp.concatenate([hands[0], hand_vel[0], bar, hands[1], target, clock, msg])
         receiver = jnp.concatenate([hands[1], hand_vel[1], bar, hands[0], clock, msg])
         receiver = receiver * self._receiver_mask
-        if cfg.proprio_noise > 0:  # sigma = 0 draws nothing: the noise-free arena bit for bit
+        if self._draws_noise:  # sigma = 0 draws nothing: the noise-free arena bit for bit
             idx = jnp.asarray(self.proprio_indices)
             e = jax.random.normal(noise_key(info), (len(self.proprio_indices),), jnp.float32)
             receiver = receiver.at[idx].add(self._proprio_scale * e)
@@ -448,15 +485,58 @@ class Bimanual(CarryArena):
     def _step(self, state: State, actions: dict[str, jax.Array]) -> State:
         """One control step; below ``backdrive = 1`` through :func:`backdriven_substeps`."""
         cfg = self.config
-        if cfg.backdrive == 1.0:
+        packed = self._packed_backdrive
+        if packed is None and cfg.backdrive == 1.0:
             return super()._step(state, actions)
         prev = state.pipeline_state
         ctrl = self.control(prev.ctrl, actions)
         target = ctrl - (1.0 - cfg.backdrive) * self._deflection
+        if packed is None:
+            loaded, share = self._loaded_hands, None
+        else:
+            loaded = dataclasses.replace(self._own_hands, inv_mass=packed["loaded_inv_mass"])
+            share = packed["contact_share"]
         data = backdriven_substeps(
-            self.mx, prev, target, self._own_hands, self._loaded_hands, cfg.substeps
+            self.mx, prev, target, self._own_hands, loaded, cfg.substeps, share
         )
         return self._finish(state, data.replace(ctrl=ctrl))
+
+    # ----------------------------------------------------------------------------- packing
+    def packed_data(self, field: str):
+        """What a packed seed carries for ``field`` (``empirics.ppo.packing``): this arena's
+        own derived arrays, so a seed bound to them steps as this arena does.
+
+        ``backdrive``: the value, the solver's ``dof_armature``, the settled state, the
+        loaded hands' inverse inertia (the true one at ``beta = 0``, where it is unused) and
+        the contact share (``beta > 0``). ``proprio_noise``: the value and the noise scales.
+        None for other fields (the configuration value alone)."""
+        f32 = lambda x: jnp.asarray(x, jnp.float32)  # noqa: E731
+        beta = self.config.backdrive
+        if field == "backdrive":
+            if beta == 1.0:
+                raise ValueError("backdrive = 1 runs MJX's own step and packs with no beta < 1")
+            loaded = self._loaded_hands or self._own_hands
+            return {
+                "value": f32(beta),
+                "armature": self.mx.dof_armature,
+                "data0": self._data0,
+                "loaded_inv_mass": loaded.inv_mass,
+                "contact_share": f32(self._loaded_hands is not None),
+            }
+        if field == "proprio_noise":
+            return {"value": f32(self.config.proprio_noise), "scale": self._proprio_scale}
+        return None
+
+    def bind_packed(self, params) -> None:
+        """Take a packed seed's data (:meth:`packed_data`) in place of this copy's own."""
+        if "backdrive" in params:
+            p = params["backdrive"]
+            self._packed_backdrive = p
+            self.mx = self.mx.replace(dof_armature=p["armature"])
+            self._data0 = p["data0"]
+        if "proprio_noise" in params:
+            self._proprio_scale = params["proprio_noise"]["scale"]
+            self._draws_noise = True
 
     # ----------------------------------------------------------------------------- channel hooks
     def scripted_symbol(self, state: State) -> jax.Array:
