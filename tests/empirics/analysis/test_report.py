@@ -22,7 +22,7 @@ from empirics.analysis.synthetic import (
     planted_semantics,
 )
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL, SPECS
 
 PC = PARTIAL  # the paper's partially coupled arena
 
@@ -555,7 +555,7 @@ def test_earlier_construction_never_enters_the_paper_arenas_statistics():
     both = R.build_report(_records() + extra, n_boot=200)
     for name in ("main", "estimator", "warmstart", "warmstart_letters", "mappo", "rate_sweep"):
         assert _paper_part(both, name) == _paper_part(base, name), name
-    assert set(both.tables["main"]["matched"]) == set(R.SPECS["main"].arenas)
+    assert set(both.tables["main"]["matched"]) == set(SPECS["main"].arenas)
     old = both.tables["main"]["earlier"]["summary"][(LEGACY_PARTIAL, "silence")]
     assert old["n"] == 25 and old["mean"] == pytest.approx(0.52, abs=0.04)
     assert both.tables["earlier"]["warmstart"]["warm"]["mean"] == pytest.approx(0.15, abs=0.04)

@@ -1,0 +1,140 @@
+"""How training went and what held-out success is made of: training curves read at fixed
+step counts, and held-out success decomposed target by target on the contact-rich arenas
+(``results/held_out_targets.json``, :mod:`empirics.analysis.targets`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from empirics.analysis.report.document import Heading, Paragraph, Section, Table
+from empirics.analysis.report.formatting import natural_key, number
+from empirics.experiments.specs import SPECS
+
+#: environment steps at which the learning-curve table reads each record's curves
+CURVE_READINGS: tuple[int, ...] = (1_000_000, 2_000_000, 5_000_000, 10_000_000, 15_000_000)
+
+
+def curve_at(curve: Sequence[Sequence[float]], steps: int) -> float | None:
+    """The last reading of ``[[steps, value], ...]`` taken at or before ``steps``.
+
+    >>> curve_at([[100, 0.1], [200, 0.5]], 150), curve_at([[100, 0.1]], 50)
+    (0.1, None)
+
+    A reading stored as None (non-finite: the seed diverged) reads as None.
+    """
+    got = [v for s, v in curve if int(s) <= steps]
+    return None if not got or got[-1] is None else float(got[-1])
+
+
+def learning_curves_section(records) -> Section:
+    """Mean training success and codebook perplexity over training, per condition.
+
+    Training success is the stochastic policy's, with the channel in training mode, over
+    the episodes that ended in each update: a progress signal, not the held-out score.
+    """
+    groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        if r.get("train_success_curve"):
+            groups.setdefault((str(r["spec"]), str(r["arena"]), str(r["condition"])), []).append(r)
+    head = Heading("Learning curves")
+    out: dict[str, Any] = {}
+    if not groups:
+        return Section((head, Paragraph("No record carries a training curve yet.")), out)
+    rows = []
+    for (spec, arena, cond), rs in sorted(groups.items(), key=lambda kv: natural_key(kv[0])):
+        for name, field in (
+            ("train success", "train_success_curve"),
+            ("perplexity", "perplexity_curve"),
+        ):
+            if not any(r.get(field) for r in rs):
+                continue
+            means = {}
+            for steps in CURVE_READINGS:
+                # a run is read only within its step budget
+                got = [curve_at(r.get(field) or [], steps) for r in rs if steps <= int(r["steps"])]
+                vals = [v for v in got if v is not None]
+                means[steps] = float(np.mean(vals)) if vals else None
+            out.setdefault(f"{spec}/{arena}/{cond}", {})[name] = means
+            cells = ["—" if m is None else number(m, 2) for m in means.values()]
+            rows.append([spec, arena, cond, str(len(rs)), name, *cells])
+    header = ["spec", "arena", "condition", "n", "reading"]
+    header += [f"{s / 1e6:g}M" for s in CURVE_READINGS]
+    blocks = (
+        head,
+        Paragraph(
+            "Mean over seeds of the training success (stochastic policy, channel in training "
+            "mode) and, for codebook channels, the perplexity exp H(k) of the symbols sent, "
+            "each read at the last update at or before the step count, for runs whose budget "
+            "reaches it; `—` where none does. The held-out greedy score is in the tables above."
+        ),
+        Table.of(header, rows),
+    )
+    return Section(blocks, out)
+
+
+def targets_section(records, root: Path | None) -> Section:
+    """Held-out success decomposed target by target (``results/held_out_targets.json``,
+    written by ``ratebound targets``; :mod:`empirics.analysis.targets`)."""
+    from empirics.analysis.targets import read_counts, summarise_conditions
+
+    head = Heading("Held-out success target by target on the contact-rich arenas")
+    path = None if root is None else Path(root) / "held_out_targets.json"
+    if path is None or not path.exists():
+        missing = "No counts (`results/held_out_targets.json`, from `ratebound targets`)."
+        return Section((head, Paragraph(missing)), {})
+    budget = [
+        r for r in records
+        if (spec := SPECS.get(str(r["spec"]))) is not None and int(r["steps"]) == spec.steps
+    ]  # fmt: skip
+    summary = summarise_conditions(read_counts(path), budget)
+    if not summary:
+        return Section((head, Paragraph("No record on an arena whose counts are stored.")), {})
+    rows = []
+    for (spec, arena, cond), sm in summary.items():
+        h = sm["histogram"]
+        lo, hi = sm["solved_share_low"], sm["solved_share_high"]
+        share = number(lo) if lo == hi else f"{number(lo)}–{number(hi)}"
+        by_target = " / ".join(
+            str(a) if a == b else f"{a}–{b}"
+            for a, b in zip(sm["per_target_low"], sm["per_target_high"])
+        )
+        rows.append(
+            [spec, arena, cond, str(sm["n"]), number(sm["success"]), share,
+             " / ".join(str(h[str(k)]) for k in range(5)), by_target,
+             str(h["ambiguous"]), str(h["unexplained"]), str(sm["diverged"])]
+        )  # fmt: skip
+    blocks = (
+        head,
+        Paragraph(
+            "On these arenas a reset draws only the hidden target, the physics is deterministic "
+            "and the held-out evaluation is greedy, so a seed's held-out episodes are copies of "
+            "four episodes and its success is the share of episodes whose target the team "
+            "solves. `ratebound targets` draws each seed's held-out episodes as the trainer does "
+            "and checks that episodes of one target begin identically; every record below must "
+            "then equal the episode share of some set of targets (a record that does not is "
+            "counted *unexplained*). *Targets solved* weighs the four targets equally; a range "
+            "marks seeds whose success two sets of different sizes explain."
+        ),
+        Table.of(
+            (
+                "spec",
+                "arena",
+                "condition",
+                "n",
+                "held-out success",
+                "targets solved (share)",
+                "seeds solving 0 / 1 / 2 / 3 / 4 targets",
+                "seeds solving target 0 / 1 / 2 / 3",
+                "ambiguous",
+                "unexplained",
+                "diverged (left out)",
+            ),
+            rows,
+        ),  # fmt: skip
+    )
+    return Section(blocks, {"/".join(k): v for k, v in summary.items()})

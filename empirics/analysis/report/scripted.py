@@ -1,0 +1,327 @@
+r"""What scripted teams and the physics alone reach, from committed measurement files: the
+scripted floor on the uncoupled arena (``results/floor.json``), silent scripted followers on
+the contact-rich arenas (``results/follower.json``), the disclosure of each arena
+(``results/disclosure.json``) with the requirements issue 42 sets the paper's partial arena,
+and the silent team's geometric ceiling there.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from empirics.analysis import paper_values
+from empirics.analysis.report.document import Block, Heading, Paragraph, Section, Table
+from empirics.analysis.report.formatting import (
+    arena_label,
+    interval,
+    number,
+    paper_plus_minus,
+    plus_minus,
+    success_with_n,
+)
+from empirics.analysis.report.main_table import paper_main
+from empirics.analysis.report.seeds import has_no_records, seed_values, summary
+from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL, SPECS
+
+
+def floor_section(records, root: Path | None, n_boot: int) -> Section:
+    """The uncoupled arena against the scripted floor, if ``results/floor.json`` exists.
+
+    ``floor.json`` is the output of ``ratebound arena floor --json`` (``success`` and its
+    ``ci95``). A condition's gain over the floor is its mean minus the floor, with the two
+    95% half-widths combined in quadrature (the floor is an independent estimate).
+    """
+    head = Heading("Against the scripted floor on the uncoupled arena (paper `app:floor`)")
+    fl = paper_values.FLOOR
+    paper = f"{fl[0]:.3f} ± {fl[1]:.3f} over {fl[2]} episodes"
+    path = None if root is None else Path(root) / "floor.json"
+    if path is None or not path.exists():
+        missing = (
+            "No floor measurement (`results/floor.json`, from `ratebound arena floor --json`)."
+            f" Paper floor: {paper}."
+        )
+        return Section((head, Paragraph(missing)), {})
+    data = json.loads(path.read_text(encoding="utf-8"))
+    floor = float(data["success"])
+    lo, hi = (float(v) for v in data["ci95"])
+    floor_hw = (hi - lo) / 2
+    out: dict[str, Any] = {"floor": (floor, floor_hw), "gain": {}}
+    rows = []
+    for c in SPECS["main"].conditions:
+        s = summary(seed_values(records, "main", "uav_ugv", c), n_boot)
+        if has_no_records(s):
+            rows.append([c, "0", "no records", "—"])
+            continue
+        hw = math.sqrt((s["hw"] if np.isfinite(s["hw"]) else 0.0) ** 2 + floor_hw**2)
+        out["gain"][c] = (s["mean"] - floor, hw)
+        rows.append([c, str(s["n"]), plus_minus(s["mean"], s["hw"]),
+                     plus_minus(s["mean"] - floor, hw, True)])  # fmt: skip
+    blocks = (
+        head,
+        Paragraph(f"Our floor: {plus_minus(floor, floor_hw)} (paper {paper})."),
+        Table.of(("condition", "n", "success", "minus floor"), rows),
+    )
+    return Section(blocks, out)
+
+
+def followers_section(records, root: Path | None, n_boot: int) -> Section:
+    """Silent scripted followers beside learned silence, if ``results/follower.json`` exists.
+
+    ``follower.json`` is the output of ``ratebound arena follower --json``: per arena and
+    follower gain, the success of a team with no channel whose receiver follows its own
+    measured velocity (``empirics.scripted.follower_policy``). It bounds from below what
+    silence can reach on that arena, so a learned silent team far under it has a learning
+    shortfall, not a missing channel.
+    """
+    head = Heading("Without a channel: scripted followers on the contact-rich arenas")
+    path = None if root is None else Path(root) / "follower.json"
+    if path is None or not path.exists():
+        missing = (
+            "No follower measurement (`results/follower.json`, from "
+            "`ratebound arena follower --json`)."
+        )
+        return Section((head, Paragraph(missing)), {})
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data.get("arenas"), dict):
+        raise ValueError(f"{path}: expected the output of `ratebound arena follower --json`")
+    out: dict[str, Any] = {}
+    rows = []
+    for arena, by_gain in sorted(data["arenas"].items()):
+        learned = success_with_n(summary(seed_values(records, "main", arena, "silence"), n_boot))
+        pv = paper_main(arena, "silence")
+        paper = paper_plus_minus((pv["mean"], pv["hw"])) if pv else "—"
+        for gain, r in sorted(by_gain.items(), key=lambda kv: float(kv[0])):
+            lo, hi = (float(v) for v in r["ci95"])
+            out[(arena, float(gain))] = float(r["success"])
+            scripted = f"{float(r['success']):.3f} [{lo:.3f}, {hi:.3f}] ({r['episodes']} episodes)"
+            drops = f"{float(r.get('drop', math.nan)):.3f}"
+            rows.append([arena_label(arena), gain, scripted, drops, learned, paper])
+    blocks = (
+        head,
+        Paragraph(
+            "The sender is the informed scripted sender; the receiver has no channel, ignores "
+            "the blinded coordinates and moves along its own measured velocity times the gain "
+            "(gain 0: it only lifts). Success with a Wilson 95% interval; measured by "
+            f"`{data.get('command', 'ratebound arena follower')}` at code "
+            f"`{data.get('code_version', 'unknown')}` on `{data.get('device', 'unknown')}`."
+        ),
+        Table.of(
+            (
+                "arena",
+                "gain",
+                "scripted silent success",
+                "drops",
+                "learned silence",
+                "paper silence",
+            ),
+            rows,
+        ),  # fmt: skip
+    )
+    return Section(blocks, out)
+
+
+#: the issue-42 requirements of the default partial arena (see :func:`disclosure_section`)
+DISCLOSURE_MAX_BITS = 0.1
+INFORMED_MIN_SUCCESS = 0.95
+INFORMED_EPISODES = 512
+
+#: the measurements issue 42 asks for: (what, [(arena, overrides), ...] any of which is it)
+DISCLOSURE_EXPECTED: tuple[tuple[str, tuple[tuple[str, Mapping[str, Any]], ...]], ...] = (
+    ("uncoupled arena", (("uav_ugv", {}),)),
+    ("partial arena (paper's; knob at non-backdrivable)", ((PARTIAL, {}),)),
+    ("rigid arena", (("bihumanoid", {}),)),
+    ("open channel (partial arena, `partner_blind` off)", ((PARTIAL, {"partner_blind": False}),)),
+    ("knob at the earlier construction (backdrivable)",
+     ((LEGACY_PARTIAL, {}), (PARTIAL, {"backdrive": 1.0}))),
+)  # fmt: skip
+
+
+def is_measurement(r: Mapping[str, Any], arena: str, overrides: Mapping[str, Any]) -> bool:
+    """Whether the disclosure measurement ``r`` is of ``arena`` under exactly ``overrides``."""
+    return str(r["arena"]) == arena and dict(r.get("overrides") or {}) == dict(overrides)
+
+
+def arena_specs() -> dict[str, dict[str, Any]]:
+    """``ratebound arena spec`` of the partial arena and of its earlier construction (builds
+    both arenas' models once per process; a few seconds on the CPU)."""
+    return {a: dict(v) for a, v in _cached_arena_specs().items()}
+
+
+@functools.cache
+def _cached_arena_specs() -> dict[str, dict[str, Any]]:
+    from empirics.arenas import load
+
+    return {a: dict(load(a).spec()) for a in (PARTIAL, LEGACY_PARTIAL)}
+
+
+def spec_differences(specs: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Keys of the arena spec on which the partial arena and its earlier construction differ,
+    ``backdrive`` (the coupling knob that tells them apart) left out."""
+    a, b = specs[PARTIAL], specs[LEGACY_PARTIAL]
+    return sorted(k for k in set(a) | set(b) if k != "backdrive" and a.get(k) != b.get(k))
+
+
+def verdict(ok: bool | None) -> str:
+    """A requirement's verdict cell."""
+    return "not measured" if ok is None else ("holds" if ok else "FAILS")
+
+
+def disclosure_section(root: Path | None, specs: Mapping[str, Mapping[str, Any]] | None) -> Section:
+    """What the physics discloses to the blind agent (``results/disclosure.json``, written by
+    ``ratebound arena disclosure --json``), and whether the default partial arena meets the
+    three requirements of issue 42.
+
+    A measurement's *bits* are :math:`\\max_{probe} [H(T) - CE]`, clipped at 0: the held-out
+    cross-entropy of a classifier that predicts the target :math:`T` from the receiver's blind
+    history lower-bounds :math:`I(T; \\text{history})`, so the upper end of its bootstrap 95%
+    interval is what rules disclosure out. The requirements, each read from committed files:
+
+    1. disclosure: the upper end of the 95% interval of the default partial arena's
+       measurement (key ``PARTIAL``, no overrides) is at most ``DISCLOSURE_MAX_BITS``;
+    2. the informed scripted team (``results/bimanual_pc_informed.json``) succeeds in at
+       least ``INFORMED_MIN_SUCCESS`` of at least ``INFORMED_EPISODES`` episodes;
+    3. the appendix quantities are unchanged: ``specs`` (:func:`arena_specs`) of the partial
+       arena and its earlier construction agree on every key except ``backdrive``.
+    """
+    out: dict[str, Any] = {"measurements": {}, "requirements": {}}
+    path = None if root is None else Path(root) / "disclosure.json"
+    doc = json.loads(path.read_text(encoding="utf-8")) if path and path.exists() else None
+    if doc is not None and not isinstance(doc.get("measurements"), dict):
+        raise ValueError(f"{path}: expected the output of `ratebound arena disclosure --json`")
+    meas: Mapping[str, Mapping[str, Any]] = {} if doc is None else doc["measurements"]
+    blocks: list[Block] = [
+        Heading("Disclosure: what the physics tells the blind agent (issue 42)"),
+        Paragraph(
+            "Bits about the hidden target that reach the blind agent through the physics "
+            "alone: the informed scripted sender, no channel, the receiver under each probe of "
+            "a fixed target-independent family; a classifier reads the target from the "
+            "receiver's blind history on training episodes and is scored on others. Bits are "
+            "H(target) minus its held-out cross-entropy, clipped at 0 (a lower bound on the "
+            "mutual information), with a bootstrap 95% interval over episodes; the headline is "
+            "the best probe."
+        ),
+    ]
+    if not meas:
+        blocks.append(Paragraph("No measurement (`results/disclosure.json`, from "
+                                "`ratebound arena disclosure --json`)."))  # fmt: skip
+    else:
+        rows = []
+        for key, r in sorted(meas.items()):
+            lo, hi = (float(v) for v in r["ci95"])
+            over = ", ".join(f"{k}={v}" for k, v in sorted(r.get("overrides", {}).items()))
+            out["measurements"][key] = {"bits": float(r["bits"]), "ci95": (lo, hi)}
+            rows.append(
+                [f"`{key}`", arena_label(str(r["arena"])), over or "—",
+                 interval(float(r["bits"]), lo, hi), str(r["probe"]),
+                 number(float(r["best_probe_success"])), str(r["episodes"]), str(r["device"]),
+                 f"`{r.get('code_version', 'unknown')}`"]
+            )  # fmt: skip
+        blocks.append(Table.of(
+            ("measurement", "arena", "overrides", "bits [95% CI]", "headline probe",
+             "best probe's team success", "episodes", "device", "code"),
+            rows,
+        ))  # fmt: skip
+    found, out["expected"] = [], {}
+    for what, options in DISCLOSURE_EXPECTED:
+        keys = [k for k, r in sorted(meas.items()) if any(is_measurement(r, *o) for o in options)]
+        out["expected"][what] = keys
+        found.append([what, ", ".join(f"`{k}`" for k in keys) or "not measured"])
+    blocks.append(Table.of(("measurement issue 42 asks for", "entry"), found))
+    chosen = meas.get(PARTIAL)
+    if chosen is not None:
+        blocks.append(Paragraph(f"Per probe on the paper's partial arena (`{PARTIAL}`, default "
+                                "settings):"))  # fmt: skip
+        prow = []
+        for name, q in sorted(chosen["probes"].items()):
+            lo, hi = (float(v) for v in q["ci95"])
+            prow.append(
+                [name, interval(float(q["bits"]), lo, hi), number(float(q["raw_bits"]), sign=True),
+                 number(float(q["accuracy"])), number(float(q["chance"])),
+                 number(float(q["success"]))]
+            )  # fmt: skip
+        blocks.append(Table.of(("probe", "bits [95% CI]", "raw H − CE (unclipped)", "accuracy",
+                                "chance", "team success"), prow))  # fmt: skip
+    ipath = None if root is None else Path(root) / f"{PARTIAL}_informed.json"
+    informed = None
+    if ipath is not None and ipath.exists():
+        informed = json.loads(ipath.read_text(encoding="utf-8")).get(PARTIAL)
+    if informed is None:
+        blocks.append(
+            Paragraph(f"No informed-team measurement (`results/{PARTIAL}_informed.json`).")
+        )
+    else:
+        lo, hi = (float(v) for v in informed["ci95"])
+        blocks.append(Paragraph(
+            f"The informed scripted team (engineered sender, informed receiver) on `{PARTIAL}`: "
+            f"success {interval(float(informed['success']), lo, hi)} over "
+            f"{informed['episodes']} episodes (95% interval as the file gives it)."
+        ))  # fmt: skip
+    req = out["requirements"]
+    if chosen is None:
+        req["disclosure"], d_txt = None, "no measurement of the default arena"
+    else:
+        upper = float(chosen["ci95"][1])
+        req["disclosure"] = upper <= DISCLOSURE_MAX_BITS
+        d_txt = f"upper end {number(upper)} bits"
+    if informed is None:
+        req["informed"], i_txt = None, "no measurement"
+    else:
+        s, n = float(informed["success"]), int(informed["episodes"])
+        req["informed"] = s >= INFORMED_MIN_SUCCESS and n >= INFORMED_EPISODES
+        i_txt = f"{number(s)} of {n} episodes"
+    if specs is None:
+        req["appendix"], a_txt = None, "arena specs not given to the report"
+    else:
+        diff = spec_differences(specs)
+        req["appendix"] = not diff
+        a_txt = (
+            f"`{PARTIAL}` and `{LEGACY_PARTIAL}` agree on all {len(specs[PARTIAL]) - 1} keys "
+            "but `backdrive`"
+            if not diff
+            else "they differ on " + ", ".join(f"`{k}`" for k in diff)
+        )
+    blocks.append(Table.of(
+        ("requirement of the default partial arena (issue 42)", "measured", "verdict"),
+        [
+            [f"disclosure: upper end of the 95% interval ≤ {DISCLOSURE_MAX_BITS} bits", d_txt,
+             verdict(req["disclosure"])],
+            [f"informed scripted team succeeds in ≥ {INFORMED_MIN_SUCCESS} of "
+             f"{INFORMED_EPISODES} episodes", i_txt, verdict(req["informed"])],
+            ["appendix quantities unchanged (`ratebound arena spec`, every key but "
+             "`backdrive`)", a_txt, verdict(req["appendix"])],
+        ],
+    ))  # fmt: skip
+    blocks += silent_ceiling_blocks(root)
+    return Section(tuple(blocks), out)
+
+
+def silent_ceiling_blocks(root: Path | None) -> list[Block]:
+    """The silent team's geometric ceiling on the paper's partial arena, from
+    ``results/<PARTIAL>_silent_ceiling.json`` (``ratebound arena ceiling --json``)."""
+    path = None if root is None else Path(root) / f"{PARTIAL}_silent_ceiling.json"
+    if path is None or not path.exists():
+        return [
+            Paragraph(f"No silent-ceiling measurement (`results/{PARTIAL}_silent_ceiling.json`).")
+        ]
+    data = json.loads(path.read_text(encoding="utf-8"))
+    rows = [
+        [name, number(float(data[name]["fraction"])),
+         ", ".join(str(k) for k in data[name]["reached"])]
+        for name in ("level", "tilted")
+    ]  # fmt: skip
+    return [
+        Paragraph(
+            f"A silent team's geometric ceiling on `{PARTIAL}` (`ratebound arena ceiling`): the "
+            "receiver parked at one point in every episode, the informed sender swinging the "
+            "bar about it. Geometry only, an upper bound on what any silent team reaches "
+            "without information; read the silence row against it."
+        ),
+        Table.of(("bar", "fraction of targets", "targets reached"), rows),
+    ]
