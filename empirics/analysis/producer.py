@@ -493,7 +493,7 @@ class CheckpointProducer:
             for path in (final, chan):
                 if not path.exists():
                     raise FileNotFoundError(f"no checkpoint {path} for seed {s}")
-            agents, _ = checkpoint.load(final, agents_t)
+            agents, _ = checkpoint.load(final, agents_t, fill_missing=True)  # actors only
             channel, _ = checkpoint.load(chan, template["channel"])
             params[int(s)] = {**agents, "channel": channel}
         return cls(config, params, **kw)

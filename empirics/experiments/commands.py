@@ -27,6 +27,10 @@ Subcommands
     append the records of a finished run folder whose ledger write failed (its
     ``records.json``, checked against its final parameters for diverged seeds;
     :func:`empirics.experiments.runner.adopt_run_records`).
+``compact``
+    drop the critics from a finished run folder's final parameters, in place, keeping its
+    actors byte-identical: enough for cross-play and the semantics, half the bytes
+    (:func:`empirics.experiments.finals.compact_run`; a warm start refuses such a folder).
 
 Every ledger these commands read or append to must exist (a typo is an error, not an empty
 ledger); only ``run`` creates one, where ``--ledger`` names it
@@ -79,6 +83,8 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     a = sub.add_parser("adopt", help="append a finished run folder's records to the ledger")
     a.add_argument("run_dir", help="folder with records.json and final_seed<s>.npz files")
     a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
+    c = sub.add_parser("compact", help="drop the critics from a run folder's final parameters")
+    c.add_argument("run_dir", help="folder with final_seed<s>.npz files")
     for name, help_ in (
         ("status", "seeds recorded per spec, arena and condition"),
         ("plan", "pending jobs cut into chunks that fit one accelerator command"),
@@ -530,6 +536,15 @@ def run_cli(args) -> int:
             print(
                 f"adopted {added} new of {len(records)} records from {args.run_dir} into "
                 f"{args.ledger}; diverged seeds: {diverged or 'none'}"
+            )
+            return 0
+        if args.action == "compact":
+            from empirics.experiments.finals import compact_run
+
+            done = compact_run(args.run_dir)
+            print(
+                f"compacted {done.files} final_seed<s>.npz in {done.run_dir}: "
+                f"{done.bytes_before:,} -> {done.bytes_after:,} bytes (actors kept)"
             )
             return 0
         if args.action == "status":

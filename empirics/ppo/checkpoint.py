@@ -7,12 +7,20 @@ to rebuild the tree, after checking that the leaf count, shapes and dtypes agree
 checkpoint from a different configuration is refused instead of silently misread. Typed
 PRNG key arrays are stored as their raw key data and re-wrapped. Writes go to a temporary
 file in the same directory and are moved into place with ``os.replace``.
+
+A *compact* checkpoint (:func:`compact`) keeps only some leaves, for instance a run's final
+actors without their critics, which is all that cross-play and the semantics read and about
+half the bytes. Its metadata lists the kept leaf indices and the full tree's leaf count;
+:func:`load` refuses it unless the caller says that the missing leaves may come from the
+template (``fill_missing=True``), so a reader that needs a critic (a warm start) can never be
+handed a fresh one silently.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +31,8 @@ import numpy as np
 from empirics.atomic import replacing
 
 _META = "__meta__"
+#: metadata keys of a compact checkpoint: kept leaf indices, and the full tree's leaf count
+KEPT, TOTAL = "kept_leaves", "leaves_total"
 
 
 def _is_typed_key(x: Any) -> bool:
@@ -53,29 +63,47 @@ def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
         return json.loads(str(data[_META]))
 
 
-def load(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, Any]]:
+def load(
+    path: str | os.PathLike[str], template: Any, *, fill_missing: bool = False
+) -> tuple[Any, dict[str, Any]]:
     """Restore the tree saved at ``path`` into the structure of ``template``.
 
     Returns ``(tree, meta)``. Leaves come back as ``jax.Array`` with the template's
-    placement (sharding) when the template leaf has one.
+    placement (sharding) when the template leaf has one. A compact checkpoint's missing
+    leaves are the template's own, and only with ``fill_missing=True``.
 
     Raises
     ------
     ValueError
-        The checkpoint's leaf count, a shape or a dtype differs from the template's.
+        The checkpoint's leaf count, a shape or a dtype differs from the template's, or it is
+        compact and ``fill_missing`` is False.
     """
     leaves_t, treedef = jax.tree_util.tree_flatten(template)
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data[_META]))
-        n = len(data.files) - 1
-        if n != len(leaves_t):
+        stored = len(data.files) - 1
+        if KEPT in meta:
+            if not fill_missing:
+                raise ValueError(
+                    f"checkpoint {path} is compact (it keeps {stored} of {meta[TOTAL]} leaves): "
+                    "this reader needs a full one, e.g. the run's finals from the machine that "
+                    "trained it"
+                )
+            n, kept = int(meta[TOTAL]), [int(i) for i in meta[KEPT]]
+        else:
+            n, kept = stored, list(range(stored))
+        if n != len(leaves_t) or len(kept) != stored:
             raise ValueError(
                 f"checkpoint {path} has {n} leaves, the template has {len(leaves_t)}: "
                 "it was written by a different configuration"
             )
+        arrays = {i: data[f"arr_{j}"] for j, i in enumerate(kept)}
         out = []
         for i, t in enumerate(leaves_t):
-            arr = data[f"arr_{i}"]
+            if i not in arrays:
+                out.append(t)
+                continue
+            arr = arrays[i]
             if _is_typed_key(t):
                 raw = jax.random.key_data(t)
                 want_shape, dtype = tuple(raw.shape), np.dtype(raw.dtype)
@@ -95,3 +123,48 @@ def load(path: str | os.PathLike[str], template: Any) -> tuple[Any, dict[str, An
                 x = jax.device_put(x, sharding)
             out.append(x)
     return jax.tree_util.tree_unflatten(treedef, out), meta
+
+
+def compact(
+    path: str | os.PathLike[str], template: Any, keep: Callable[[tuple[str, ...]], bool]
+) -> tuple[int, int]:
+    """Rewrite the full checkpoint at ``path`` in place, keeping the leaves whose key path
+    (the names of ``jax.tree_util.tree_flatten_with_path`` of ``template``) satisfies
+    ``keep``; the kept arrays are byte-identical. Returns ``(bytes before, bytes after)``.
+
+    Raises
+    ------
+    ValueError
+        The checkpoint does not match ``template`` (:func:`load`), is compact already, or
+        ``keep`` keeps every leaf or none.
+    """
+    path = Path(path)
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data[_META]))
+        if KEPT in meta:
+            raise ValueError(f"checkpoint {path} is compact already")
+        arrays = [data[f"arr_{i}"] for i in range(len(data.files) - 1)]
+    load(path, template)  # the shape and dtype check against the template
+    paths = [_key_names(kp) for kp, _ in jax.tree_util.tree_flatten_with_path(template)[0]]
+    kept = [i for i, names in enumerate(paths) if keep(names)]
+    if not kept or len(kept) == len(paths):
+        raise ValueError(f"keeping {len(kept)} of {len(paths)} leaves of {path} compacts nothing")
+    before = path.stat().st_size
+    out = {f"arr_{j}": arrays[i] for j, i in enumerate(kept)}
+    out[_META] = np.array(json.dumps({**meta, KEPT: kept, TOTAL: len(paths)}, sort_keys=True))
+    with replacing(path, "wb") as fh:
+        np.savez(fh, **out)
+    return before, path.stat().st_size
+
+
+def _key_names(key_path: Any) -> tuple[str, ...]:
+    """The names along a pytree key path (dict keys, attribute names, indices as text)."""
+    names = []
+    for k in key_path:
+        for attr in ("key", "name", "idx"):
+            if hasattr(k, attr):
+                names.append(str(getattr(k, attr)))
+                break
+        else:
+            names.append(str(k))
+    return tuple(names)
