@@ -24,6 +24,14 @@ needs a spec of its own. ``--ledger`` names the ledger; without it the repositor
 ``results/ledger.jsonl`` is used only from the repository's root folder
 (:func:`empirics.experiments.ledger.ledger_for_writing`).
 
+``--pack SPEC[:F=V[,F=V]]`` (repeatable) trains more *jobs* in the same program: each is this
+command under spec ``SPEC`` (a paper spec brings its own arena overrides, as under ``--spec``)
+with the arena fields ``F=V`` set on top of ``--arena-set``. Packed jobs may differ only in
+packable arena fields (:mod:`empirics.ppo.packing`; for example the bimanual arenas'
+``backdrive`` below 1), and each keeps its seeds' keys, configuration hash, run folder and
+ledger records as if run alone; the records add ``n_jobs_program``. Every job is checked as
+the command's own is, before anything is compiled.
+
 Two identical commands on one machine share a run folder: the second waits for the first
 (an exclusive lock on the folder) and then finds its seeds recorded. A run whose keys another
 run recorded while it trained (say, on another machine into a merged ledger) appends the rest
@@ -35,6 +43,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import json
 import math
 import sys
@@ -82,6 +91,24 @@ def warm_fresh_argument(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def pack_argument(text: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    """argparse type of ``--pack``: ``SPEC[:F=V[,F=V]]`` -> ``(spec, ((F, V), ...))``, each
+    value read as :func:`~empirics.overrides.field_value` reads it.
+
+    >>> pack_argument("coupling:backdrive=0.05,proprio_noise=1e-4")
+    ('coupling', (('backdrive', 0.05), ('proprio_noise', 0.0001)))
+    >>> pack_argument("pilot_b")
+    ('pilot_b', ())
+    """
+    spec, _, rest = text.partition(":")
+    if not spec.strip():
+        raise argparse.ArgumentTypeError(f"--pack takes SPEC[:F=V[,F=V]], got {text!r}")
+    sets = []
+    for item in rest.split(",") if rest else ():
+        sets.append(field_value_argument(item.strip()))
+    return spec.strip(), tuple(sets)
+
+
 def configure_cli(parser: argparse.ArgumentParser) -> None:
     from empirics.ppo.train import TrainConfig
 
@@ -109,6 +136,15 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--channel-set", type=field_value_argument, action="append", default=[], metavar="F=V"
+    )
+    p.add_argument(
+        "--pack",
+        type=pack_argument,
+        action="append",
+        default=[],
+        metavar="SPEC[:F=V[,F=V]]",
+        help="one more job in the same program: this command under spec SPEC with the arena "
+        "fields F=V (repeatable; jobs may differ only in packable arena fields)",
     )
     p.add_argument("--checkpoint-dir", default="checkpoints")
     p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
@@ -298,7 +334,31 @@ def argument_problem(args: argparse.Namespace) -> str | None:
         return str(err)
     if args.warm_fresh and not args.warm_start:
         return "--warm-fresh names parts of a warm start; pass --warm-start too"
+    if getattr(args, "pack", None):
+        if args.warm_start:
+            return "--pack trains cold starts only; drop --warm-start or --pack"
+        if getattr(args, "learner", "ppo") != "ppo":
+            return "--pack packs jobs of the PPO trainer; drop --pack or --learner"
     return None
+
+
+def pack_job_args(args: argparse.Namespace) -> tuple[list[argparse.Namespace], str | None]:
+    """The command line of every job of the program, the command's own first, each with its
+    spec's settings folded in (:func:`apply_spec`): ``--pack SPEC:F=V`` is the command under
+    ``--spec SPEC`` with ``F=V`` added to ``--arena-set`` (replacing a value set there).
+    Returns ``(jobs, None)`` or ``([], the first job's problem)``. Call it before
+    :func:`apply_spec` has changed ``args``."""
+    jobs = []
+    for spec, sets in [(args.spec, ())] + list(args.pack):
+        job = copy.copy(args)
+        job.spec = spec
+        job.arena_set = sorted({**dict(args.arena_set), **dict(sets)}.items())
+        problem = apply_spec(job)
+        if problem is not None:
+            where = "" if not jobs else f"--pack {spec}: "
+            return [], where + problem
+        jobs.append(job)
+    return jobs, None
 
 
 #: TrainConfig's real-valued fields and the range each must lie in (beyond being finite)
@@ -366,22 +426,24 @@ def config_from_args(args: argparse.Namespace):
     return config
 
 
-def planned_record(session: Any, seed: int) -> dict[str, Any]:
-    """The ledger's required fields of the record ``session.finish()`` writes for ``seed``,
-    its metrics (success, wall time) at placeholder values.
+def planned_record(session: Any, seed: int, job: Any = None) -> dict[str, Any]:
+    """The ledger's required fields of the record ``session.finish()`` writes for ``seed``
+    (of ``job``, one of a packed session's ``jobs``; default the session's own), its metrics
+    (success, wall time) at placeholder values.
 
     The ledger's rules (:func:`empirics.experiments.ledger.validate_record`) are applied to it
     before training, so a run whose records the ledger would refuse (a negative seed, an empty
     spec, label or device name) is refused before it costs its budget.
     """
+    job = session if job is None else job
     return {
-        "spec": session.spec,
-        "arena": session.config.arena,
-        "condition": session.label,
+        "spec": job.spec,
+        "arena": job.config.arena,
+        "condition": job.label,
         "seed": int(seed),
-        "steps": session.config.total_steps,
+        "steps": job.config.total_steps,
         "success": 0.0,
-        "config_hash": session.config_hash,
+        "config_hash": job.config_hash,
         "code_version": session.code_version,
         "device": session.device_name,
         "wall_s": 0.0,
@@ -455,9 +517,13 @@ def run_cli(args: argparse.Namespace) -> int:
         validate_record,
     )
 
-    problem = argument_problem(args) or apply_spec(args)
+    problem = argument_problem(args)
     if problem is not None:
         return _refuse(problem)
+    job_args, problem = pack_job_args(args)
+    if problem is not None:
+        return _refuse(problem)
+    args = job_args[0]
     try:  # before anything starts JAX's backend
         group = join_processes(args)
     except ValueError as err:
@@ -477,17 +543,25 @@ def run_cli(args: argparse.Namespace) -> int:
             from empirics.ppo.session import TrainSession as session_class
 
             config = config_from_args(args)
+        # every job's (spec, configuration); the command's own first
+        jobs = [(args.spec, config)] + [(j.spec, config_from_args(j)) for j in job_args[1:]]
         ledger = None if args.no_ledger else Ledger(ledger_for_writing(args.ledger))
     except (ValueError, TypeError) as err:  # a bad setting, or no ledger named (LedgerError)
         return _refuse(str(err))
     label = args.label or args.condition
 
-    def session_for(seeds: list[int], warm_start: Path | None = None):
+    def session_for(todo: Sequence[Sequence[int]], warm_start: Path | None = None):
+        """The session training seeds ``todo[j]`` of job ``j`` (jobs with none left out)."""
+        from empirics.ppo.session import PackedJob
+
+        parts = [(spec, cfg, list(s)) for (spec, cfg), s in zip(jobs, todo, strict=True) if s]
+        (spec0, config0, seeds0), rest = parts[0], parts[1:]
         warm = warm_start or (Path(args.warm_start) if args.warm_start else None)
+        packed = [PackedJob(c, tuple(s), sp, label) for sp, c, s in rest]
         return session_class(
-            config,
-            seeds,
-            spec=args.spec,
+            config0,
+            seeds0,
+            spec=spec0,
             label=label,
             checkpoint_dir=Path(args.checkpoint_dir),
             chunk=args.checkpoint_every,
@@ -495,38 +569,51 @@ def run_cli(args: argparse.Namespace) -> int:
             warm_fresh=args.warm_fresh or (),
             device_name=args.device_name,
             layout=args.layout,
+            **({"pack": packed} if packed else {}),
         )
+
+    def job_runs(session: Any) -> list[Any]:
+        return list(getattr(session, "jobs", [session]))
 
     seeds = list(range(args.seed_offset, args.seed_offset + args.seeds))
     try:  # builds the arena and channel (unknown names and fields), compiles nothing
-        session = session_for(seeds)
-        for s in seeds:
-            try:
-                validate_record(planned_record(session, s))
-            except InvalidRecordError as err:
-                return _refuse(f"the ledger would refuse this run's records: {err}")
+        session = session_for([seeds] * len(jobs))
+        for job in job_runs(session):
+            for s in seeds:
+                try:
+                    validate_record(planned_record(session, s, job))
+                except InvalidRecordError as err:
+                    return _refuse(f"the ledger would refuse this run's records: {err}")
         held = {} if ledger is None else {record_key(r): r for r in ledger.records()}
     except (ValueError, TypeError) as err:  # an unknown name or field, a record refused
         return _refuse(str(err))
-    keys = {s: record_key(planned_record(session, s)) for s in seeds}
-    recorded = {s: held[k] for s, k in keys.items() if k in held}
-    clash = configuration_clash(
-        recorded, session, lambda path: session_for(seeds[:1], path).config_hash
-    )
-    if clash is not None:
-        return _refuse(clash)
-    todo = [s for s in seeds if s not in recorded]
-    if recorded:
-        print(f"{len(recorded)} seed(s) already in {ledger.path}; skipping them")
-    if not todo:
+    keys, todo, n_recorded = {}, [], 0
+    for j, job in enumerate(job_runs(session)):
+        job_keys = {s: record_key(planned_record(session, s, job)) for s in seeds}
+        recorded = {s: held[k] for s, k in job_keys.items() if k in held}
+        owner = session if j == 0 else job  # only the command's own job may warm-start
+        clash = configuration_clash(
+            recorded, owner, lambda path: session_for([seeds[:1]], path).config_hash
+        )
+        if clash is not None:
+            return _refuse(clash)
+        todo.append([s for s in seeds if s not in recorded])
+        keys.update({(j, s): job_keys[s] for s in todo[-1]})
+        n_recorded += len(recorded)
+    if n_recorded:
+        print(f"{n_recorded} seed(s) already in {ledger.path}; skipping them")
+    if not keys:
         print("nothing to do: every seed is recorded")
         return 0
-    problem = warm_start_problem(args.warm_start, todo)
+    problem = warm_start_problem(args.warm_start, todo[0])
     if problem is not None:
         return _refuse(problem)
-    if todo != seeds:
-        session = session_for(todo)
-    envs_per_program = len(todo) * max(config.num_envs, config.eval_episodes)
+    if todo != [seeds] * len(jobs):
+        try:
+            session = session_for(todo)
+        except (ValueError, TypeError) as err:
+            return _refuse(str(err))
+    envs_per_program = len(keys) * max(config.num_envs, config.eval_episodes)
     host_cores.avoid_cpu_hang("train", args.arena, envs_per_program, args.all_cores)
     session.run_dir.mkdir(parents=True, exist_ok=True)
 
@@ -544,7 +631,7 @@ def run_cli(args: argparse.Namespace) -> int:
     lock = exclusive_lock(session.run_dir, on_wait=waiting) if writer else contextlib.nullcontext()
     with lock:
         try:  # the run waited for, if any, may have recorded them
-            done = writer and ledger is not None and all(ledger.has(keys[s]) for s in todo)
+            done = writer and ledger is not None and all(ledger.has(k) for k in keys.values())
         except ValueError as err:  # the ledger no longer reads cleanly (LedgerError)
             return _refuse(str(err))
         if distributed.writer_says(done) if group is not None else done:
@@ -592,14 +679,18 @@ def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> in
     try:
         added, held = ledger.extend_unrecorded(records)
     except LedgerError as err:
+        dirs = getattr(session, "record_dirs", lambda: [session.run_dir])()
+        where = str(dirs[0]) if len(dirs) == 1 else "<each folder>"
         return _refuse(
-            f"{err}; this run's records stay in {session.run_dir / 'records.json'} "
-            f"(ratebound sweep adopt {session.run_dir}, once the ledger reads cleanly)",
+            f"{err}; this run's records stay in "
+            f"{', '.join(str(Path(d) / 'records.json') for d in dirs)} "
+            f"(ratebound sweep adopt {where}, once the ledger reads cleanly)",
             status=1,
         )
     print(f"appended {added} record(s) to {ledger.path}")
     if held:
-        same = all(r["config_hash"] == session.config_hash for r in held)
+        ours = {str(r["config_hash"]) for r in records}
+        same = all(r["config_hash"] in ours for r in held)
         message = recorded_meanwhile(held, session.config_hash, ledger.path, session.run_dir)
         print(f"ratebound train: {'note' if same else 'error'}: {message}", file=sys.stderr)
         return 0 if same else 1

@@ -8,13 +8,20 @@ state, keys, update counter) and the metric history (``history.npz``). A new ses
 the same directory resumes from ``state.npz``; since a chunk is a pure function of the
 state, the resumed run is bit-for-bit the uninterrupted one. ``finish()`` evaluates every
 seed, writes its final parameters and returns the ledger records.
+
+A session may train several *jobs* in its one program (``pack``: :class:`PackedJob`), jobs
+that differ only in packable arena fields (:mod:`empirics.ppo.packing`). Each job keeps what
+it has alone: its seeds' keys, its configuration hash, its run directory (final parameters
+and ``records.json`` go there) and its records, which add ``n_jobs_program``. The program's
+own state and history are checkpointed in a directory of the pack.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from empirics.atomic import replacing
-from empirics.ppo import checkpoint, distributed, divergence
-from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, seed_keys
+from empirics.ppo import checkpoint, distributed, divergence, packing
+from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, load_arena, seed_keys
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 
@@ -97,8 +104,78 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
     return trainer.init(keys, warm_agents=warm)
 
 
+@dataclasses.dataclass(frozen=True)
+class PackedJob:
+    """One more job a :class:`TrainSession` trains in its program: a configuration that
+    differs from the session's only in packable arena fields, its seeds, and the ``spec``
+    and ``label`` (ledger condition; default the channel condition) it is recorded under."""
+
+    config: TrainConfig
+    seeds: tuple[int, ...]
+    spec: str = "main"
+    label: str | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class JobRun:
+    """What one job of a session is recorded under: what it would be alone."""
+
+    config: TrainConfig
+    seeds: tuple[int, ...]
+    spec: str
+    label: str
+    config_hash: str
+    run_dir: Path
+
+
+def job_run(
+    config: TrainConfig,
+    seeds: Sequence[int],
+    spec: str,
+    label: str | None,
+    checkpoint_dir: Path,
+    warm_start: Path | None = None,
+    warm_fresh: tuple[str, ...] = (),
+) -> JobRun:
+    """The configuration hash and run directory of a job, as its session alone names them:
+    the hash of ``{"train": config, "warm_start": path}`` (``warm_fresh`` only when set, so
+    every earlier run keeps its hash), the folder
+    ``<spec>_<arena>_<label>_seeds<first>-<last>_<steps>_<hash[:8]>``."""
+    from empirics.provenance import config_hash
+
+    seeds = tuple(int(s) for s in seeds)
+    label = label or config.condition
+    hashed = {"train": config.to_dict(), "warm_start": str(warm_start or "")}
+    if warm_fresh:
+        hashed["warm_fresh"] = list(warm_fresh)
+    digest = config_hash(hashed)
+    seeds_txt = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"{seeds[0]}"
+    name = f"{spec}_{config.arena}_{label}_seeds{seeds_txt}_{config.total_steps}_{digest[:8]}"
+    return JobRun(config, seeds, spec, label, digest, Path(checkpoint_dir) / name)
+
+
+def pack_jobs_problem(jobs: Sequence[JobRun]) -> str | None:
+    """Why ``jobs`` cannot share one program, as a one-line message; or None: their
+    configurations must pack (:func:`empirics.ppo.packing.pack_problem`) and no two of
+    their seeds may have one ledger key (spec, arena, label, seed, steps)."""
+    problem = packing.pack_problem([j.config for j in jobs])
+    if problem is not None:
+        return problem
+    seen: set[tuple] = set()
+    for j in jobs:
+        for s in j.seeds:
+            key = (j.spec, j.config.arena, j.label, s, j.config.total_steps)
+            if key in seen:
+                return (
+                    f"two packed jobs would record seed {s} under one ledger key "
+                    f"{key[:3]}: give each job its own spec or label"
+                )
+            seen.add(key)
+    return None
+
+
 class TrainSession:
-    """One resumable run of ``config`` over ``seeds``."""
+    """One resumable run of ``config`` over ``seeds`` (and of the ``pack``'s jobs with it)."""
 
     def __init__(
         self,
@@ -114,6 +191,7 @@ class TrainSession:
         device_name: str | None = None,
         devices: list | None = None,
         layout: ProgramLayout | None = None,
+        pack: Sequence[PackedJob] = (),
     ):
         from empirics.provenance import code_version, config_hash
 
@@ -128,6 +206,26 @@ class TrainSession:
         self.warm_fresh = check_warm_fresh(warm_fresh)
         if self.warm_fresh and self.warm_start is None:
             raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
+        if pack and self.warm_start is not None:
+            raise ValueError("a packed session trains cold starts only; drop the warm start")
+        checkpoint_dir = Path(checkpoint_dir)
+        #: every job of the program, this session's own first
+        own = job_run(
+            config, self.seeds, spec, label, checkpoint_dir, self.warm_start, self.warm_fresh
+        )
+        self.jobs: tuple[JobRun, ...] = (
+            own,
+            *(job_run(j.config, j.seeds, j.spec, j.label, checkpoint_dir) for j in pack),
+        )
+        problem = pack_jobs_problem(self.jobs)
+        if problem is not None:
+            raise ValueError(problem)
+        #: the arena fields the program carries per seed (those the jobs differ in)
+        self.packed_fields = packing.varying_fields(
+            [packing.arena_config(j.config.arena, j.config.arena_overrides) for j in self.jobs]
+        )
+        #: the program's seeds, job by job (a seed of two jobs appears twice)
+        self.program_seeds = [s for j in self.jobs for s in j.seeds]
         self.device_name = device_name or device_label()
         if devices is None and distributed.is_distributed():
             devices = jax.devices()  # the global mesh: every process's devices
@@ -136,16 +234,19 @@ class TrainSession:
         else:
             self.trainer = Trainer(config, devices=devices, layout=layout)
         self.layout = self.trainer.layout
-        hashed = {"train": config.to_dict(), "warm_start": str(self.warm_start or "")}
-        if self.warm_fresh:  # only when set, so every earlier run keeps its hash
-            hashed["warm_fresh"] = list(self.warm_fresh)
-        self.config_hash = config_hash(hashed)
-        seeds_txt = f"{self.seeds[0]}-{self.seeds[-1]}" if len(self.seeds) > 1 else f"{seeds[0]}"
-        name = (
-            f"{spec}_{config.arena}_{self.label}_seeds{seeds_txt}_{config.total_steps}"
-            f"_{self.config_hash[:8]}"
-        )
-        self.run_dir = Path(checkpoint_dir) / name
+        self.config_hash = self.jobs[0].config_hash
+        if len(self.jobs) == 1:
+            self.program_hash = self.config_hash
+            self.run_dir = self.jobs[0].run_dir
+        else:  # the program's state lives in a folder of the pack, the finals in each job's
+            self.program_hash = config_hash(
+                {"pack": [[j.config_hash, list(j.seeds)] for j in self.jobs]}
+            )
+            seeds_txt = f"{min(self.program_seeds)}-{max(self.program_seeds)}"
+            self.run_dir = checkpoint_dir / (
+                f"pack{len(self.jobs)}_{config.arena}_{self.label}_seeds{seeds_txt}_"
+                f"{config.total_steps}_{self.program_hash[:8]}"
+            )
         self.chunk = _chunk_size(config.num_updates, chunk)
         self.state = None
         self.history: dict[str, np.ndarray] = {}
@@ -158,18 +259,38 @@ class TrainSession:
     def updates_done(self) -> int:
         return 0 if self.state is None else int(distributed.first_local(self.state.update))
 
+    def arena_params(self) -> dict[str, Any]:
+        """Per-seed arena parameters of the program (:func:`packing.stack_params`): each
+        job's values of :attr:`packed_fields`, read from the arena that job builds alone."""
+        if not self.packed_fields:
+            return {}
+        per_job = [
+            packing.arena_params(
+                self.trainer.arena
+                if j.config == self.config
+                else load_arena(j.config.arena, **dict(j.config.arena_overrides)),
+                self.packed_fields,
+            )
+            for j in self.jobs
+        ]
+        return packing.stack_params(per_job, [len(j.seeds) for j in self.jobs])
+
     def _fresh_state(self):
         if self.warm_start is None:
-            return self.trainer.init(seed_keys(self.seeds))
+            return self.trainer.init(seed_keys(self.program_seeds), None, self.arena_params())
         return warm_start_state(self.trainer, self.warm_start, self.seeds, self.warm_fresh)
 
-    def _meta(self) -> dict[str, Any]:
-        return {
-            "config": self.config.to_dict(),
-            "config_hash": self.config_hash,
-            "seeds": self.seeds,
-            "spec": self.spec,
-            "label": self.label,
+    def _meta(self, job: JobRun | None = None) -> dict[str, Any]:
+        """The metadata of the program's checkpoint, or with ``job`` of that job's files
+        (what its session alone writes)."""
+        alone = job is not None or len(self.jobs) == 1
+        job = self.jobs[0] if job is None else job
+        meta = {
+            "config": job.config.to_dict(),
+            "config_hash": job.config_hash if alone else self.program_hash,
+            "seeds": list(job.seeds) if alone else self.program_seeds,
+            "spec": job.spec,
+            "label": job.label,
             "warm_start": str(self.warm_start or ""),
             "warm_fresh": list(self.warm_fresh),
             "layout": self.layout.label,
@@ -178,6 +299,12 @@ class TrainSession:
             "compute_s": self.compute_s,
             "compute_updates": self.compute_updates,
         }
+        if len(self.jobs) > 1:
+            meta["pack"] = [
+                {"spec": j.spec, "label": j.label, "hash": j.config_hash, "seeds": list(j.seeds)}
+                for j in self.jobs
+            ]
+        return meta
 
     def load_or_init(self) -> None:
         """Resume from ``run_dir/state.npz`` if present, else initialise.
@@ -188,7 +315,10 @@ class TrainSession:
         path = self.run_dir / "state.npz"
         if path.exists():
             meta = checkpoint.read_meta(path)
-            if meta.get("config_hash") != self.config_hash or meta.get("seeds") != self.seeds:
+            if (
+                meta.get("config_hash") != self.program_hash
+                or meta.get("seeds") != self.program_seeds
+            ):
                 raise ValueError(f"checkpoint {path} belongs to another configuration or seeds")
             written = meta.get("layout", ProgramLayout().label)  # before layouts: 1:1
             if written != self.layout.label:
@@ -220,8 +350,8 @@ class TrainSession:
     def _agreed(self) -> dict[str, Any]:
         """What every process of a distributed run must share before training."""
         return {
-            "config_hash": self.config_hash,
-            "seeds": self.seeds,
+            "config_hash": self.program_hash,
+            "seeds": self.program_seeds,
             "spec": self.spec,
             "label": self.label,
             "code_version": self.code_version,
@@ -276,9 +406,10 @@ class TrainSession:
     def _progress_line(self, metrics: dict[str, np.ndarray], n: int, secs: float) -> str:
         cfg = self.config
         u = self.updates_done
-        sps = len(self.seeds) * n * cfg.steps_per_update / max(secs, 1e-9)
+        sps = len(self.program_seeds) * n * cfg.steps_per_update / max(secs, 1e-9)
+        jobs = f" x {len(self.jobs)} jobs" if len(self.jobs) > 1 else ""
         line = (
-            f"[{cfg.arena}/{self.label}] update {u}/{cfg.num_updates} "
+            f"[{cfg.arena}/{self.label}{jobs}] update {u}/{cfg.num_updates} "
             f"steps {u * cfg.steps_per_update:,}/{cfg.steps_trained:,} "
             f"train-success {float(np.mean(metrics['train/success'][:, -1])):.3f}"
         )
@@ -290,16 +421,21 @@ class TrainSession:
         """Training environment steps per second of the program (all seeds), compile excluded."""
         if self.compute_s <= 0 or self.compute_updates <= 0:
             return None
-        return (
-            len(self.seeds) * self.compute_updates * self.config.steps_per_update / self.compute_s
-        )
+        n = len(self.program_seeds)
+        return n * self.compute_updates * self.config.steps_per_update / self.compute_s
 
     # ----------------------------------------------------------------------- the end
     def evaluate(self) -> dict[str, np.ndarray]:
         return distributed.fetch(self.trainer.evaluate(self.state))
 
+    def record_dirs(self) -> list[Path]:
+        """Where :meth:`finish` writes ``records.json`` and the final parameters: each job's
+        own run directory."""
+        return [j.run_dir for j in self.jobs]
+
     def finish(self) -> list[dict[str, Any]]:
-        """Evaluate, write per-seed final parameters, and return one record per seed."""
+        """Evaluate, write per-seed final parameters, and return one record per seed of
+        every job, job by job (each into the job's own run directory)."""
         if self.state is None or self.updates_done < self.config.num_updates:
             raise RuntimeError("finish() before training is complete")
         ev = self.evaluate()
@@ -307,64 +443,74 @@ class TrainSession:
         writes = distributed.is_writer()
         curve_idx = np.unique(np.linspace(0, self.config.num_updates - 1, 16).astype(int))
         spu = self.config.steps_per_update
-        version = self.code_version
-        records = []
         rate = self.trainer.channel.rate_bits
-        for i, seed in enumerate(self.seeds):
-            agents = {"sender": params["sender"], "receiver": params["receiver"]}
-            agents = jax.tree.map(lambda x, i=i: x[i], agents)
-            chan = jax.tree.map(lambda x, i=i: x[i], params["channel"])
-            final = self.run_dir / f"final_seed{seed}.npz"
+        tput = self.throughput()
+        records = []
+        i = 0  # the program's seed index
+        for job in self.jobs:
+            job_records = []
+            for seed in job.seeds:
+                rec = self._record(job, seed, i, ev, params, curve_idx, spu, rate, tput, writes)
+                job_records.append(rec)
+                i += 1
             if writes:
-                checkpoint.save(final, agents, {"seed": seed, **self._meta()})
-                checkpoint.save(self.run_dir / f"channel_seed{seed}.npz", chan, {"seed": seed})
-            rec: dict[str, Any] = {
-                "spec": self.spec,
-                "arena": self.config.arena,
-                "condition": self.label,
-                "seed": seed,
-                "steps": self.config.total_steps,
-                "success": float(ev["success"][i]),
-                "return": float(ev["return"][i]),
-                "config_hash": self.config_hash,
-                "code_version": version,
-                "device": self.device_name,
-                "wall_s": round(self.train_wall_s, 3),
-                "channel": self.config.condition,
-                "rate_bits": rate,
-                "critic": self.config.critic,
-                "steps_trained": self.config.steps_trained,
-                "eval_episodes": self.config.eval_episodes,
-                "n_seeds_program": len(self.seeds),
-                "layout": self.layout.label,
-                "warm_start": str(self.warm_start) if self.warm_start else None,
-                "checkpoint": str(final),
-                "train_success_curve": [
-                    [int((j + 1) * spu), float(self.history["train/success"][i, j])]
-                    for j in curve_idx
-                ],
-            }
-            if self.warm_fresh:
-                rec["warm_fresh"] = list(self.warm_fresh)
-            tput = self.throughput()
-            if tput is not None:
-                rec["throughput_steps_per_s"] = round(tput, 1)
-            if "perplexity" in ev:
-                rec["perplexity_eval"] = float(ev["perplexity"][i])
-                rec["perplexity_curve"] = [
-                    [int((j + 1) * spu), float(self.history["channel/perplexity"][i, j])]
-                    for j in curve_idx
-                ]
-            losses = self.history.get("loss/total")
-            bad_update = None if losses is None else divergence.first_nonfinite_update(losses[i])
-            records.append(
-                divergence.annotate(
-                    rec,
-                    params_finite=divergence.all_finite(jax.tree_util.tree_leaves((agents, chan))),
-                    diverged_at_step=None if bad_update is None else (bad_update + 1) * spu,
-                )
-            )
-        if writes:
-            with open(self.run_dir / "records.json", "w") as fh:
-                json.dump(records, fh, indent=1, allow_nan=False)
+                job.run_dir.mkdir(parents=True, exist_ok=True)
+                with open(job.run_dir / "records.json", "w") as fh:
+                    json.dump(job_records, fh, indent=1, allow_nan=False)
+            records.extend(job_records)
         return records
+
+    def _record(self, job, seed, i, ev, params, curve_idx, spu, rate, tput, writes):
+        """The record of program seed ``i`` (``seed`` of ``job``); writes its finals."""
+        agents = {"sender": params["sender"], "receiver": params["receiver"]}
+        agents = jax.tree.map(lambda x: x[i], agents)
+        chan = jax.tree.map(lambda x: x[i], params["channel"])
+        final = job.run_dir / f"final_seed{seed}.npz"
+        if writes:
+            checkpoint.save(final, agents, {"seed": seed, **self._meta(job)})
+            checkpoint.save(job.run_dir / f"channel_seed{seed}.npz", chan, {"seed": seed})
+        cfg = job.config
+        rec: dict[str, Any] = {
+            "spec": job.spec,
+            "arena": cfg.arena,
+            "condition": job.label,
+            "seed": seed,
+            "steps": cfg.total_steps,
+            "success": float(ev["success"][i]),
+            "return": float(ev["return"][i]),
+            "config_hash": job.config_hash,
+            "code_version": self.code_version,
+            "device": self.device_name,
+            "wall_s": round(self.train_wall_s, 3),
+            "channel": cfg.condition,
+            "rate_bits": rate,
+            "critic": cfg.critic,
+            "steps_trained": cfg.steps_trained,
+            "eval_episodes": cfg.eval_episodes,
+            "n_seeds_program": len(self.program_seeds),
+            "layout": self.layout.label,
+            "warm_start": str(self.warm_start) if self.warm_start else None,
+            "checkpoint": str(final),
+            "train_success_curve": [
+                [int((j + 1) * spu), float(self.history["train/success"][i, j])] for j in curve_idx
+            ],
+        }
+        if len(self.jobs) > 1:
+            rec["n_jobs_program"] = len(self.jobs)
+        if self.warm_fresh:
+            rec["warm_fresh"] = list(self.warm_fresh)
+        if tput is not None:
+            rec["throughput_steps_per_s"] = round(tput, 1)
+        if "perplexity" in ev:
+            rec["perplexity_eval"] = float(ev["perplexity"][i])
+            rec["perplexity_curve"] = [
+                [int((j + 1) * spu), float(self.history["channel/perplexity"][i, j])]
+                for j in curve_idx
+            ]
+        losses = self.history.get("loss/total")
+        bad_update = None if losses is None else divergence.first_nonfinite_update(losses[i])
+        return divergence.annotate(
+            rec,
+            params_finite=divergence.all_finite(jax.tree_util.tree_leaves((agents, chan))),
+            diverged_at_step=None if bad_update is None else (bad_update + 1) * spu,
+        )

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from fractions import Fraction
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -31,6 +32,17 @@ from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena, State
 @dataclasses.dataclass(frozen=True)
 class ToyConfig:
     """Configuration of the toy signalling arena."""
+
+    #: fields the compiled step reads as data only, so jobs differing in them can share one
+    #: program (:mod:`empirics.ppo.packing`); ``horizon`` sets loop lengths and is not one
+    PACKABLE: ClassVar[tuple[str, ...]] = (
+        "radius",
+        "tolerance",
+        "speed",
+        "success_reward",
+        "progress_coef",
+        "step_cost",
+    )
 
     horizon: int = 16
     radius: float = 1.0

@@ -15,6 +15,11 @@ parameters). An *environment step* is one control step of one environment; the b
 
 Seeds are sharded across all local devices (``Mesh`` + ``NamedSharding``) when there are
 several; with one device nothing changes. See :mod:`empirics.ppo.layout`.
+
+Every seed may carry *arena parameters* (``RunnerState.arena_params``): values of packable
+arena configuration fields that the program reads as data, so seeds of several jobs that
+differ only in those fields train in one program (:mod:`empirics.ppo.packing`). An unpacked
+run carries none (``{}``), and its program is the one without packing.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena
 from empirics.arenas.bench import physics_steps_per_second
 from empirics.channels import load as load_channel
 from empirics.channels.base import Channel, ChannelContext, perplexity
-from empirics.ppo import losses
+from empirics.ppo import losses, packing
 from empirics.ppo.layout import JitCache, ProgramLayout, seed_mesh, shard
 from empirics.ppo.networks import Actor, Critic, gaussian_logp
 
@@ -161,7 +166,8 @@ class RunnerState:
     """The full training state of one seed (vmapped: a leading seed axis on every leaf).
 
     ``update`` counts the updates done; ``key`` drives all remaining randomness;
-    ``eval_key`` is reserved for held-out evaluation and never used in training.
+    ``eval_key`` is reserved for held-out evaluation and never used in training;
+    ``arena_params`` the seed's packed arena parameters (``{}``: none, no leaves).
     """
 
     params: Any
@@ -170,6 +176,7 @@ class RunnerState:
     key: jax.Array
     eval_key: jax.Array
     update: jax.Array
+    arena_params: Any = struct.field(default_factory=dict)
 
 
 @struct.dataclass
@@ -313,13 +320,22 @@ class Trainer:
         """The parameters a cold start of the seed with root ``key`` begins from."""
         return self.init_params(split_seed_key(key)[0])
 
-    def init_one(self, key: jax.Array, warm_agents: Any = None) -> RunnerState:
-        """The initial state of one seed; ``warm_agents`` replaces the agents' parameters.
+    def arena_for(self, arena_params: Any) -> MultiAgentArena:
+        """The arena one seed steps: this configuration's, with the seed's packed arena
+        parameters bound (:func:`empirics.ppo.packing.bind`; none: the arena itself)."""
+        return packing.bind(self.arena, arena_params)
+
+    def init_one(
+        self, key: jax.Array, warm_agents: Any = None, arena_params: Any = None
+    ) -> RunnerState:
+        """The initial state of one seed; ``warm_agents`` replaces the agents' parameters,
+        ``arena_params`` are the seed's packed arena parameters (None: none).
 
         A warm start keeps every agent parameter of the source run (both actors, message
         head included, and both critics) and takes the channel's parameters fresh from this
         run's key (the codebook is re-initialised); the optimiser state starts fresh.
         """
+        arena_params = {} if arena_params is None else arena_params
         _, k_env, k_run, k_eval = split_seed_key(key)
         params = self.seed_params(key)
         if warm_agents is not None:
@@ -329,7 +345,7 @@ class Trainer:
                 "channel": params["channel"],
             }
         env_keys = jax.random.split(k_env, self.config.num_envs)
-        env_state = jax.vmap(self.arena.reset)(env_keys)
+        env_state = jax.vmap(self.arena_for(arena_params).reset)(env_keys)
         return RunnerState(
             params=params,
             opt_state=self.optimizer.init(params),
@@ -337,25 +353,26 @@ class Trainer:
             key=k_run,
             eval_key=k_eval,
             update=jnp.zeros((), jnp.int32),
+            arena_params=arena_params,
         )
 
-    def _context(self, env_state: Any) -> ChannelContext:
-        a = self.arena
+    def _context(self, env_state: Any, arena: MultiAgentArena | None = None) -> ChannelContext:
+        a = self.arena if arena is None else arena
         return ChannelContext(
             scripted_symbol=jax.vmap(a.scripted_symbol)(env_state).astype(jnp.int32),
             oracle=jax.vmap(a.oracle_features)(env_state).astype(jnp.float32),
             sender_obs=env_state.obs[a.sender],
         )
 
-    def _act(self, params, env_state, key, training: bool) -> Act:
+    def _act(self, params, env_state, key, training: bool, arena=None) -> Act:
         """Actions, channel output and values for every environment of one seed."""
-        a = self.arena
+        a = self.arena if arena is None else arena
         n = self.config.num_envs if training else self.config.eval_episodes
         k_s, k_r, k_ch = jax.random.split(key, 3)
         chan_keys = jax.random.split(k_ch, n)
         obs_s = env_state.obs[a.sender]
         obs_r_raw = env_state.obs[a.receiver]
-        ctx = self._context(env_state)
+        ctx = self._context(env_state, a)
         pi_s, pi_r, out, _, v_s, v_r = losses.forward(
             self.nets, self.channel, params, obs_s, obs_r_raw, ctx, chan_keys, training
         )
@@ -366,14 +383,14 @@ class Trainer:
             act_s, act_r = pi_s[0], pi_r[0]
         return Act(act_s, act_r, pi_s, pi_r, out, ctx, chan_keys, v_s, v_r)
 
-    def _rollout(self, params, env_state, key):
-        a = self.arena
+    def _rollout(self, params, env_state, key, arena=None):
+        a = self.arena if arena is None else arena
         cfg = self.config
 
         def step(carry, _):
             env_state, key = carry
             key, k_act = jax.random.split(key)
-            act = self._act(params, env_state, k_act, True)
+            act = self._act(params, env_state, k_act, True, a)
             nxt = jax.vmap(a.step)(env_state, {a.sender: act.act_s, a.receiver: act.act_r})
             tr = Transition(
                 obs_s=env_state.obs[a.sender],
@@ -404,9 +421,10 @@ class Trainer:
     def update_one(self, state: RunnerState) -> tuple[RunnerState, dict[str, jax.Array]]:
         """One PPO update of one seed: rollout, GAE, epochs of minibatch steps."""
         cfg = self.config
+        arena = self.arena_for(state.arena_params)
         key, k_last, k_perm = jax.random.split(state.key, 3)
-        env_state, key, traj = self._rollout(state.params, state.env_state, key)
-        last = self._act(state.params, env_state, k_last, True)
+        env_state, key, traj = self._rollout(state.params, state.env_state, key, arena)
+        last = self._act(state.params, env_state, k_last, True, arena)
         adv_s, ret_s = losses.gae(
             traj.reward_s, traj.v_s, traj.done, last.v_s, cfg.gamma, cfg.gae_lambda
         )
@@ -452,6 +470,7 @@ class Trainer:
             key=key,
             eval_key=state.eval_key,
             update=state.update + 1,
+            arena_params=state.arena_params,
         )
         return new_state, metrics
 
@@ -480,27 +499,31 @@ class Trainer:
         """``n_updates`` updates of one seed as a ``lax.scan``; metrics stacked ``[n]``."""
         return jax.lax.scan(lambda s, _: self.update_one(s), state, None, n_updates)
 
-    def held_out_start(self, eval_key: jax.Array) -> tuple[Any, jax.Array]:
+    def held_out_start(
+        self, eval_key: jax.Array, arena_params: Any = None
+    ) -> tuple[Any, jax.Array]:
         """The first states of the ``eval_episodes`` held-out episodes of one seed, and the
         key of the evaluation loop; ``eval_key`` is the seed's ``split_seed_key(key)[3]``."""
         k_reset, k_loop = jax.random.split(eval_key)
         keys = jax.random.split(k_reset, self.config.eval_episodes)
-        return jax.vmap(self.arena.reset)(keys), k_loop
+        return jax.vmap(self.arena_for(arena_params).reset)(keys), k_loop
 
-    def evaluate_one(self, params: Any, eval_key: jax.Array) -> dict[str, jax.Array]:
+    def evaluate_one(
+        self, params: Any, eval_key: jax.Array, arena_params: Any = None
+    ) -> dict[str, jax.Array]:
         """Greedy held-out evaluation of one seed: one episode in each of ``eval_episodes``.
 
         Actions are the policy means and the channel runs in evaluation mode (hard
         messages); an episode's success is its latched success flag when it ends.
         """
-        a = self.arena
+        a = self.arena_for(arena_params)
         n = self.config.eval_episodes
-        env_state, k_loop = self.held_out_start(eval_key)
+        env_state, k_loop = self.held_out_start(eval_key, arena_params)
         zeros = jnp.zeros(n, jnp.bool_)
 
         def step(carry, k):
             env_state, finished, success, ret = carry
-            act = self._act(params, env_state, k, False)
+            act = self._act(params, env_state, k, False, a)
             nxt = jax.vmap(a.step)(env_state, {a.sender: act.act_s, a.receiver: act.act_r})
             live = ~finished
             ret = ret + jnp.where(live, nxt.reward[a.receiver], 0.0)
@@ -529,15 +552,22 @@ class Trainer:
         """``tree`` placed on :meth:`mesh` (:func:`shard`; one device: unchanged)."""
         return shard(tree, self.mesh(n_seeds))
 
-    def init(self, keys: jax.Array, warm_agents: Any = None) -> RunnerState:
-        """Initial states of ``len(keys)`` seeds (``warm_agents``: per-seed agent params)."""
+    def init(
+        self, keys: jax.Array, warm_agents: Any = None, arena_params: Any = None
+    ) -> RunnerState:
+        """Initial states of ``len(keys)`` seeds (``warm_agents``: per-seed agent params;
+        ``arena_params``: per-seed packed arena parameters, :func:`packing.stack_params`)."""
         n = keys.shape[0]
         keys = self.shard_state(keys, n)
+        arena_params = self.shard_state({} if arena_params is None else arena_params, n)
         if warm_agents is None:
-            state = self._jit.get("init", jax.vmap(self.init_one))(keys)
+            fn = self._jit.get("init", jax.vmap(lambda k, p: self.init_one(k, None, p)))
+            state = fn(keys, arena_params)
         else:
             warm_agents = self.shard_state(warm_agents, n)
-            state = self._jit.get("init_warm", jax.vmap(self.init_one))(keys, warm_agents)
+            state = self._jit.get("init_warm", jax.vmap(self.init_one))(
+                keys, warm_agents, arena_params
+            )
         return self.shard_state(state, n)
 
     def run(self, state: RunnerState, n_updates: int):
@@ -550,7 +580,7 @@ class Trainer:
     def evaluate(self, state: RunnerState) -> dict[str, jax.Array]:
         """Per-seed greedy evaluation results, each ``[n_seeds]``."""
         fn = self._jit.get("eval", jax.vmap(self.evaluate_one))
-        return fn(state.params, state.eval_key)
+        return fn(state.params, state.eval_key, state.arena_params)
 
 
 @functools.lru_cache(maxsize=8)
