@@ -9,8 +9,9 @@ Subcommands
 ``plan``
     the pending jobs cut into chunks that fit one accelerator command, from a throughput
     estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``); with
-    ``--commands``, chunks that fit together packed into one command each, with the ``JOBS``
-    line ``empirics/experiments/gpu_queue.sh`` runs them from.
+    ``--commands``, chunks that pay trained as one program (``sweep.pack_chunks``) and chunks
+    that fit together packed into one command each, with the ``JOBS`` line
+    ``empirics/experiments/gpu_queue.sh`` runs them from.
 ``run``
     train the pending chunks through the trainer (:mod:`empirics.experiments.runner`, which
     drives ``empirics.ppo.session.TrainSession``), recording every seed in the ledger;
@@ -57,10 +58,13 @@ from empirics.experiments.ledger import (
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import (
     COMMAND_BUDGET_S,
+    THROUGHPUT_TWIN,
     Chunk,
     Throughput,
+    borrow_curve,
     command_seconds,
     fit_throughput,
+    pack_chunks,
     pack_commands,
     pending,
     plan_chunks,
@@ -225,7 +229,7 @@ def queue_jobs(command: Sequence[Chunk]) -> str | None:
         j = c.head
         if c.segments != 1 or j.steps != QUEUE_STEPS or not set(c.seeds) <= set(range(QUEUE_SEEDS)):
             return None
-        words.append(f"{j.arena}:{j.condition}:{j.spec}")
+        words.append(f"{j.arena}:{j.condition}:{'+'.join(c.specs)}")  # + : one program
     return " ".join(words)
 
 
@@ -250,6 +254,7 @@ def queue_seed_range(command: Sequence[Chunk]) -> tuple[int, int] | None:
 
 
 def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
+    chunks = pack_chunks(chunks, budget_s=budget_s)
     commands = pack_commands(chunks, budget_s=budget_s)
     total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
@@ -378,10 +383,19 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
             if a not in measured:
                 benched.setdefault(a, Throughput(v, args.overhead_s, args.max_seeds))
     own = {**benched, **measured}
+    curves = {}  # an arena measured at one seed count takes its twin's saturation curve
+    for a, tp in measured.items():
+        twin = THROUGHPUT_TWIN.get(a)
+        if twin in measured and (curved := borrow_curve(tp, measured[twin], args.max_seeds)) != tp:
+            own[a], curves[a] = curved, twin
     borrowed = {
         a: src for a in ARENAS if (src := throughput_source(a, own)) is not None and src != a
     }
-    sources = [f"{a} {describe_throughput(t)} (ledger)" for a, t in measured.items()]
+    sources = [
+        f"{a} {describe_throughput(own[a])} (ledger"
+        + (f", curve of {curves[a]})" if a in curves else ")")
+        for a in measured
+    ]
     sources += [f"{a} {describe_throughput(t)} (benchmark)" for a, t in benched.items()]
     sources += [f"{a} as {src} (no records of its own)" for a, src in borrowed.items()]
     print(

@@ -8,7 +8,11 @@
 # `ratebound sweep plan --commands` prints it: the machine's own git view of the tree it
 # receives can lag behind, and then every record would name an older commit, marked dirty.)
 # (SPEC defaults to main; each job is SEEDS=25 seeds x STEPS=15 M steps, the paper's
-# configuration.) Carry
+# configuration. SPEC may be SPEC1+SPEC2+...: the same arena and condition under each spec,
+# trained as one program -- `ratebound train --spec SPEC1 --pack SPEC2 ...`, specs whose
+# arena overrides differ only in packable fields, such as the coupling knob's values; each
+# spec's records are its own, as if run alone. `ratebound sweep plan --commands` writes these
+# where packing pays.) Carry
 # `.whl` (the MuJoCo wheels for CPython 3.12, slimmed by `python3 -m
 # empirics.experiments.slim_wheels .whl`; see ../shared/device.md). Jobs run one process at a
 # time: two processes on one GPU time-slice it and are slower together (13% on an H100). A job
@@ -95,29 +99,36 @@ pack() {
   done
 }
 
-for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC] ...\"}; do
+for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}; do
   IFS=: read -r a c s <<< "$job"; s=${s:-main}
+  IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s),
   # by the physics the arena runs: a variant takes its twin's (sweep.THROUGHPUT_TWIN)
-  need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150; need=${NEED:-$need}
+  need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150
+  # k packed jobs: the 90 s overhead once, the rest as a program of k x 25 seeds against one of
+  # 25 seeds under the fitted r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
+  k=${#specs[@]}; need=$(( 90 + (need - 90) * (25 * k + 27) / 52 )); need=${NEED:-$need}
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   # a warm-start spec's source run, as the ledger records it (empty for other specs)
   if ! src=$(py_warm_start_dir "$s" "$a"); then echo "skip $job: no warm-start source"; continue; fi
   extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
-  log="$R/logs/train_${a}_${c}_${s}.log"
+  for p in "${specs[@]:1}"; do extra+=(--pack "$p"); done
+  log="$R/logs/train_${a}_${c}_${s}$( [ "$k" -gt 1 ] && echo "_pack$k").log"
   echo "== $job ($left s left) ${extra[*]:-}"
   rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET" \
      --steps "$STEPS" --spec "$s" \
      --checkpoint-dir "$CK" --ledger "$R/ledger.jsonl" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
   echo "rc $? after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
-  for k in $KEEP_FINALS; do
-    [ "$c" = "$k" ] || continue
-    for d in "$CK/${s}_${a}_${c}_${RUN}"_*/; do
-      ls "$d"/final_seed*.npz > /dev/null 2>&1 || continue
-      n=$(basename "$d"); mkdir -p "$R/final/$n"
-      cp "$d"/final_seed*.npz "$d"/channel_seed*.npz "$d"/*.json "$R/final/$n/" 2>/dev/null
+  for keep in $KEEP_FINALS; do
+    [ "$c" = "$keep" ] || continue
+    for sp in "${specs[@]}"; do
+      for d in "$CK/${sp}_${a}_${c}_${RUN}"_*/; do
+        ls "$d"/final_seed*.npz > /dev/null 2>&1 || continue
+        n=$(basename "$d"); mkdir -p "$R/final/$n"
+        cp "$d"/final_seed*.npz "$d"/channel_seed*.npz "$d"/*.json "$R/final/$n/" 2>/dev/null
+      done
     done
   done
   pack

@@ -37,6 +37,15 @@ by sharing; each chunk still compiles its own program:
 
     t(\\text{command}) = \\sum_i t(\\text{chunk}_i) - (n - 1)\\, t_\\text{shared}
     \\le \\text{safety} \\cdot \\text{budget}.
+
+Before that, :func:`pack_chunks` trains chunks of *different* jobs in one program where it
+pays (``empirics.ppo.packing``): chunks of one arena, condition, step budget, trainer options
+and seeds whose arena overrides differ only in packable fields (the coupling knob's values).
+``k`` chunks of ``n`` seeds packed into one program take ``t_0 + (k n + h) steps / R``
+instead of ``k`` programs' ``k (t_0 + (n + h) steps / R) - (k - 1) t_shared`` in one
+command: packing saves ``(k - 1) (t_0 - t_shared + h steps / R)``, the compile overheads and
+the idle share of a small program, whenever that is positive and the packed program still
+fits one command.
 """
 
 from __future__ import annotations
@@ -54,12 +63,16 @@ __all__ = [
     "THROUGHPUT_TWIN",
     "throughput_source",
     "fit_throughput",
+    "borrow_curve",
     "Chunk",
     "pending",
     "status_rows",
     "plan_chunks",
     "pack_commands",
     "command_seconds",
+    "pack_chunks",
+    "jobs_pack",
+    "PACKED_MAX_SEEDS",
     "COMMAND_BUDGET_S",
     "COMMAND_SAFETY",
     "SHARED_OVERHEAD_S",
@@ -72,6 +85,10 @@ COMMAND_SAFETY = 0.8
 #: the part of a command's overhead paid once however many chunks it runs (installing the
 #: wheels, packing results), seconds; compilation is paid per chunk
 SHARED_OVERHEAD_S = 60.0
+
+#: the most seeds of one packed program (4 jobs x 25 seeds, the largest size
+#: ``benchmarks/packing.py`` measures)
+PACKED_MAX_SEEDS = 100
 
 #: variant arena -> the registered arena whose physics it runs (its class's registered base):
 #: the same MJX model and step, so the same steps/s up to what the variant adds.
@@ -198,6 +215,26 @@ def fit_throughput(
     return Throughput(medians[-1], overhead_s, max_seeds)
 
 
+def borrow_curve(own: Throughput, twin: Throughput, n_seeds: int) -> Throughput:
+    """``own``, a proportional estimate (``h = 0``: measured at one seed count, ``n_seeds``),
+    put on the saturation curve of its physics twin (:data:`THROUGHPUT_TWIN`): the twin's
+    ``h`` and the ``R`` at which the rate at ``n_seeds`` stays the measured ``r``,
+    ``R' = r (n + h) / n``. The same physics leaves the accelerator idle at the same seed
+    counts; without this an arena trained at 25 seeds only would be planned as if more seeds
+    in one program ran no faster. Any other ``own`` (or a twin without a curve) is returned
+    as it is.
+
+    >>> tp = borrow_curve(Throughput(1.4e6), Throughput(3e6, half_seeds=25.0), 25)
+    >>> round(tp.steps_per_s), tp.half_seeds, round(tp.rate(25))
+    (2800000, 25.0, 1400000)
+    """
+    if own.half_seeds > 0 or twin.half_seeds <= 0:
+        return own
+    h = twin.half_seeds
+    rate = own.steps_per_s * (n_seeds + h) / n_seeds
+    return dataclasses.replace(own, steps_per_s=rate, half_seeds=h)
+
+
 @dataclasses.dataclass(frozen=True)
 class Chunk:
     """Jobs of one group trained together, in ``segments`` resumable commands."""
@@ -205,29 +242,45 @@ class Chunk:
     jobs: tuple[Job, ...]
     segments: int
     seconds_per_segment: float
+    #: the estimate it was planned at (:func:`pack_chunks` prices a packed program with it)
+    throughput: Throughput | None = None
 
     @property
     def n_seeds(self) -> int:
-        """Seeds trained by the chunk."""
+        """Seeds trained by the chunk's program (all its groups')."""
         return len(self.jobs)
 
     @property
+    def groups(self) -> tuple[tuple, ...]:
+        """The job groups the chunk trains, in order: one, or several packed into one
+        program (:func:`pack_chunks`)."""
+        return tuple(dict.fromkeys(j.group for j in self.jobs))
+
+    @property
     def seeds(self) -> tuple[int, ...]:
-        """The seeds, in order."""
-        return tuple(j.seed for j in self.jobs)
+        """The seeds of each group, in order (a packed chunk's groups share them)."""
+        head = self.head.group
+        return tuple(j.seed for j in self.jobs if j.group == head)
 
     @property
     def head(self) -> Job:
-        """The first job (every job of a chunk shares its group)."""
+        """The first job (of the first group)."""
         return self.jobs[0]
+
+    @property
+    def specs(self) -> tuple[str, ...]:
+        """The spec of each group, in order."""
+        return tuple(g[0] for g in self.groups)
 
     def describe(self) -> str:
         """A one-line human summary."""
         j = self.head
         seeds = _ranges(self.seeds)
         seg = f", {self.segments} resumable segments" if self.segments > 1 else ""
+        specs = "+".join(self.specs)
+        packed = f" ({len(self.groups)} jobs in one program)" if len(self.groups) > 1 else ""
         return (
-            f"{j.spec}/{j.arena}/{j.condition} seeds {seeds} x {j.steps:,} steps: "
+            f"{specs}/{j.arena}/{j.condition} seeds {seeds} x {j.steps:,} steps{packed}: "
             f"~{self.seconds_per_segment:.0f} s per command{seg}"
         )
 
@@ -306,15 +359,99 @@ def plan_chunks(
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
                 seconds = tp.overhead_s + tp.program_seconds(len(part), steps)
-                chunks.append(Chunk(part, 1, seconds))
+                chunks.append(Chunk(part, 1, seconds, tp))
         else:
             size = tp.max_seeds
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
                 total = tp.program_seconds(len(part), steps)
                 segments = math.ceil(total / usable)
-                chunks.append(Chunk(part, segments, tp.overhead_s + total / segments))
+                chunks.append(Chunk(part, segments, tp.overhead_s + total / segments, tp))
     return chunks
+
+
+def _pack_key(chunk: Chunk) -> tuple | None:
+    """Chunks with one key may share a program if their arena overrides pack; None: a chunk
+    that packs with nothing (several segments, a warm start, or already packed)."""
+    j = chunk.head
+    if chunk.segments != 1 or len(chunk.groups) != 1 or chunk.throughput is None:
+        return None
+    if dict(j.trainer).get("warm_start"):  # a packed session trains cold starts only
+        return None
+    return (j.arena, j.condition, j.steps, j.trainer, chunk.seeds)
+
+
+def jobs_pack(jobs: Sequence[Job]) -> bool:
+    """Whether one program can train ``jobs`` (one per group): their training
+    configurations differ only in packable arena fields (``empirics.ppo.packing``; imports
+    the trainer, so only called where chunks could pack)."""
+    from empirics.experiments.runner import train_config
+    from empirics.ppo.packing import pack_problem
+
+    try:
+        return pack_problem([train_config(j) for j in jobs]) is None
+    except ValueError:  # an unknown arena field: the run itself will say so
+        return False
+
+
+def pack_chunks(
+    chunks: Sequence[Chunk],
+    *,
+    budget_s: float = COMMAND_BUDGET_S,
+    safety: float = COMMAND_SAFETY,
+    shared_s: float = SHARED_OVERHEAD_S,
+    max_seeds: int = PACKED_MAX_SEEDS,
+    packs=jobs_pack,
+) -> list[Chunk]:
+    """``chunks`` with those that pay packed into one program each (module docstring).
+
+    In the given order, each chunk joins the first earlier packed chunk of its key
+    (:func:`_pack_key`) whose jobs it packs with (``packs``, on one job per group) where the
+    packed program still fits ``safety * budget_s``, carries at most ``max_seeds`` seeds and
+    takes less than the chunks run one after the other in one command
+    (:func:`command_seconds`); else it stays as it is. The packed chunk takes the place of
+    its first member.
+
+    Raises
+    ------
+    ValueError
+        ``safety`` outside (0, 1].
+    """
+    _check_safety(safety)
+    limit = safety * budget_s
+    out: list[list[Chunk]] = []
+    for chunk in chunks:
+        key = _pack_key(chunk)
+        host = None
+        for members in out if key is not None else ():
+            if _pack_key(members[0]) != key:
+                continue
+            joined = [*members, chunk]
+            n = sum(c.n_seeds for c in joined)
+            tp = members[0].throughput
+            packed_s = tp.overhead_s + tp.program_seconds(n, chunk.head.steps)
+            if (
+                n <= max_seeds
+                and packed_s <= limit
+                and packed_s < command_seconds(joined, shared_s)
+                and packs([c.head for c in joined])
+            ):
+                host = members
+                break
+        if host is None:
+            out.append([chunk])
+        else:
+            host.append(chunk)
+    packed = []
+    for members in out:
+        if len(members) == 1:
+            packed.append(members[0])
+            continue
+        tp = members[0].throughput
+        jobs = tuple(j for c in members for j in c.jobs)
+        seconds = tp.overhead_s + tp.program_seconds(len(jobs), members[0].head.steps)
+        packed.append(Chunk(jobs, 1, seconds, tp))
+    return packed
 
 
 def command_seconds(chunks: Sequence[Chunk], shared_s: float = SHARED_OVERHEAD_S) -> float:

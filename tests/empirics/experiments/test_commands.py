@@ -252,6 +252,22 @@ def test_plan_borrows_the_twin_arenas_throughput(tmp_path, capsys, monkeypatch):
     assert max(len(c["seeds"]) for c in mine) == 3  # (480 - 90) s hold 3 seeds of 103 s
 
 
+def test_an_arena_measured_at_one_seed_count_takes_its_twins_curve(tmp_path, capsys):
+    """bimanual measured at 8 and 24 seeds fits h = 16; bimanual_pc, measured at 25 seeds only,
+    is planned on that curve through its own rate: R = 1.2e6 x (25 + 16) / 25 = 1,968,000, so
+    its 25-seed rate stays the measured 1.2 M while more seeds in one program run faster."""
+    led = Ledger(tmp_path / "l.jsonl")
+    twin = [dataclasses.replace(j, arena=LEGACY_PARTIAL) for j in SPECS["warmstart"].jobs()]
+    for job, n in zip(twin[:10], [8] * 5 + [24] * 5):
+        rate = 2.4e6 * n / (n + 16)
+        led.append({**_record(job), "throughput_steps_per_s": rate, "n_seeds_program": n})
+    own = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][0]
+    led.append({**_record(own), "throughput_steps_per_s": 1.2e6, "n_seeds_program": 25})
+    assert main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert f"{PARTIAL} 1,968,000 x n / (n + 16.0) (ledger, curve of {LEGACY_PARTIAL})" in err
+
+
 def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     """`sweep plan --commands` packs an uncoupled chunk beside a contact-rich one and prints
     the JOBS line gpu_queue.sh takes; the jobs cover exactly the pending conditions."""

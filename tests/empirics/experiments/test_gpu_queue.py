@@ -200,3 +200,31 @@ def test_slimming_refuses_what_is_not_a_wheel(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path / "empty")])
     assert "no mujoco" in capsys.readouterr().err
+
+
+def test_a_packed_job_is_assumed_the_time_of_its_larger_program(tmp_path):
+    """SPEC1+SPEC2 is one program of 2 x 25 seeds: on the contact-rich arenas it is assumed
+    90 + 290 x (50 + 27) / 52 = 519 s (one job 380 s), on the uncoupled 150 -> 178 s."""
+    jobs = ["bimanual_pc:vq_k4:main+open_channel", "uav_ugv:vq_k4:main+balanced"]
+    proc = _run_queue(tmp_path, " ".join(jobs), 100)
+    assert proc.returncode == 0, proc.stderr
+    skipped = re.findall(r"^skip (\S+): \d+ s left, needs ~(\d+)$", proc.stdout, re.M)
+    assert skipped == list(zip(jobs, ["519", "178"]))
+
+
+@pytest.mark.slow  # one fresh JAX process that compiles a trainer: about 30 s on 2 cores
+def test_queue_trains_a_packed_job_as_one_program(tmp_path):
+    """toy:vq_k4:queue_a+queue_b trains both specs' seeds in one `ratebound train --pack`
+    program: each spec gets its own records (2 seeds each, n_jobs_program 2) and its own kept
+    finals."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_a+queue_b", 100, NEED="20")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_a_pack2.log").is_file()
+    rows = [json.loads(x) for x in (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()]
+    ours = [r for r in rows if r["spec"] in ("queue_a", "queue_b")]
+    assert sorted((r["spec"], r["seed"]) for r in ours) == [
+        ("queue_a", 0), ("queue_a", 1), ("queue_b", 0), ("queue_b", 1)
+    ]  # fmt: skip
+    assert {r["n_jobs_program"] for r in ours} == {2}
+    finals = sorted(p.name.split("_toy_")[0] for p in (tmp_path / "out").glob("f_*.tgz"))
+    assert finals == ["f_queue_a", "f_queue_b"]

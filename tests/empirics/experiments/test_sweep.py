@@ -177,3 +177,67 @@ def test_packing_keeps_order_segments_and_every_chunk():
         W.pack_commands(small, safety=0.0)
     with pytest.raises(ValueError, match="shared_s"):
         W.pack_commands(small, shared_s=-1.0)
+
+
+# ------------------------------------------------------------------- several jobs, one program
+def _knob_specs(*values, field="backdrive", arena=PARTIAL, **kw):
+    """One spec per value of an arena field: the jobs a coupling sweep plans."""
+    from empirics.experiments.specs import Spec
+
+    return [
+        Spec(
+            name=f"knob{i}",
+            paper="test",
+            arenas=(arena,),
+            conditions=("vq_k4",),
+            arena_overrides={arena: (("partner_blind", True), (field, v))},
+            **kw,
+        )
+        for i, v in enumerate(values)
+    ]
+
+
+#: the fitted curve on the partial arena: R = 2.99 M steps/s, h = 26.7 (issue 47)
+PARTIAL_TP = W.Throughput(2.99e6, overhead_s=90.0, max_seeds=25, half_seeds=26.7)
+
+
+def test_knob_values_are_packed_two_to_a_program_where_they_fit():
+    """Four backdrive values x 25 seeds x 15 M on the partial arena: one value's program takes
+    90 + 51.7 x 15e6 / 2.99e6 = 349 s, two values packed 90 + 76.7 x 5.02 = 475 s <= 480 s
+    (less than the 638 s of both run in one command), three would take 600 s: so two programs
+    of two jobs each, every job's 25 seeds in its own group, the JOBS line joining the specs."""
+    from empirics.experiments.commands import queue_jobs
+
+    jobs = [j for s in _knob_specs(0.0, 0.05, 0.2, 0.5) for j in s.jobs()]
+    chunks = W.plan_chunks(jobs, PARTIAL_TP)
+    assert [c.n_seeds for c in chunks] == [25] * 4
+    packed = W.pack_chunks(chunks)
+    assert [c.specs for c in packed] == [("knob0", "knob1"), ("knob2", "knob3")]
+    assert [c.n_seeds for c in packed] == [50, 50] and packed[0].seeds == tuple(range(25))
+    assert packed[0].seconds_per_segment == pytest.approx(90 + 76.7 * 15e6 / 2.99e6)
+    assert sorted(j.key for c in packed for j in c.jobs) == sorted(j.key for j in jobs)
+    assert "2 jobs in one program" in packed[0].describe()
+    assert queue_jobs([packed[0]]) == f"{PARTIAL}:vq_k4:knob0+knob1"
+    # where packing saves nothing (no idle share; a command pays more overhead once than a
+    # program compiles) nothing is packed
+    flat = W.Throughput(2.99e6, overhead_s=90.0, max_seeds=25)
+    chunks = W.plan_chunks(jobs, flat)
+    assert W.pack_chunks(chunks, shared_s=100.0) == chunks
+
+
+def test_only_jobs_that_can_share_a_program_are_packed():
+    """Values of a non-packable field (the episode horizon) stay in programs of their own, as
+    do backdrive 1 (MJX's own step) beside 0, a warm start, and chunks of other seeds."""
+    tp = W.Throughput(2.99e6, overhead_s=90.0, max_seeds=25, half_seeds=26.7)
+
+    def packed_specs(specs, seeds=None):
+        jobs = [j for s in specs for j in s.jobs(seeds)]
+        return [c.specs for c in W.pack_chunks(W.plan_chunks(jobs, tp))]
+
+    assert packed_specs(_knob_specs(120, 60, field="horizon")) == [("knob0",), ("knob1",)]
+    assert packed_specs(_knob_specs(0.0, 1.0)) == [("knob0",), ("knob1",)]
+    warm = _knob_specs(0.0, 0.2, trainer=(("warm_start", "main/engineered"),))
+    assert packed_specs(warm) == [("knob0",), ("knob1",)]
+    a, b = _knob_specs(0.0, 0.2)
+    jobs = a.jobs(tuple(range(10))) + b.jobs(tuple(range(10, 20)))
+    assert [c.specs for c in W.pack_chunks(W.plan_chunks(jobs, tp))] == [("knob0",), ("knob1",)]
