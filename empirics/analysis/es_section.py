@@ -1,0 +1,244 @@
+"""The report section on a second learner and longer budgets (issue 48; not a paper table).
+
+The paper reads the matched-rate shortfall (engineered above ``vq_k4`` at equal bits) as a fact
+about what its search finds, and names another learner and a longer budget as its most
+important open test. This section sets evolution strategies (``empirics.es``: OpenAI-ES over
+both actors and the channel, hard symbols, no gradient estimator through the channel) beside
+PPO, at the paper's budget and at longer ones, on the same arenas, channels and held-out
+evaluation.
+
+For each arena, learner and budget it gives every condition's held-out success (mean, 95%
+t-interval, n) and two paired contrasts, by seed:
+
+* matched rate, ``engineered - vq_k4`` (the paper's shortfall; 0 if the search finds a code
+  as good as the engineered one);
+* communication value, ``vq_k4 - silence``.
+
+All contrasts of the table form one Holm family. A learner's rows at a budget come from one
+ledger spec (:data:`ROWS`), so budgets are never mixed within a row; a row without records
+says so. The throughput line reads the committed ES-against-PPO benchmarks
+(``benchmarks/es_vs_ppo_throughput.py``), which time both learners on one device in one run.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from empirics.analysis import stats
+
+__all__ = ["ARENAS", "CONTRASTS", "PLANNED", "ROWS", "Row", "es_section", "rows_of"]
+
+_REPO = Path(__file__).resolve().parents[2]
+
+#: ``(learner label, ledger spec)``: PPO's paper budget and longer runs, ES's the same
+ROWS: tuple[tuple[str, str], ...] = (
+    ("PPO", "main"),
+    ("PPO", "long"),
+    ("ES", "es_main"),
+    ("ES", "es_long"),
+)
+#: arenas in the table, with what each is for
+ARENAS: tuple[tuple[str, str], ...] = (
+    ("bimanual_pc", "partially coupled (the paper's arena)"),
+    ("bihumanoid", "rigidly coupled"),
+    ("uav_ugv", "uncoupled (sanity: both learners should reach about the same)"),
+)
+CONDITIONS: tuple[str, ...] = ("engineered", "vq_k4", "silence")
+#: ``(arena, spec)`` cells the issue asks for: ES at both budgets and PPO's longer one on the
+#: paper's arena, PPO's longer one on the rigid arena (its silence and vq_k4 fall short of a
+#: scripted no-channel team's 1.000, a learning shortfall), ES's paper budget as the sanity row
+PLANNED: tuple[tuple[str, str], ...] = (
+    ("bimanual_pc", "long"),
+    ("bimanual_pc", "es_main"),
+    ("bimanual_pc", "es_long"),
+    ("bihumanoid", "long"),
+    ("uav_ugv", "es_main"),
+)
+#: name -> (minuend, subtrahend) of each paired contrast
+CONTRASTS: tuple[tuple[str, str, str], ...] = (
+    ("engineered − vq_k4", "engineered", "vq_k4"),
+    ("vq_k4 − silence", "vq_k4", "silence"),
+)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One arena x learner x budget of the table: per condition its per-seed successes."""
+
+    arena: str
+    learner: str
+    spec: str
+    steps: int
+    success: Mapping[str, Mapping[int, float]]
+
+
+def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
+    """The table's rows with any record, in :data:`ARENAS` x :data:`ROWS` order; a spec's
+    records at several budgets give one row per budget (largest budget last)."""
+    out = []
+    for arena, _ in ARENAS:
+        for learner, spec in ROWS:
+            mine = [r for r in records if r["spec"] == spec and r["arena"] == arena]
+            for steps in sorted({int(r["steps"]) for r in mine}):
+                success = {
+                    c: {
+                        int(r["seed"]): float(r["success"])
+                        for r in mine
+                        if r["condition"] == c and int(r["steps"]) == steps
+                    }
+                    for c in CONDITIONS
+                }
+                out.append(Row(arena, learner, spec, steps, success))
+    return out
+
+
+def _number(x: float | None, sign: bool = False) -> str:
+    if x is None or not np.isfinite(x):
+        return "—"
+    return f"{x:+.3f}" if sign else f"{x:.3f}"
+
+
+def _success_cell(values: Mapping[int, float]) -> str:
+    if not values:
+        return "—"
+    if len(values) == 1:
+        return f"{_number(next(iter(values.values())))} (n=1)"
+    m = stats.mean_ci([values[s] for s in sorted(values)])
+    return f"{_number(m.mean)} ± {_number(m.half_width)} (n={m.n})"
+
+
+def _contrast(row: Row, a: str, b: str) -> stats.PairedContrast | None:
+    seeds = sorted(set(row.success[a]) & set(row.success[b]))
+    if len(seeds) < 2:
+        return None
+    return stats.paired_contrast(
+        [row.success[a][s] for s in seeds], [row.success[b][s] for s in seeds]
+    )
+
+
+def _throughput_lines(root: Path) -> list[str]:
+    lines = []
+    for path in sorted((root / "benchmarks").glob("es_vs_ppo_*.json")):
+        doc = json.loads(path.read_text())
+        if not str(doc.get("device", "")).startswith("gpu"):
+            continue
+        es, ppo = doc["es"], doc["ppo"]
+        lines.append(
+            f"- {doc['arena']} / {doc['condition']}, {doc['n_seeds']} seeds, {doc['device']} "
+            f"(`{path.relative_to(root.parent) if root.parent in path.parents else path.name}`): "
+            f"ES {es['steps_per_s']:,.0f} steps/s (population {es['population']}, "
+            f"{es['ratio_over_physics']:.2f} of physics-only at its {es['n_envs_total']} "
+            f"environments), PPO {ppo['steps_per_s']:,.0f} steps/s "
+            f"({ppo['ratio_over_physics']:.2f} of physics-only at {ppo['n_envs_total']}); "
+            f"ES / PPO {doc['ratio_es_over_ppo']:.2f}."
+        )
+    return lines
+
+
+def _reading(rows: Sequence[Row], contrasts: Mapping[tuple[int, str], Any], adj) -> list[str]:
+    """Sentences computed from the table: on the paper's arena, whether each learner's
+    matched-rate contrast at each budget is distinguishable from 0 after Holm."""
+    out = []
+    for i, row in enumerate(rows):
+        if row.arena != ARENAS[0][0]:
+            continue
+        c = contrasts.get((i, CONTRASTS[0][0]))
+        if c is None:
+            continue
+        p = adj.get((i, CONTRASTS[0][0]))
+        verdict = (
+            "a shortfall remains"
+            if c.low > 0 and p is not None and p < 0.05
+            else "no shortfall distinguishable from 0"
+            if c.low <= 0 <= c.high
+            else "vq_k4 above engineered"
+            if c.high < 0
+            else "a shortfall, not significant after Holm"
+        )
+        out.append(
+            f"{row.learner} at {row.steps / 1e6:g} M steps: engineered − vq_k4 = "
+            f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
+            f"(n={c.n}): {verdict}."
+        )
+    return out
+
+
+def es_section(
+    records: Sequence[Mapping[str, Any]], results_root: Path | None = None, n_boot: int = 5_000
+) -> tuple[list[str], dict]:
+    """The markdown lines of the issue-48 section and its table (see the module doc).
+
+    ``n_boot`` is unused (t-intervals throughout); it keeps the section interface.
+    """
+    root = Path(results_root) if results_root is not None else _REPO / "results"
+    lines = [
+        "## A second learner and longer budgets (issue 48; not a paper experiment)",
+        "",
+        "Evolution strategies (OpenAI-ES: antithetic Gaussian perturbations of both actors and "
+        "the channel, centred-rank fitness, Adam on the search mean; hard symbols, so no "
+        "gradient estimator through the channel) beside PPO on the same arenas, channels and "
+        "held-out episodes, budgets counted in environment steps. Success is mean ± 95% "
+        "half-width over seeds; contrasts are paired by seed, Holm over the whole table.",
+        "",
+    ]
+    rows = rows_of(records)
+    if not rows:
+        return lines + ["No records yet.", ""], {"rows": []}
+    contrasts: dict[tuple[int, str], stats.PairedContrast] = {}
+    for i, row in enumerate(rows):
+        for name, a, b in CONTRASTS:
+            c = _contrast(row, a, b)
+            if c is not None:
+                contrasts[(i, name)] = c
+    keyed = [k for k, c in contrasts.items() if np.isfinite(c.p)]
+    adjusted = stats.holm([contrasts[k].p for k in keyed]) if keyed else []
+    adj = dict(zip(keyed, (float(v) for v in adjusted), strict=True))
+    header = ["arena", "learner", "steps", *CONDITIONS, *(n for n, _, _ in CONTRASTS)]
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    table = []
+    for i, row in enumerate(rows):
+        cells = [row.arena, row.learner, f"{row.steps / 1e6:g} M"]
+        cells += [_success_cell(row.success[c]) for c in CONDITIONS]
+        entry: dict[str, Any] = {
+            "arena": row.arena,
+            "learner": row.learner,
+            "spec": row.spec,
+            "steps": row.steps,
+            "success": {c: dict(row.success[c]) for c in CONDITIONS},
+        }
+        for name, _, _ in CONTRASTS:
+            c = contrasts.get((i, name))
+            if c is None:
+                cells.append("—")
+                continue
+            p = adj.get((i, name))
+            p_text = "—" if p is None else f"{p:.3g}"
+            cells.append(
+                f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
+                f"p {p_text}"
+            )
+            entry[name] = {"mean": c.mean, "low": c.low, "high": c.high, "n": c.n, "p_holm": p}
+        lines.append("| " + " | ".join(cells) + " |")
+        table.append(entry)
+    lines.append("")
+    learner_of = dict((spec, learner) for learner, spec in ROWS)
+    missing = [
+        f"{arena} {learner_of[spec]} (spec `{spec}`)"
+        for arena, spec in PLANNED
+        if not any(r.arena == arena and r.spec == spec for r in rows)
+    ]
+    if missing:
+        lines += ["Not run yet: " + "; ".join(missing) + ".", ""]
+    reading = _reading(rows, contrasts, adj)
+    if reading:
+        lines += ["On the paper's arena: " + " ".join(reading), ""]
+    throughput = _throughput_lines(root)
+    if throughput:
+        lines += ["Throughput, both learners timed in one run on one device:", "", *throughput, ""]
+    return lines, {"rows": table}

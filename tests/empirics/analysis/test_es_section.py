@@ -1,0 +1,105 @@
+"""The second-learner section (:mod:`empirics.analysis.es_section`): rows per arena, learner
+and budget, paired contrasts by seed, one Holm family, and computed sentences."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from empirics.analysis import stats
+from empirics.analysis.es_section import es_section, rows_of
+
+
+def _records(spec, arena, condition, values, steps=15_000_000):
+    return [
+        {"spec": spec, "arena": arena, "condition": condition, "seed": s, "success": v,
+         "steps": steps}
+        for s, v in enumerate(values)
+    ]  # fmt: skip
+
+
+RNG = np.random.default_rng(0)
+ENG = [1.0] * 10
+VQ = list(np.clip(0.6 + 0.1 * RNG.standard_normal(10), 0, 1))
+SIL = list(np.clip(0.5 + 0.1 * RNG.standard_normal(10), 0, 1))
+
+
+def test_rows_split_learners_and_budgets():
+    """Each (arena, spec, budget) is its own row; records of other specs are ignored."""
+    recs = (
+        _records("es_main", "bimanual_pc", "vq_k4", VQ)
+        + _records("es_main", "bimanual_pc", "vq_k4", VQ, steps=3_000_000)
+        + _records("main", "bimanual_pc", "vq_k4", VQ)
+        + _records("warmstart", "bimanual_pc", "vq_k4", VQ)
+    )
+    rows = rows_of(recs)
+    assert [(r.learner, r.steps) for r in rows] == [
+        ("PPO", 15_000_000),
+        ("ES", 3_000_000),
+        ("ES", 15_000_000),
+    ]
+    assert rows[2].success["vq_k4"][3] == pytest.approx(VQ[3])
+    assert rows[2].success["silence"] == {}
+
+
+def test_contrasts_are_paired_by_seed_and_holm_adjusted(tmp_path):
+    """The table's contrasts equal stats.paired_contrast on the shared seeds, and the p
+    values shown are Holm-adjusted over every contrast of the table."""
+    recs = (
+        _records("es_main", "bimanual_pc", "engineered", ENG)
+        + _records("es_main", "bimanual_pc", "vq_k4", VQ)
+        + _records("es_main", "bimanual_pc", "silence", SIL[:6])  # 6 shared seeds
+        + _records("main", "bihumanoid", "vq_k4", VQ)
+        + _records("main", "bihumanoid", "silence", SIL)
+    )
+    lines, tables = es_section(recs, tmp_path)
+    es = next(r for r in tables["rows"] if r["learner"] == "ES")
+    c = stats.paired_contrast(VQ[:6], SIL[:6])
+    assert es["vq_k4 − silence"]["n"] == 6
+    assert es["vq_k4 − silence"]["mean"] == pytest.approx(c.mean)
+    raw = [
+        stats.paired_contrast(ENG, VQ).p,
+        c.p,
+        stats.paired_contrast(VQ, SIL).p,
+    ]
+    adj = stats.holm(raw)
+    assert es["engineered − vq_k4"]["p_holm"] == pytest.approx(adj[0])
+    assert es["vq_k4 − silence"]["p_holm"] == pytest.approx(adj[1])
+    text = "\n".join(lines)
+    assert "ES at 15 M steps: engineered − vq_k4" in text
+    assert "a shortfall remains" in text
+    assert "bimanual_pc PPO (spec `long`)" in text  # a planned row not yet run
+
+
+def test_reading_follows_the_numbers(tmp_path):
+    """Where ES matches engineered the sentence says no shortfall, not a fixed phrase."""
+    recs = _records("es_main", "bimanual_pc", "engineered", [1.0, 0.9, 1.0, 0.8]) + _records(
+        "es_main", "bimanual_pc", "vq_k4", [0.9, 1.0, 0.8, 1.0]
+    )
+    lines, _ = es_section(recs, tmp_path)
+    assert "no shortfall distinguishable from 0" in "\n".join(lines)
+
+
+def test_throughput_line_reads_gpu_benchmarks_only(tmp_path):
+    """A GPU benchmark file gives one line with its ratio; a CPU one is left out."""
+    bench = tmp_path / "benchmarks"
+    bench.mkdir()
+    doc = {
+        "arena": "bimanual_pc", "condition": "vq_k4", "n_seeds": 10, "device": "gpu:X",
+        "ratio_es_over_ppo": 0.5,
+        "es": {"steps_per_s": 1e5, "population": 8, "ratio_over_physics": 0.7, "n_envs_total": 80},
+        "ppo": {"steps_per_s": 2e5, "ratio_over_physics": 0.6, "n_envs_total": 160},
+    }  # fmt: skip
+    (bench / "es_vs_ppo_gpu.json").write_text(json.dumps(doc))
+    (bench / "es_vs_ppo_cpu.json").write_text(json.dumps({**doc, "device": "cpu"}))
+    lines, _ = es_section(_records("es_main", "bimanual_pc", "vq_k4", VQ), tmp_path)
+    hits = [line for line in lines if "ES / PPO" in line]
+    assert len(hits) == 1 and "0.50" in hits[0] and "gpu:X" in hits[0]
+
+
+def test_no_records(tmp_path):
+    """Without any record the section says so."""
+    lines, tables = es_section([], tmp_path)
+    assert "No records yet." in lines and tables == {"rows": []}
