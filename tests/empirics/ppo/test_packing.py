@@ -205,3 +205,39 @@ def test_packed_records_equal_separate_runs_seed_by_seed(tmp_path, capsys):
         assert {d["spec"] for d in on_disk} == {r["spec"]}
     assert train_commands.run_cli(_parser().parse_args(packed)) == 0
     assert "nothing to do" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_a_packed_run_resumes_from_its_checkpoint(tmp_path):
+    """A packed session stopped after one chunk and resumed by a new session on the same
+    folder ends with the parameters and records of the uninterrupted packed run; its
+    checkpoint carries the seeds' arena parameters and lives in the pack's folder."""
+    a, b = tiny(), tiny(speed=0.3)
+
+    def session(where):
+        return TrainSession(
+            a, [0, 1], spec="sa", checkpoint_dir=where, chunk=1,
+            pack=[PackedJob(b, (0, 1), "sb")],
+        )  # fmt: skip
+
+    whole = session(tmp_path / "whole")
+    assert whole.train()
+    first = session(tmp_path / "split")
+    assert not first.train(max_updates=1)
+    meta = checkpoint.read_meta(first.run_dir / "state.npz")
+    assert meta["seeds"] == [0, 1, 0, 1] and [j["spec"] for j in meta["pack"]] == ["sa", "sb"]
+    resumed = session(tmp_path / "split")
+    assert resumed.train() and resumed.updates_done == a.num_updates
+    np.testing.assert_array_equal(
+        resumed.state.arena_params["speed"]["value"], np.float32([0.15, 0.15, 0.3, 0.3])
+    )
+    for x, y in zip(
+        jax.tree_util.tree_leaves(whole.state.params),
+        jax.tree_util.tree_leaves(resumed.state.params),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+    got, want = resumed.finish(), whole.finish()
+    assert [(r["spec"], r["seed"], r["return"]) for r in got] == [
+        (r["spec"], r["seed"], r["return"]) for r in want
+    ]
