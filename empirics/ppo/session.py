@@ -213,19 +213,16 @@ class TrainSession:
         own = job_run(
             config, self.seeds, spec, label, checkpoint_dir, self.warm_start, self.warm_fresh
         )
-        self.jobs: tuple[JobRun, ...] = (
+        self._jobs: tuple[JobRun, ...] = (
             own,
             *(job_run(j.config, j.seeds, j.spec, j.label, checkpoint_dir) for j in pack),
         )
         problem = pack_jobs_problem(self.jobs)
         if problem is not None:
             raise ValueError(problem)
-        #: the arena fields the program carries per seed (those the jobs differ in)
-        self.packed_fields = packing.varying_fields(
+        self._packed_fields = packing.varying_fields(
             [packing.arena_config(j.config.arena, j.config.arena_overrides) for j in self.jobs]
         )
-        #: the program's seeds, job by job (a seed of two jobs appears twice)
-        self.program_seeds = [s for j in self.jobs for s in j.seeds]
         self.device_name = device_name or device_label()
         if devices is None and distributed.is_distributed():
             devices = jax.devices()  # the global mesh: every process's devices
@@ -236,10 +233,9 @@ class TrainSession:
         self.layout = self.trainer.layout
         self.config_hash = self.jobs[0].config_hash
         if len(self.jobs) == 1:
-            self.program_hash = self.config_hash
             self.run_dir = self.jobs[0].run_dir
         else:  # the program's state lives in a folder of the pack, the finals in each job's
-            self.program_hash = config_hash(
+            self._program_hash = config_hash(
                 {"pack": [[j.config_hash, list(j.seeds)] for j in self.jobs]}
             )
             seeds_txt = f"{min(self.program_seeds)}-{max(self.program_seeds)}"
@@ -253,6 +249,35 @@ class TrainSession:
         self.train_wall_s = 0.0
         self.compute_s = 0.0
         self.compute_updates = 0
+
+    # ----------------------------------------------------------------------- jobs
+    @property
+    def jobs(self) -> tuple[JobRun, ...]:
+        """Every job of the program, this session's own first (a subclass that sets the
+        single job's attributes itself, as ``ESSession`` does, has that job alone)."""
+        jobs = self.__dict__.get("_jobs")
+        if jobs is None:
+            seeds = tuple(self.seeds)
+            return (
+                JobRun(self.config, seeds, self.spec, self.label, self.config_hash, self.run_dir),
+            )
+        return jobs
+
+    @property
+    def packed_fields(self) -> tuple[str, ...]:
+        """The arena fields the program carries per seed (those the jobs differ in)."""
+        return self.__dict__.get("_packed_fields", ())
+
+    @property
+    def program_seeds(self) -> list[int]:
+        """The program's seeds, job by job (a seed of two jobs appears twice)."""
+        return [s for j in self.jobs for s in j.seeds]
+
+    @property
+    def program_hash(self) -> str:
+        """The hash the program's checkpoint is kept under: the job's own alone, else the
+        hash of every job's hash and seeds."""
+        return self.__dict__.get("_program_hash", self.config_hash)
 
     # ----------------------------------------------------------------------- state
     @property
@@ -277,7 +302,8 @@ class TrainSession:
 
     def _fresh_state(self):
         if self.warm_start is None:
-            return self.trainer.init(seed_keys(self.program_seeds), None, self.arena_params())
+            keys, params = seed_keys(self.program_seeds), self.arena_params()
+            return self.trainer.init(keys, None, params) if params else self.trainer.init(keys)
         return warm_start_state(self.trainer, self.warm_start, self.seeds, self.warm_fresh)
 
     def _meta(self, job: JobRun | None = None) -> dict[str, Any]:
