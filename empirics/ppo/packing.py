@@ -79,9 +79,15 @@ def arena_config(name: str, overrides: Sequence[tuple[str, Any]] = ()) -> Any:
 
 def varying_fields(configs: Sequence[Any]) -> tuple[str, ...]:
     """The fields of ``configs`` (arena configurations of one class) whose values are not
-    all equal, in declaration order."""
-    names = [f.name for f in dataclasses.fields(configs[0])]
-    return tuple(n for n in names if len({repr(getattr(c, n)) for c in configs}) > 1)
+    all equal, in declaration order.
+
+    >>> from empirics.ppo.toy_arena import ToyConfig
+    >>> varying_fields([ToyConfig(), ToyConfig(speed=0.3, horizon=16.0)])
+    ('speed',)
+    """
+    first = configs[0]
+    names = [f.name for f in dataclasses.fields(first)]
+    return tuple(n for n in names if any(getattr(c, n) != getattr(first, n) for c in configs))
 
 
 def pack_problem(configs: Sequence[Any]) -> str | None:
