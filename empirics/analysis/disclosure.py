@@ -28,6 +28,17 @@ object-carrying arenas also the silent followers of :func:`empirics.scripted.fol
 at each gain of :data:`PROBE_GAINS` (gain 1 on the bi-humanoid is the passive follower). Each
 probe's team success (sender informed, receiver probing) is reported beside its reading: a
 follower that succeeds reads the target through the contact by construction.
+
+Sensor noise: the history is the receiver's observation as the arena delivers it, so under the
+bimanual arena's ``proprio_noise`` (its encoder noise, fresh at every step) the predictor reads
+noisy hand positions and velocities and the followers act on them. Noise-free physics with
+deterministic probes leaves one history per target at any coupling that moves the receiver's
+hand at all, and the bound then reads ``H(T)`` however weak the coupling; with noise, a
+contact deflection below the noise is buried and the reading falls with the coupling, which is
+what makes the coupling knob a graded axis. Every reading stays a held-out lower bound on
+``I(T; O)`` of the noisy history, and its interval covers the test episodes' sampling only (not
+the training episodes'), so two readings of one configuration under different seeds can differ
+by more than their intervals suggest.
 """
 
 from __future__ import annotations

@@ -172,9 +172,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
 def _specs(names: Sequence[str] | None) -> list[str]:
     if not names:
         return list(SPECS)
+    from empirics.experiments.specs import SWEEPS  # a sweep's name stands for its specs
+
     for n in names:
-        get_spec(n)
-    return list(names)
+        if n not in SWEEPS:
+            get_spec(n)
+    return list(dict.fromkeys(s for n in names for s in SWEEPS.get(n, (n,))))
 
 
 def parse_throughput(values: Sequence[str] | None, overhead_s: float, max_seeds: int):

@@ -15,6 +15,11 @@ already in the ledger.
 Seeds are paired across conditions (seed ``s`` of every condition of one spec is the same
 training seed), which is what licenses the paired tests of :mod:`empirics.analysis.stats`.
 
+A *sweep* (:data:`SWEEPS`) names several specs along one axis, one spec per value, because a
+ledger key holds the spec but not the arena overrides: the coupling sweep's specs
+``coupling_b<backdrive>`` train the paper's partial arena at each knob value of
+:data:`COUPLING_BACKDRIVE` (``ratebound sweep plan --spec coupling`` takes them all).
+
 >>> SPECS["main"].n_jobs
 300
 >>> [j.condition for j in SPECS["warmstart"].jobs()][:1]
@@ -46,6 +51,11 @@ __all__ = [
     "EVAL_SPECS",
     "FIGURES",
     "get_spec",
+    "COUPLING_NOISE",
+    "COUPLING_BACKDRIVE",
+    "coupling_spec_name",
+    "coupling_point",
+    "SWEEPS",
 ]
 
 #: the paper's partially coupled arena: non-backdrivable arms, the contact discloses nothing
@@ -314,6 +324,48 @@ def _warm_control(name: str, question: str, note: str, *trainer: tuple[str, Any]
     )
 
 
+#: the receiver's encoder noise (m, ``proprio_noise`` of :mod:`empirics.arenas.bimanual`) at
+#: every point of the coupling sweep: one realistic level (that module's docstring), so that the
+#: disclosure of a knob value is graded rather than all or nothing
+COUPLING_NOISE = 1e-4
+#: the coupling sweep's knob values (``backdrive``), the paper's arena first and the
+#: backdrivable construction last, chosen at :data:`COUPLING_NOISE` from their measured
+#: disclosure alone (``results/disclosure.json``, before any learning run on them) so that the
+#: points are spaced roughly evenly in bits rather than in the knob's raw value: of the values
+#: measured (0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1: 0.00, 0.14, 0.66, 0.89, 1.00, 1.22,
+#: 1.26, 1.98 bits over 128 episodes each), the two interior ones nearest a third and two
+#: thirds of the way from the end at 0 to the end at 1
+#: (:func:`empirics.analysis.coupling_section.evenly_spaced_knob`)
+COUPLING_BACKDRIVE: tuple[float, ...] = (0.0, 0.003, 0.3, 1.0)
+
+
+def coupling_spec_name(backdrive: float) -> str:
+    """The name of the coupling sweep's spec at one knob value (decimal point as ``p``).
+
+    >>> coupling_spec_name(0.0), coupling_spec_name(0.0003), coupling_spec_name(1.0)
+    ('coupling_b0', 'coupling_b0p0003', 'coupling_b1')
+    """
+    text = f"{float(backdrive):.8f}".rstrip("0").rstrip(".")
+    if not 0.0 <= float(backdrive) <= 1.0 or float(text) != float(backdrive):
+        raise ValueError(f"backdrive must be in [0, 1] with at most 8 decimals, got {backdrive!r}")
+    return "coupling_b" + text.replace(".", "p")
+
+
+def coupling_point(backdrive: float) -> Spec:
+    """The coupling sweep's spec at one knob value: the paper's partial arena (blind receiver)
+    with ``backdrive`` and :data:`COUPLING_NOISE`, trained as engineered, ``vq_k4`` and
+    silence at the paper's seeds and budget."""
+    over = _BLIND + (("backdrive", float(backdrive)), ("proprio_noise", COUPLING_NOISE))
+    return Spec(
+        name=coupling_spec_name(backdrive),
+        paper="none: communication value along the coupling axis (issue 47 section 2)",
+        arenas=(PARTIAL,),
+        conditions=("engineered", "vq_k4", "silence"),
+        arena_overrides={PARTIAL: over},
+        note=f"backdrive {backdrive:g}, receiver encoder noise {COUPLING_NOISE:g} m",
+    )
+
+
 SPECS: Mapping[str, Spec] = {
     s.name: s
     for s in (
@@ -387,8 +439,16 @@ SPECS: Mapping[str, Spec] = {
             conditions=("vq_k4", "engineered", "silence"),
             note="cross-play of vq_k4 seeds (finals kept) where the context cells are balanced",
         ),
+        *map(coupling_point, COUPLING_BACKDRIVE),
     )
 }
+
+#: a sweep's name -> the specs it stands for, in order along its axis (``ratebound sweep
+#: plan/run/status --spec coupling`` takes every spec of the sweep)
+SWEEPS: Mapping[str, tuple[str, ...]] = {
+    "coupling": tuple(coupling_spec_name(b) for b in COUPLING_BACKDRIVE),
+}
+
 
 EVAL_SPECS: Mapping[str, EvalSpec] = {
     "crossplay": EvalSpec(

@@ -135,3 +135,85 @@ def test_fresh_agent_controls_differ_from_the_warm_start_only_by_that_agent(name
     assert extra.pop("warm_fresh") == (part,)
     assert extra == dict(ws.trainer)
     assert ctl.jobs()[0].config_hash() != ws.jobs()[0].config_hash()
+
+
+def test_coupling_sweep_trains_each_knob_value_of_the_partial_arena():
+    """The coupling sweep is >= 4 knob values from the paper's arena (backdrive 0) to the
+    backdrivable construction (1), increasing; each is a spec on PARTIAL with that backdrive,
+    the sweep's one encoder noise and the blind receiver, training engineered, vq_k4 and
+    silence at the paper's 25 seeds x 15 M steps; their ledger keys are distinct."""
+    knob = S.COUPLING_BACKDRIVE
+    assert len(knob) >= 4 and knob[0] == 0.0 and knob[-1] == 1.0
+    assert list(knob) == sorted(set(knob))
+    assert S.COUPLING_NOISE > 0
+    names = S.SWEEPS["coupling"]
+    assert names == tuple(S.coupling_spec_name(b) for b in knob)
+    keys = set()
+    for b, name in zip(knob, names):
+        spec = S.SPECS[name]
+        assert spec.arenas == (S.PARTIAL,)
+        assert spec.conditions == ("engineered", "vq_k4", "silence")
+        assert spec.seeds == S.PAPER_SEEDS and spec.steps == S.PAPER_STEPS
+        over = {"partner_blind": True, "backdrive": b, "proprio_noise": S.COUPLING_NOISE}
+        assert all(dict(j.arena_overrides) == over for j in spec.jobs())
+        keys |= {j.key for j in spec.jobs()}
+    assert len(keys) == 3 * 25 * len(knob)
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.5, 1e-9])
+def test_coupling_spec_name_refuses_values_it_cannot_name(bad):
+    """A knob value outside [0, 1], or one too small for eight decimals, is refused."""
+    with pytest.raises(ValueError, match="backdrive"):
+        S.coupling_spec_name(bad)
+
+
+def test_every_coupling_knob_value_was_measured_before_training():
+    """Each knob value of the sweep has its disclosure in results/disclosure.json, measured
+    on exactly its arena configuration (backdrive and noise), and the measured bits rise
+    along the knob from the paper's arena (upper bound <= 0.1 bits) upward."""
+    import json
+    from pathlib import Path
+
+    from empirics.analysis.coupling_section import matching_measurement
+
+    path = Path(__file__).resolve().parents[3] / "results" / "disclosure.json"
+    meas = json.loads(path.read_text())["measurements"]
+    bits = []
+    for name in S.SWEEPS["coupling"]:
+        over = dict(S.SPECS[name].arena_overrides[S.PARTIAL])
+        found = matching_measurement(meas, S.PARTIAL, over)
+        assert found is not None, name
+        bits.append(found[1])
+    assert bits[0]["ci95"][1] <= 0.1
+    assert [b["bits"] for b in bits] == sorted(b["bits"] for b in bits)
+
+
+def test_sweep_plan_takes_the_coupling_sweep_by_name(tmp_path, capsys):
+    """``sweep plan --spec coupling`` plans every job of every knob value's spec."""
+    import json
+
+    from empirics.cli import main
+
+    (tmp_path / "l.jsonl").touch()
+    args = ["sweep", "plan", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "coupling"]
+    assert main([*args, "--steps-per-s", "1e6", "--json"]) == 0
+    chunks = json.loads(capsys.readouterr().out)
+    planned = {(c["spec"], c["condition"], s) for c in chunks for s in c["seeds"]}
+    expected = {(j.spec, j.condition, j.seed) for n in S.SWEEPS["coupling"]
+                for j in S.SPECS[n].jobs()}  # fmt: skip
+    assert planned == expected
+
+
+def test_coupling_knob_values_are_the_evenly_spaced_choice_of_the_measurements():
+    """The sweep's knob values are exactly what the spacing rule picks from the committed
+    measurements at the sweep's noise (both ends and every interior value measured)."""
+    import json
+    from pathlib import Path
+
+    from empirics.analysis.coupling_section import evenly_spaced_knob, knob_measurements
+
+    path = Path(__file__).resolve().parents[3] / "results" / "disclosure.json"
+    meas = json.loads(path.read_text())["measurements"]
+    knob = [(b, e["bits"]) for b, _, e in knob_measurements(meas, S.COUPLING_NOISE)]
+    chosen = evenly_spaced_knob(knob, len(S.COUPLING_BACKDRIVE) - 2)
+    assert chosen == S.COUPLING_BACKDRIVE

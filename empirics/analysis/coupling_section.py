@@ -1,0 +1,503 @@
+r"""The report section of issue 47 §2: communication value along the coupling axis.
+
+The x axis is *measured disclosure* ``D`` (bits about the target that reach the blind receiver
+through the physics alone, :mod:`empirics.analysis.disclosure`, read from
+``results/disclosure.json``) with its bootstrap 95% interval; the y axis holds two paired
+contrasts per point, each a mean over seeds with its 95% t-interval
+(:func:`empirics.analysis.stats.paired_contrast`):
+
+* ``vq_k4 - silence``: what a learned 2-bit code adds over no channel;
+* ``engineered - vq_k4``: what the learned code leaves on the table at matched rate.
+
+Points (:func:`coupling_points`): the coupling sweep's knob values (``specs.SWEEPS
+["coupling"]``: the paper's partial arena at each ``backdrive`` with the receiver's encoder
+noise ``specs.COUPLING_NOISE``), then the ``main`` spec's arenas -- the paper's partial arena
+and its earlier backdrivable construction (noise-free, the knob's two ends) and the uncoupled
+and rigid arenas -- on the same axis.
+
+A point's disclosure is the measurement of *its* arena configuration: the entry of
+``disclosure.json`` whose arena, with its overrides applied to the registry's defaults, is the
+same configuration as the point's (:func:`matching_measurement`; ``bimanual_pc`` is the
+``bimanual`` arena at another default, so ``bimanual_pc[backdrive=1]`` is ``bimanual``).
+
+What the curve shows is computed, not written (:func:`trend`): for each contrast, the slope
+``b`` of the inverse-variance weighted least-squares line through the points' means
+``y_i`` against ``D_i``, with weights ``w_i = 1 / se_i^2`` (``se_i`` the t half-width over
+the t quantile),
+
+.. math::
+
+    b = \frac{\sum_i w_i (D_i - \bar D)(y_i - \bar y)}{\sum_i w_i (D_i - \bar D)^2},
+    \qquad \operatorname{se}(b) = \Big(\sum_i w_i (D_i - \bar D)^2\Big)^{-1/2},
+
+(weighted means :math:`\bar D, \bar y`), a normal 95% interval ``b +- 1.96 se(b)``; the
+points are separate training runs, hence independent. The uncertainty of ``D`` is shown, not
+propagated. The statement is made over the sweep's points when at least three have records,
+else over every point with records, and it names which.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from empirics.analysis import stats
+
+__all__ = [
+    "CONTRASTS",
+    "Point",
+    "coupling_points",
+    "matching_measurement",
+    "knob_measurements",
+    "evenly_spaced_knob",
+    "trend",
+    "coupling_section",
+    "coupling_figure",
+    "draw_coupling_figure",
+]
+
+#: the two contrasts on the y axis: ``(name, minuend, subtrahend)``
+CONTRASTS: tuple[tuple[str, str, str], ...] = (
+    ("vq_k4 - silence", "vq_k4", "silence"),
+    ("engineered - vq_k4", "engineered", "vq_k4"),
+)
+#: the sweep of :data:`empirics.experiments.specs.SWEEPS` this section reads
+SWEEP = "coupling"
+#: fewest points with records for a trend statement
+MIN_TREND_POINTS = 3
+#: registry names whose arenas are one class at another default configuration
+SAME_ARENA: Mapping[str, str] = {"bimanual_pc": "bimanual"}
+
+_REPO = Path(__file__).resolve().parents[2]
+
+
+@dataclasses.dataclass(frozen=True)
+class Point:
+    """One point of the axis: a spec's runs of one arena configuration.
+
+    ``sweep`` marks the coupling sweep's points (the curve), as opposed to the ``main``
+    spec's reference points.
+    """
+
+    label: str
+    spec: str
+    arena: str
+    overrides: tuple[tuple[str, Any], ...]
+    sweep: bool
+    #: the figure's name for it
+    short: str
+
+
+def coupling_points() -> tuple[Point, ...]:
+    """The sweep's knob values in order along the axis, then ``main``'s arenas."""
+    from empirics.experiments.specs import ARENA_LABELS, LEGACY_PARTIAL, PARTIAL, SPECS, SWEEPS
+
+    out = []
+    for name in SWEEPS[SWEEP]:
+        spec = SPECS[name]
+        for arena in spec.arenas:
+            over = tuple(spec.arena_overrides.get(arena, ()))
+            knob = dict(over)
+            label = (
+                f"backdrive {knob.get('backdrive', 'default')}, "
+                f"noise {knob.get('proprio_noise', 0.0):g} m"
+            )
+            out.append(Point(label, name, arena, over, True, f"b {knob.get('backdrive')}"))
+    main = SPECS["main"]
+    for arena in (PARTIAL, LEGACY_PARTIAL, *(a for a in main.arenas if a != PARTIAL)):
+        # the earlier construction's main records were trained with the partial arena's overrides
+        over = main.arena_overrides.get(PARTIAL if arena == LEGACY_PARTIAL else arena, ())
+        label = f"{ARENA_LABELS[arena]} (main)"
+        short = "backdrivable" if arena == LEGACY_PARTIAL else ARENA_LABELS[arena]
+        out.append(Point(label, "main", arena, tuple(over), False, short))
+    return tuple(out)
+
+
+def _configuration(arena: str, overrides: Mapping[str, Any]) -> tuple[str, Any]:
+    """``(class name, resolved configuration)`` of an arena under overrides."""
+    from empirics.arenas import default_config
+    from empirics.arenas.base import replace_config
+
+    return SAME_ARENA.get(arena, arena), replace_config(default_config(arena), dict(overrides))
+
+
+def matching_measurement(
+    measurements: Mapping[str, Mapping[str, Any]], arena: str, overrides: Mapping[str, Any]
+) -> tuple[str, Mapping[str, Any]] | None:
+    """The ``(key, entry)`` of ``disclosure.json`` measured on this arena configuration; of
+    several, the one over the most episodes (then the first key). None if none matches."""
+    want = _configuration(arena, overrides)
+    found = []
+    for key, entry in sorted(measurements.items()):
+        try:
+            got = _configuration(str(entry["arena"]), entry.get("overrides") or {})
+        except ValueError:  # an entry of an arena or field this code no longer knows
+            continue
+        if got == want:
+            found.append((-int(entry.get("episodes", 0)), key, entry))
+    if not found:
+        return None
+    _, key, entry = min(found, key=lambda t: (t[0], t[1]))
+    return key, entry
+
+
+def knob_measurements(
+    measurements: Mapping[str, Mapping[str, Any]], noise: float
+) -> list[tuple[float, str, Mapping[str, Any]]]:
+    """``(backdrive, key, entry)`` of every measurement of the paper's partial arena that
+    differs from it only in ``backdrive`` and in ``proprio_noise = noise``, by knob value: the
+    measured disclosure along the knob from which the sweep's values are chosen."""
+    import dataclasses as dc
+
+    from empirics.experiments.specs import PARTIAL
+
+    base = _configuration(PARTIAL, {"proprio_noise": noise})
+    out = []
+    for key, entry in sorted(measurements.items()):
+        try:
+            name, cfg = _configuration(str(entry["arena"]), entry.get("overrides") or {})
+        except ValueError:
+            continue
+        beta = getattr(cfg, "backdrive", None)
+        if beta is not None and (name, dc.replace(cfg, backdrive=base[1].backdrive)) == base:
+            out.append((float(beta), key, entry))
+    return sorted(out, key=lambda t: (t[0], t[1]))
+
+
+def evenly_spaced_knob(knob: Sequence[tuple[float, float]], intermediate: int) -> tuple[float, ...]:
+    """The knob values, ends included, whose measured disclosures are spaced most evenly.
+
+    ``knob`` holds ``(backdrive, bits)`` measurements including both ends (0 and 1). With
+    ``D_0`` and ``D_1`` the ends' readings, the ``k``-th of ``intermediate`` values is the
+    measured interior value whose reading is nearest ``D_0 + k (D_1 - D_0) / (intermediate +
+    1)``, each value used once; ties go to the smaller knob value.
+
+    >>> evenly_spaced_knob([(0, 0.0), (0.1, 0.5), (0.2, 0.9), (0.5, 1.4), (1, 2.0)], 2)
+    (0.0, 0.1, 0.5, 1.0)
+    """
+    reading = {float(b): float(d) for b, d in knob}
+    if 0.0 not in reading or 1.0 not in reading:
+        raise ValueError("the knob's measurements must include both ends, 0 and 1")
+    lo, hi = reading[0.0], reading[1.0]
+    free = sorted(b for b in reading if 0.0 < b < 1.0)
+    if len(free) < intermediate:
+        raise ValueError(f"{len(free)} interior values measured, {intermediate} asked for")
+    chosen = []
+    for k in range(1, intermediate + 1):
+        target = lo + k * (hi - lo) / (intermediate + 1)
+        best = min(free, key=lambda b: (abs(reading[b] - target), b))
+        chosen.append(best)
+        free.remove(best)
+    return (0.0, *sorted(chosen), 1.0)
+
+
+def trend(xs: Sequence[float], means: Sequence[float], ses: Sequence[float]) -> dict[str, float]:
+    """The weighted least-squares slope of ``means`` on ``xs`` (module docstring): ``slope``,
+    ``se``, ``low``, ``high`` (normal 95%), ``n``. Points without a finite positive ``se`` are
+    left out; with fewer than two distinct ``xs`` the slope is NaN.
+
+    >>> t = trend([0.0, 1.0, 2.0], [0.5, 0.3, 0.1], [0.05, 0.05, 0.05])
+    >>> round(t["slope"], 6), round(t["se"], 6), t["n"]
+    (-0.2, 0.035355, 3)
+    """
+    x, y, s = (np.asarray(v, float) for v in (xs, means, ses))
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(s) & (s > 0)
+    x, y, w = x[ok], y[ok], 1.0 / s[ok] ** 2
+    nan = {"slope": math.nan, "se": math.nan, "low": math.nan, "high": math.nan}
+    if x.size < 2 or np.ptp(x) == 0:
+        return {**nan, "n": int(x.size)}
+    xb, yb = np.average(x, weights=w), np.average(y, weights=w)
+    sxx = float(np.sum(w * (x - xb) ** 2))
+    slope = float(np.sum(w * (x - xb) * (y - yb)) / sxx)
+    se = 1.0 / math.sqrt(sxx)
+    return {
+        "slope": slope,
+        "se": se,
+        "low": slope - 1.96 * se,
+        "high": slope + 1.96 * se,
+        "n": int(x.size),
+    }
+
+
+def _se(c: stats.PairedContrast) -> float:
+    """The contrast's standard error, from its t half-width."""
+    from scipy import stats as sps
+
+    q = float(sps.t.ppf(0.975, c.n - 1))
+    return c.half_width / q if q > 0 else math.nan
+
+
+def _f(x: float | None, nd: int = 3, sign: bool = False) -> str:
+    if x is None or not np.isfinite(x):
+        return "—"
+    return f"{x:+.{nd}f}" if sign else f"{x:.{nd}f}"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return out + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows] + [""]
+
+
+def _read_measurements(root: Path) -> dict[str, Mapping[str, Any]]:
+    path = root / "disclosure.json"
+    if not path.exists():
+        return {}
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    meas = doc.get("measurements") if isinstance(doc, dict) else None
+    if not isinstance(meas, dict):
+        raise ValueError(f"{path}: expected the output of `ratebound arena disclosure --out`")
+    return meas
+
+
+def _point_table(point: Point, records, measurements) -> dict[str, Any]:
+    from empirics.analysis.report.seeds import contrast, seed_values
+
+    found = matching_measurement(measurements, point.arena, dict(point.overrides))
+    disclosure = None
+    if found is not None:
+        key, e = found
+        disclosure = {
+            "key": key,
+            "bits": float(e["bits"]),
+            "ci95": tuple(float(v) for v in e["ci95"]),
+            "episodes": int(e.get("episodes", 0)),
+            "device": str(e.get("device", "")),
+        }
+    values = {
+        c: seed_values(records, point.spec, point.arena, c)
+        for c in ("engineered", "vq_k4", "silence")
+    }
+    contrasts = {name: contrast(values[a], values[b]) for name, a, b in CONTRASTS}
+    return {
+        "point": point,
+        "disclosure": disclosure,
+        "n": {c: len(v) for c, v in values.items()},
+        "contrasts": contrasts,
+    }
+
+
+def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str, Any]]:
+    """The computed statement of what the committed points show (module docstring).
+
+    A point enters a contrast's fit when it has a disclosure measurement and a contrast with
+    a positive standard error; a contrast whose seeds all tie (a zero-width interval, as
+    ``engineered - vq_k4`` where both always succeed) is named as left out.
+    """
+
+    def measured(r, name):
+        return r["disclosure"] is not None and r["contrasts"][name] is not None
+
+    out: dict[str, Any] = {}
+    lines = []
+    for name, _, _ in CONTRASTS:
+        sweep = [r for r in rows if r["point"].sweep and measured(r, name)]
+        every = [r for r in rows if measured(r, name)]
+        use, over = (
+            (sweep, "the sweep's points")
+            if len(sweep) >= MIN_TREND_POINTS
+            else (every, "every point with records (the sweep's alone are too few)")
+        )
+        tied = [r for r in use if not _se(r["contrasts"][name]) > 0]
+        use = sorted((r for r in use if r not in tied), key=lambda r: r["disclosure"]["bits"])
+        xs = [r["disclosure"]["bits"] for r in use]
+        cs = [r["contrasts"][name] for r in use]
+        t = trend(xs, [c.mean for c in cs], [_se(c) for c in cs])
+        t.update(points=[r["point"].label for r in use], over=over)
+        t["tied"] = [r["point"].label for r in tied]
+        out[name] = t
+        left = (
+            " Left out, every seed tied (zero-width interval): "
+            + ", ".join(
+                f"{r['point'].short} ({_f(r['contrasts'][name].mean, sign=True)})" for r in tied
+            )
+            + "."
+            if tied
+            else ""
+        )
+        if len(use) < 2 or not math.isfinite(t["slope"]):
+            lines.append(
+                f"`{name}`: fewer than two points at distinct disclosures with records, "
+                f"a measurement and an interval over {over}, so no trend is stated.{left}"
+            )
+            continue
+        if t["low"] > 0:
+            verdict = "rises with disclosure"
+        elif t["high"] < 0:
+            verdict = "falls with disclosure"
+        else:
+            verdict = "shows no trend in disclosure distinguishable from flat"
+        along = "; ".join(
+            f"{r['point'].short} {_f(r['disclosure']['bits'], 2)} bits: {_f(c.mean, sign=True)}"
+            for r, c in zip(use, cs)
+        )
+        lines.append(
+            f"`{name}` {verdict} over {over} ({t['n']} points): weighted slope "
+            f"{_f(t['slope'], sign=True)} per bit [{_f(t['low'], sign=True)}, "
+            f"{_f(t['high'], sign=True)}] (by disclosure: {along}).{left}"
+        )
+    return lines, out
+
+
+def coupling_section(
+    records: Sequence[Mapping[str, Any]], results_root: Path | None = None, n_boot: int = 5_000
+) -> tuple[list[str], dict]:
+    """The markdown lines of the issue-47 §2 section and its tables (see the module doc).
+
+    ``records``: the ledger's; ``results_root``: the results directory (default the
+    repository's ``results/``). ``n_boot`` is unused (the intervals are t-intervals and the
+    disclosure's own bootstrap), kept for the section-provider interface.
+    """
+    from empirics.experiments.specs import COUPLING_NOISE, SWEEPS
+
+    root = Path(results_root) if results_root is not None else _REPO / "results"
+    measurements = _read_measurements(root)
+    rows = [_point_table(p, records, measurements) for p in coupling_points()]
+    lines = [
+        "## Communication value along the coupling axis (issue 47; not a paper experiment)",
+        "",
+        "The x axis is measured disclosure: bits about the target that reach the blind "
+        "receiver through the physics alone (`results/disclosure.json`, bootstrap 95% "
+        "interval). The y axis holds paired contrasts over seeds with 95% t-intervals: "
+        "`vq_k4 - silence` (what a learned 2-bit code adds) and `engineered - vq_k4` (what it "
+        "leaves at matched rate). The sweep trains the paper's partial arena at the knob "
+        f"values of spec family `{SWEEP}` ({', '.join(f'`{s}`' for s in SWEEPS[SWEEP])}), "
+        f"with the receiver's encoder noise at {COUPLING_NOISE:g} m; the `main` spec's arenas "
+        "are points on the same axis.",
+        "",
+    ]
+    table = []
+    for r in rows:
+        p, d = r["point"], r["disclosure"]
+        dcell = (
+            "not measured"
+            if d is None
+            else (
+                f"{_f(d['bits'])} [{_f(d['ci95'][0])}, {_f(d['ci95'][1])}] "
+                f"({d['episodes']} episodes, {d['device']})"
+            )
+        )
+        cells = []
+        for name, _, _ in CONTRASTS:
+            c = r["contrasts"][name]
+            cells.append(
+                "no records"
+                if c is None
+                else f"{_f(c.mean, sign=True)} [{_f(c.low, sign=True)}, {_f(c.high, sign=True)}]"
+                f" (n={c.n})"
+            )
+        n = ", ".join(f"{c} {k}" for c, k in r["n"].items())
+        table.append([p.label, f"`{p.spec}` / `{p.arena}`", dcell, *cells, n])
+    lines += _table(
+        [
+            "point",
+            "spec / arena",
+            "disclosure (bits)",
+            *[f"`{n}`" for n, _, _ in CONTRASTS],
+            "seeds recorded",
+        ],
+        table,
+    )
+    knob = knob_measurements(measurements, COUPLING_NOISE)
+    if knob:
+        lines += [
+            f"The knob values were chosen from these measurements alone, before any learning run "
+            f"on them (the paper's partial arena, receiver encoder noise {COUPLING_NOISE:g} m): "
+            + "; ".join(
+                f"backdrive {b:g}: {_f(e['bits'])} [{_f(e['ci95'][0])}, {_f(e['ci95'][1])}]"
+                f" ({e['episodes']} episodes)"
+                for b, _, e in knob
+            )
+            + ".",
+            "",
+        ]
+    missing = [r["point"].spec for r in rows if r["point"].sweep and not any(r["n"].values())]
+    if missing:
+        lines += [
+            "No records yet for the sweep's points "
+            + ", ".join(f"`{s}`" for s in missing)
+            + " (`ratebound sweep plan --spec coupling --commands`).",
+            "",
+        ]
+    unmeasured = [r["point"].label for r in rows if r["disclosure"] is None]
+    if unmeasured:
+        lines += ["No disclosure measurement for: " + "; ".join(unmeasured) + ".", ""]
+    text, trends = _trend_text(rows)
+    lines += ["**What the committed points show.** " + " ".join(text), ""]
+    return lines, {"points": rows, "trend": trends}
+
+
+# --------------------------------------------------------------------------- the figure
+def coupling_figure(tables: Mapping[str, Any]):
+    """Two panels over measured disclosure (bits): ``vq_k4 - silence`` and ``engineered -
+    vq_k4``, each point with its disclosure interval (x) and 95% contrast interval (y). The
+    sweep's points are joined in knob order; the ``main`` spec's are labelled markers. A point
+    without records is marked on the axis as such, one without a measurement is left out (and
+    said so in the section)."""
+    from empirics.analysis.figures import plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True)
+    rows = [r for r in tables["points"] if r["disclosure"] is not None]
+    for ax, (name, _, _) in zip(axes, CONTRASTS):
+        sweep_x, sweep_y = [], []
+        for r in rows:
+            d, c, p = r["disclosure"], r["contrasts"][name], r["point"]
+            x = d["bits"]
+            if c is None:
+                ax.plot([x], [0], marker="x", color="0.5", ls="none")
+                ax.annotate(
+                    "no records",
+                    (x, 0),
+                    fontsize=6,
+                    color="0.4",
+                    rotation=90,
+                    xytext=(0, 4),
+                    textcoords="offset points",
+                    ha="center",
+                )
+                continue
+            xerr = [[x - d["ci95"][0]], [d["ci95"][1] - x]]
+            yerr = [[c.mean - c.low], [c.high - c.mean]]
+            style = (
+                dict(marker="o", color="tab:blue")
+                if p.sweep
+                else dict(marker="s", color="tab:orange")
+            )
+            ax.errorbar([x], [c.mean], xerr=xerr, yerr=yerr, capsize=3, ls="none", **style)
+            if p.sweep:
+                sweep_x.append(x)
+                sweep_y.append(c.mean)
+            else:
+                right = x > 1.0  # labels point inwards, so they stay inside the axes
+                ax.annotate(
+                    p.short,
+                    (x, c.mean),
+                    fontsize=7,
+                    xytext=(-5 if right else 5, 3),
+                    textcoords="offset points",
+                    ha="right" if right else "left",
+                )
+        if sweep_x:
+            ax.plot(sweep_x, sweep_y, color="tab:blue", lw=1, label="coupling sweep (knob order)")
+        ax.plot([], [], marker="s", color="tab:orange", ls="none", label="main spec's arenas")
+        ax.legend(fontsize=7, loc="best")
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xlim(-0.1, 2.1)
+        ax.set_xlabel("measured disclosure (bits)")
+        ax.set_ylabel(name)
+    axes[0].set_title("what a learned 2-bit code adds")
+    axes[1].set_title("what it leaves at matched rate")
+    fig.tight_layout()
+    return fig
+
+
+def draw_coupling_figure(tables: Mapping[str, Any], out_dir: Path) -> Path:
+    """Write :func:`coupling_figure` as ``out_dir/coupling_axis.png``; returns the path."""
+    from empirics.analysis import figures
+
+    return figures.save(coupling_figure(tables), Path(out_dir) / "coupling_axis.png")

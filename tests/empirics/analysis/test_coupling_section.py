@@ -1,0 +1,234 @@
+"""Tests of the coupling-axis report section (:mod:`empirics.analysis.coupling_section`) on
+synthetic records and a planted ``disclosure.json``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from empirics.analysis import coupling_section as C
+from empirics.experiments import specs as S
+
+STEPS = S.PAPER_STEPS
+SEEDS = range(25)
+
+
+def _entry(arena: str, overrides: dict, bits: float, episodes: int = 128) -> dict:
+    return {
+        "arena": arena,
+        "overrides": overrides,
+        "bits": bits,
+        "ci95": [max(0.0, bits - 0.1), min(2.0, bits + 0.1)],
+        "episodes": episodes,
+        "device": "cpu:cpu",
+    }
+
+
+def _sweep_overrides(beta: float) -> dict:
+    return {"backdrive": beta, "proprio_noise": S.COUPLING_NOISE}
+
+
+def _root(tmp_path, bits_of_beta) -> object:
+    """A results folder whose disclosure.json measures every sweep point (bits by knob value)
+    and main's four arenas (uncoupled 0, partial 0, backdrivable and rigid 2)."""
+    meas = {
+        f"sweep{i}": _entry("bimanual_pc", _sweep_overrides(b), bits_of_beta(b))
+        for i, b in enumerate(S.COUPLING_BACKDRIVE)
+    }
+    meas.update(
+        uav_ugv=_entry("uav_ugv", {}, 0.0),
+        bimanual_pc=_entry("bimanual_pc", {}, 0.01, episodes=512),
+        bimanual=_entry("bimanual", {}, 2.0),
+        bihumanoid=_entry("bihumanoid", {}, 2.0),
+    )
+    (tmp_path / "disclosure.json").write_text(json.dumps({"measurements": meas}))
+    return tmp_path
+
+
+def _records(spec: str, arena: str, means: dict[str, float], seed0: int = 0) -> list[dict]:
+    """25 seeds per condition, success = mean + a seed-dependent zero-mean wobble per
+    condition (so the paired differences have a known mean and positive variance)."""
+    rng = np.random.default_rng(seed0)
+    out = []
+    for cond, m in means.items():
+        wob = rng.normal(0, 0.05, len(SEEDS))
+        wob -= wob.mean()
+        for s, w in zip(SEEDS, wob):
+            out.append(dict(spec=spec, arena=arena, condition=cond, seed=s, steps=STEPS,
+                            success=float(m + w)))  # fmt: skip
+    return out
+
+
+def _sweep_records(gain_of_bits, bits_of_beta) -> list[dict]:
+    """Records of every sweep point: vq_k4 - silence = gain_of_bits(disclosure)."""
+    out = []
+    for i, b in enumerate(S.COUPLING_BACKDRIVE):
+        g = gain_of_bits(bits_of_beta(b))
+        means = {"silence": 0.3, "vq_k4": 0.3 + g, "engineered": 0.95}
+        out += _records(S.coupling_spec_name(b), S.PARTIAL, means, seed0=i)
+    return out
+
+
+def _bits(beta: float) -> float:
+    """A planted disclosure, increasing with the knob (spaced 0 .. 2 bits)."""
+    order = sorted(S.COUPLING_BACKDRIVE)
+    return 2.0 * order.index(beta) / (len(order) - 1)
+
+
+def test_points_are_the_sweep_then_mains_four_arenas():
+    """The points are the coupling sweep's specs in knob order (each the partial arena with
+    its backdrive and the sweep's noise), then main's partial, backdrivable, uncoupled and
+    rigid arenas."""
+    pts = C.coupling_points()
+    sweep = [p for p in pts if p.sweep]
+    assert [p.spec for p in sweep] == list(S.SWEEPS["coupling"])
+    assert [dict(p.overrides)["backdrive"] for p in sweep] == list(S.COUPLING_BACKDRIVE)
+    assert all(dict(p.overrides)["proprio_noise"] == S.COUPLING_NOISE for p in sweep)
+    rest = [(p.spec, p.arena) for p in pts if not p.sweep]
+    assert rest == [("main", S.PARTIAL), ("main", S.LEGACY_PARTIAL), ("main", "uav_ugv"),
+                    ("main", "bihumanoid")]  # fmt: skip
+
+
+def test_measurement_matches_the_resolved_arena_configuration():
+    """``bimanual_pc[backdrive=1]`` is the configuration of ``bimanual``; defaults written out
+    (``partner_blind=True``) match; another noise or knob value does not; of two matches the
+    one over more episodes wins."""
+    meas = {
+        "a": _entry("bimanual_pc", {"backdrive": 1.0}, 1.9, episodes=128),
+        "b": _entry("bimanual", {}, 2.0, episodes=512),
+        "c": _entry("bimanual_pc", {"backdrive": 0.5, "proprio_noise": 1e-4}, 1.0),
+    }
+    key, _ = C.matching_measurement(meas, "bimanual", {"partner_blind": True})
+    assert key == "b"
+    key, _ = C.matching_measurement({"a": meas["a"]}, "bimanual", {})
+    assert key == "a"
+    key, _ = C.matching_measurement(meas, "bimanual_pc", {"backdrive": 0.5, "proprio_noise": 1e-4})
+    assert key == "c"
+    assert C.matching_measurement(meas, "bimanual_pc", {"backdrive": 0.5}) is None
+    assert C.matching_measurement(meas, "bimanual_pc", {}) is None
+
+
+def test_trend_is_the_weighted_least_squares_slope():
+    """The slope and its standard error equal numpy's weighted polynomial fit (weights
+    1 / se, numpy's convention for Gaussian errors) and the closed form of se."""
+    rng = np.random.default_rng(3)
+    x = np.array([0.0, 0.4, 1.1, 1.6, 2.0])
+    se = rng.uniform(0.02, 0.1, x.size)
+    y = 0.4 - 0.15 * x + rng.normal(0, se)
+    t = C.trend(x, y, se)
+    slope, _ = np.polyfit(x, y, 1, w=1 / se)
+    assert t["slope"] == pytest.approx(slope, rel=1e-9)
+    w = 1 / se**2
+    xb = np.average(x, weights=w)
+    assert t["se"] == pytest.approx(1 / np.sqrt(np.sum(w * (x - xb) ** 2)), rel=1e-12)
+    assert t["n"] == 5
+    assert np.isnan(C.trend([1.0, 1.0], [0.1, 0.2], [0.1, 0.1])["slope"])
+
+
+@pytest.mark.parametrize(
+    "gain, verdict",
+    [
+        (lambda d: 0.5 - 0.2 * d, "falls with disclosure"),
+        (lambda d: 0.1 + 0.2 * d, "rises with disclosure"),
+        (lambda d: 0.25, "shows no trend in disclosure distinguishable from flat"),
+    ],
+)
+def test_planted_curve_is_recovered_and_stated(tmp_path, gain, verdict):
+    """With planted records along the sweep, each point's vq_k4 - silence equals its planted
+    value at its planted disclosure, and the section states the planted direction over the
+    sweep's points."""
+    root = _root(tmp_path, _bits)
+    lines, tables = C.coupling_section(_sweep_records(gain, _bits), root)
+    sweep = [r for r in tables["points"] if r["point"].sweep]
+    for r in sweep:
+        d = r["disclosure"]["bits"]
+        assert d == _bits(dict(r["point"].overrides)["backdrive"])
+        c = r["contrasts"]["vq_k4 - silence"]
+        assert c.n == 25 and c.mean == pytest.approx(gain(d), abs=1e-12)
+    text = "\n".join(lines)
+    statement = next(x for x in lines if x.startswith("**What the committed points show.**"))
+    assert f"`vq_k4 - silence` {verdict} over the sweep's points" in statement
+    assert tables["trend"]["vq_k4 - silence"]["n"] == len(S.COUPLING_BACKDRIVE)
+    assert "No records yet for the sweep's points" not in text
+
+
+def test_without_sweep_records_the_section_says_so_and_uses_mains_points(tmp_path):
+    """With only main's records, every sweep point reads "no records", and the statement is
+    made over main's points, naming that the sweep's are too few; a point whose
+    configuration was never measured is listed as such."""
+    root = _root(tmp_path, _bits)
+    doc = json.loads((root / "disclosure.json").read_text())
+    del doc["measurements"]["bihumanoid"]
+    (root / "disclosure.json").write_text(json.dumps(doc))
+    recs = (
+        _records("main", "uav_ugv", {"silence": 0.2, "vq_k4": 0.7, "engineered": 0.8})
+        + _records("main", S.PARTIAL, {"silence": 0.5, "vq_k4": 0.8, "engineered": 0.95}, 1)
+        + _records("main", S.LEGACY_PARTIAL, {"silence": 0.8, "vq_k4": 0.9, "engineered": 1.0}, 2)
+        + _records("main", "bihumanoid", {"silence": 0.9, "vq_k4": 0.9, "engineered": 1.0}, 3)
+    )
+    lines, tables = C.coupling_section(recs, root)
+    text = "\n".join(lines)
+    assert (
+        "No records yet for the sweep's points " + ", ".join(f"`{s}`" for s in S.SWEEPS["coupling"])
+        in text
+    )
+    assert "No disclosure measurement for: rigid (main)." in text
+    t = tables["trend"]["vq_k4 - silence"]
+    assert t["n"] == 3 and "too few" in t["over"]
+    rows = {r["point"].arena: r for r in tables["points"] if r["point"].spec == "main"}
+    used = [rows[a] for a in ("uav_ugv", S.PARTIAL, S.LEGACY_PARTIAL)]
+    cs = [r["contrasts"]["vq_k4 - silence"] for r in used]
+    assert [c.mean for c in cs] == pytest.approx([0.5, 0.3, 0.1], abs=1e-12)
+    se = [c.half_width / sps.t.ppf(0.975, c.n - 1) for c in cs]
+    expected = np.polyfit([0.0, 0.01, 2.0], [0.5, 0.3, 0.1], 1, w=1 / np.array(se))[0]
+    assert t["slope"] == pytest.approx(expected, rel=1e-9)
+    assert "`vq_k4 - silence` falls with disclosure over every point with records" in text
+
+
+def test_figure_draws_both_contrasts_over_disclosure(tmp_path):
+    """The figure has two panels whose x axis is disclosure in bits; the sweep's line joins
+    one vertex per sweep point, at the points' measured disclosures."""
+    root = _root(tmp_path, _bits)
+    _, tables = C.coupling_section(_sweep_records(lambda d: 0.4 - 0.1 * d, _bits), root)
+    fig = C.coupling_figure(tables)
+    assert len(fig.axes) == 2
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "measured disclosure (bits)"
+        (line,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("coupling sweep")]
+        assert list(line.get_xdata()) == [_bits(b) for b in S.COUPLING_BACKDRIVE]
+    path = C.draw_coupling_figure(tables, tmp_path)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_knob_measurements_are_the_partial_arena_at_the_noise_by_knob_value():
+    """Only measurements of the partial arena that differ from it in backdrive alone, at the
+    given noise, are listed, ordered by backdrive; another noise, the open channel or another
+    arena are not."""
+    noise = S.COUPLING_NOISE
+    meas = {
+        "z": _entry("bimanual_pc", {"backdrive": 0.5, "proprio_noise": noise}, 1.0),
+        "y": _entry("bimanual_pc", {"backdrive": 0.1, "proprio_noise": noise}, 0.5),
+        "x": _entry("bimanual", {"proprio_noise": noise}, 2.0),
+        "w": _entry("bimanual_pc", {"backdrive": 0.1, "proprio_noise": 2 * noise}, 0.2),
+        "v": _entry(
+            "bimanual_pc", {"backdrive": 0.1, "proprio_noise": noise, "partner_blind": False}, 2.0
+        ),  # fmt: skip
+        "u": _entry("uav_ugv", {}, 0.0),
+    }
+    got = C.knob_measurements(meas, noise)
+    assert [(b, k) for b, k, _ in got] == [(0.1, "y"), (0.5, "z"), (1.0, "x")]
+
+
+def test_evenly_spaced_knob_picks_the_nearest_interior_readings():
+    """Targets at thirds between the ends' readings pick the nearest interior values, each
+    once; without both ends or with too few interior values it refuses."""
+    knob = [(0.0, 0.0), (0.01, 0.6), (0.02, 0.7), (0.1, 1.2), (0.3, 1.4), (1.0, 1.8)]
+    assert C.evenly_spaced_knob(knob, 2) == (0.0, 0.01, 0.1, 1.0)  # targets 0.6, 1.2
+    assert C.evenly_spaced_knob(knob, 1) == (0.0, 0.02, 1.0)  # target 0.9: 0.7 beats 1.2
+    with pytest.raises(ValueError, match="both ends"):
+        C.evenly_spaced_knob(knob[1:], 2)
+    with pytest.raises(ValueError, match="interior"):
+        C.evenly_spaced_knob([(0.0, 0.0), (0.5, 1.0), (1.0, 2.0)], 2)
