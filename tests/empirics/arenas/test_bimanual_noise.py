@@ -159,3 +159,27 @@ def test_noise_leaves_the_physics_and_the_sender_unchanged_over_steps():
     assert np.array_equal(a[..., rest], b[..., rest])
     e = ((b[..., idx] - a[..., idx]) / bimanual.proprio_noise_scale(noisy.config)).reshape(-1, 6)
     np.testing.assert_allclose(e.std(axis=0), 1.0, rtol=0.2)  # 240 draws: SE 4.6%
+
+
+@pytest.mark.parametrize("condition", ["vq_k4", "silence"])
+def test_records_trained_before_the_noise_field_keep_their_config_hash(condition):
+    """The committed main-spec records on the paper's partial arena, trained before
+    ``proprio_noise`` existed, carry the configuration hash today's code computes for their
+    job: the new field (default 0) enters no hash."""
+    from pathlib import Path
+
+    from empirics.experiments.ledger import Ledger
+    from empirics.experiments.runner import train_config
+    from empirics.experiments.specs import PARTIAL, SPECS
+    from empirics.ppo.session import job_run
+
+    ledger = Path(__file__).resolve().parents[3] / "results" / "ledger.jsonl"
+    job = next(j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == condition)
+    recorded = {
+        r["config_hash"]
+        for r in Ledger(ledger, must_exist=True).records()
+        if (r["spec"], r["arena"], r["condition"], r["steps"]) == ("main", PARTIAL, condition,
+                                                                   job.steps)
+    }  # fmt: skip
+    assert len(recorded) == 1
+    assert job_run(train_config(job), [0], "main", None, Path(".")).config_hash in recorded
