@@ -448,6 +448,22 @@ def test_batched_crossplay_equals_the_pair_by_pair_loop(setup):
     assert np.isfinite(batched.success[0]).all() and np.isnan(batched.success[1, 0, 0])
 
 
+def test_crossplay_cli_refuses_a_run_without_final_checkpoints(tmp_path, capsys):
+    """`ratebound crossplay --run-dir` on a directory without final checkpoints exits 2 and
+    names the missing file, before any program is built."""
+    import argparse
+
+    from empirics.analysis import crossplay_commands
+
+    xp = argparse.ArgumentParser()
+    crossplay_commands.configure_cli(xp)
+    (tmp_path / "empty").mkdir()
+    assert crossplay_commands.run_cli(xp.parse_args(["--run-dir", str(tmp_path / "empty")])) == 2
+    assert "final_seed" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # trains and cross-plays a toy run (about 30 s on 2 cores); the producer's
+# parts are in the default suite (run_crossplay, from_run_dir and the refusal above)
 def test_crossplay_cli_writes_what_the_report_reads(tmp_path, capsys, monkeypatch):
     """`ratebound crossplay --run-dir` on a finished toy run reads the configuration from the
     checkpoints and writes one self-play file per seed and the cross-play outcomes; a run

@@ -43,6 +43,8 @@ def _write_run(folder):
     return trainer, params
 
 
+@pytest.mark.slow  # about 15 s on 2 cores; the default suite's byte-identity test below covers
+# the actors it plays with, hence its rollouts
 def test_compacted_run_plays_exactly_as_the_full_run(tmp_path):
     """Self-play and cross-play rollouts from a compacted folder equal the full folder's
     bit for bit, and the files shrink by at least the critics' bytes."""
