@@ -16,9 +16,9 @@ size) and ``speedup_over_one_job``, the training rate over that of ``k = 1`` in 
 (or ``--out``) as a new file named by arena, seeds and device; an existing file is never
 overwritten.
 
-On the GPU machine (MuJoCo wheels carried as ``.whl``, ``../shared/device.md``); expected
-to take about 200 s on one H100 (three programs compiled at ~35 s each and three physics
-runs at ~15 s each, as ``bench_train.py`` measured on bimanual; not yet run there)::
+On the GPU machine (MuJoCo wheels carried as ``.whl``, ``../shared/device.md``); it takes
+about 170 s on one H200, three programs compiled at 30-47 s each and three physics runs
+of 10-15 s (``results/benchmarks/packing_bimanual_pc_vq_k4_25seeds_NVIDIA-H200.json``)::
 
     python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade \\
         --target "$HOME/gpu-site" .whl/*.whl && export PYTHONPATH="$HOME/gpu-site:$PWD" && \\
