@@ -76,15 +76,24 @@ class Row:
     spec: str
     steps: int
     success: Mapping[str, Mapping[int, float]]
+    borrowed: tuple[str, ...] = ()
 
 
 def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
     """The table's rows with any record, in :data:`ARENAS` x :data:`ROWS` order; a spec's
-    records at several budgets give one row per budget (largest budget last)."""
+    records at several budgets give one row per budget (largest budget last).
+
+    A condition the row's spec borrows (``Spec.borrows``: the longer budget takes the engineered
+    sender's paper-budget run, already at its ceiling) comes from the lender's records of the
+    same arena and seeds, and is listed in :attr:`Row.borrowed`.
+    """
+    from empirics.experiments.specs import SPECS
+
     out = []
     for arena, _ in ARENAS:
         for learner, spec in ROWS:
             mine = [r for r in records if r["spec"] == spec and r["arena"] == arena]
+            lent = dict(SPECS[spec].borrows) if spec in SPECS else {}
             for steps in sorted({int(r["steps"]) for r in mine}):
                 success = {
                     c: {
@@ -94,7 +103,20 @@ def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
                     }
                     for c in CONDITIONS
                 }
-                out.append(Row(arena, learner, spec, steps, success))
+                borrowed = []
+                for c, lender in lent.items():
+                    if c in success and not success[c]:
+                        steps_lender = SPECS[lender].steps
+                        success[c] = {
+                            int(r["seed"]): float(r["success"])
+                            for r in records
+                            if r["spec"] == lender
+                            and r["arena"] == arena
+                            and r["condition"] == c
+                            and int(r["steps"]) == steps_lender
+                        }
+                        borrowed.append(f"{c} <- {lender}")
+                out.append(Row(arena, learner, spec, steps, success, tuple(borrowed)))
     return out
 
 
@@ -203,7 +225,8 @@ def es_section(
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     table = []
     for i, row in enumerate(rows):
-        cells = [row.arena, row.learner, f"{row.steps / 1e6:g} M"]
+        steps = f"{row.steps / 1e6:g} M" + (f" ({', '.join(row.borrowed)})" if row.borrowed else "")
+        cells = [row.arena, row.learner, steps]
         cells += [_success_cell(row.success[c]) for c in CONDITIONS]
         entry: dict[str, Any] = {
             "arena": row.arena,
@@ -211,6 +234,7 @@ def es_section(
             "spec": row.spec,
             "steps": row.steps,
             "success": {c: dict(row.success[c]) for c in CONDITIONS},
+            "borrowed": list(row.borrowed),
         }
         for name, _, _ in CONTRASTS:
             c = contrasts.get((i, name))

@@ -439,6 +439,18 @@ SPECS: Mapping[str, Spec] = {
             conditions=("vq_k4", "engineered", "silence"),
             note="cross-play of vq_k4 seeds (finals kept) where the context cells are balanced",
         ),
+        Spec(
+            name="long",
+            paper="Discussion: no longer budget was tested (issue 48)",
+            arenas=(PARTIAL, "bihumanoid"),
+            conditions=("vq_k4", "silence"),
+            seeds=tuple(range(10)),
+            steps=4 * PAPER_STEPS,
+            arena_overrides={PARTIAL: _BLIND, "bihumanoid": _BLIND},
+            borrows=(("engineered", "main"),),
+            note="PPO at 4x the paper's budget: does the shortfall to engineered (partial) "
+            "and to the scripted no-channel 1.000 (rigid) close with time?",
+        ),
         *map(coupling_point, COUPLING_BACKDRIVE),
     )
 }

@@ -103,3 +103,25 @@ def test_no_records(tmp_path):
     """Without any record the section says so."""
     lines, tables = es_section([], tmp_path)
     assert "No records yet." in lines and tables == {"rows": []}
+
+
+def test_longer_budget_borrows_engineered_from_the_paper_budget(tmp_path):
+    """Spec `long` trains vq_k4 and silence only: its matched-rate contrast pairs them with
+    main's engineered seeds of the same arena, and the row says it borrowed."""
+    recs = (
+        _records("main", "bimanual_pc", "engineered", ENG)
+        + _records("main", "bimanual_pc", "vq_k4", SIL)  # a paper-budget row of its own
+        + _records("long", "bimanual_pc", "vq_k4", VQ[:5], steps=60_000_000)
+        + _records("long", "bimanual_pc", "silence", SIL[:5], steps=60_000_000)
+    )
+    rows = rows_of(recs)
+    long_row = next(r for r in rows if r.spec == "long")
+    assert long_row.borrowed == ("engineered <- main",)
+    assert sorted(long_row.success["engineered"]) == list(range(10))
+    _, tables = es_section(recs, tmp_path)
+    entry = next(r for r in tables["rows"] if r["spec"] == "long")
+    c = stats.paired_contrast(ENG[:5], VQ[:5])
+    assert entry["engineered − vq_k4"]["n"] == 5
+    assert entry["engineered − vq_k4"]["mean"] == pytest.approx(c.mean)
+    main_row = next(r for r in rows if r.spec == "main")
+    assert main_row.borrowed == ()  # main trains engineered itself
