@@ -28,6 +28,13 @@
 #
 # KEEP_FINALS (conditions, default "engineered vq_k4") names the runs whose final parameters
 # come back: warm starts load the engineered ones, cross-play reads the vq_k4 ones.
+#
+# A run longer than one command (a longer budget) pauses at the deadline (train's exit 3) and
+# its training checkpoint comes back as $OUT/ck_<run>.tgz, if it fits a returned file (16 MiB;
+# an ES run's does, a PPO run's holds every environment's state and fits only for few seeds).
+# Keep those files in a folder carried to the next call (e.g. .ck) and pass CK_IN=../.ck there:
+# they are unpacked into $CK before any job, so the same JOBS line resumes them, bit for bit.
+# Set NEED to what a chunk needs (not the whole run), so a resumable job is started at all.
 set -u
 T0=$(date +%s)
 DEADLINE=${DEADLINE:-560}
@@ -60,6 +67,15 @@ mkdir -p "$CK" "$JAX_COMPILATION_CACHE_DIR"
 # whether /tmp outlives a call on a warm machine is not known yet: say what was found
 if [ -f "$CK/.marker" ]; then echo "$CK kept from $(cat "$CK/.marker")"; else echo "fresh $CK"; fi
 date -u +%FT%TZ > "$CK/.marker"
+CK_IN=${CK_IN:-}
+if [ -n "$CK_IN" ]; then
+  [ -d "$CK_IN" ] || { echo "gpu_queue.sh: CK_IN=$CK_IN is not a folder" >&2; exit 2; }
+  for t in "$CK_IN"/ck_*.tgz; do
+    [ -f "$t" ] || continue
+    tar xzf "$t" -C "$CK" || exit 1
+    echo "checkpoint carried in: $(basename "$t")"
+  done
+fi
 
 R=${WORK:-/tmp/r}; rm -rf "$R"; mkdir -p "$R/logs"
 cp results/ledger.jsonl "$R/ledger.jsonl"
@@ -98,6 +114,21 @@ pack() {
     n=$(basename "$d"); tar czf "$OUT/f_$n.tgz" -C "$R/final" "$n"
   done
 }
+# the training checkpoints of runs that paused during this call, each as $OUT/ck_<run>.tgz
+carry_paused() {
+  for d in "$CK"/*/; do
+    [ -f "$d/state.npz" ] && [ "$d" -nt "$CK/.marker" ] || continue
+    ls "$d"/final_seed*.npz > /dev/null 2>&1 && continue
+    n=$(basename "$d"); tar czf "$OUT/ck_$n.tgz" -C "$CK" "$n"
+    size=$(stat -c %s "$OUT/ck_$n.tgz")
+    if [ "$size" -gt 16777216 ]; then
+      rm -f "$OUT/ck_$n.tgz"
+      echo "checkpoint $n is $size bytes packed, over the 16 MiB a returned file holds: not carried"
+    else
+      echo "checkpoint $n carried out ($size bytes): pass CK_IN to resume it"
+    fi
+  done
+}
 
 for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}; do
   IFS=: read -r a c s <<< "$job"; s=${s:-main}
@@ -120,7 +151,8 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
      --steps "$STEPS" --spec "$s" \
      --checkpoint-dir "$CK" --ledger "$R/ledger.jsonl" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
-  echo "rc $? after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
+  rc=$?; echo "rc $rc after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
+  [ "$rc" -eq 3 ] && carry_paused  # paused at the deadline (ppo.commands.EXIT_PAUSED)
   for keep in $KEEP_FINALS; do
     [ "$c" = "$keep" ] || continue
     for sp in "${specs[@]}"; do

@@ -48,8 +48,8 @@ def _run_queue(
         KEEP_FINALS="vq_k4",
         JOBS=jobs,
         RATEBOUND_CODE_VERSION=version,
-        **more,
     )
+    env.update(more)  # a test's settings win over the defaults above
     return subprocess.run(
         ["bash", str(QUEUE)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
     )
@@ -134,6 +134,46 @@ def test_queue_trains_part_of_the_seeds(tmp_path):
     assert sorted(r["seed"] for r in rows if r["spec"] == "queue_test") == [3, 4]
     finals = [p.name for p in (tmp_path / "out").glob("f_*.tgz")]
     assert len(finals) == 1 and finals[0].startswith("f_queue_test_toy_vq_k4_seeds3-4_256_")
+
+
+@pytest.mark.slow  # two fresh JAX processes that each compile a trainer: about 40 s on 2 cores
+def test_a_paused_run_comes_back_and_resumes_in_the_next_call(tmp_path):
+    """A run that pauses (train's exit 3) records nothing and returns its checkpoint as
+    ck_<run>.tgz; a second call on a fresh machine (new CK) given CK_IN resumes it past the
+    paused update and records every seed."""
+    first = tmp_path / "first"
+    first.mkdir()
+    slow = TINY + " --max-wall-s 0.5"  # a later --max-wall-s wins: pause after one chunk
+    proc = _run_queue(first, "toy:vq_k4:queue_test", 2000, STEPS="4096", NEED="1",
+                      TRAIN_ARGS=slow)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    carried = sorted((first / "out").glob("ck_*.tgz"))
+    assert len(carried) == 1 and "carried out" in proc.stdout
+    log = (first / "r" / "logs" / "train_toy_vq_k4_queue_test.log").read_text()
+    paused = int(re.search(r"paused at update (\d+)/", log).group(1))
+    rows = (first / "r" / "ledger.jsonl").read_text().splitlines()
+    assert not [r for r in map(json.loads, rows) if r["spec"] == "queue_test"]
+    with tarfile.open(carried[0]) as tar:
+        assert any(n.endswith("state.npz") for n in tar.getnames())
+
+    second = tmp_path / "second"
+    second.mkdir()
+    proc = _run_queue(second, "toy:vq_k4:queue_test", 2000, STEPS="4096", NEED="1",
+                      CK_IN=str(first / "out"))  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"checkpoint carried in: {carried[0].name}" in proc.stdout
+    log = (second / "r" / "logs" / "train_toy_vq_k4_queue_test.log").read_text()
+    updates = [int(u) for u in re.findall(r"update (\d+)/128", log)]
+    assert updates and updates[0] > paused and updates[-1] == 128
+    rows = [json.loads(x) for x in (second / "r" / "ledger.jsonl").read_text().splitlines()]
+    assert sorted(r["seed"] for r in rows if r["spec"] == "queue_test") == [0, 1]
+    assert not list((second / "out").glob("ck_*.tgz"))  # finished: nothing to carry
+
+
+def test_ck_in_must_be_a_folder(tmp_path):
+    """A CK_IN that is not a folder is refused before any job (exit 2)."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100, CK_IN=str(tmp_path / "nowhere"))
+    assert proc.returncode == 2 and "CK_IN" in proc.stderr
 
 
 def test_queue_says_the_code_version_its_records_carry(tmp_path):
