@@ -67,7 +67,7 @@ speaks), with :math:`p` = UGV position ``qpos[0:2]``, :math:`v` = UGV velocity `
 
 :mod:`empirics.analysis.semantics` buckets these (bearing into quarter turns, turn sign,
 range at pooled quartiles) and derives ``sector`` from the hidden variable and ``elapsed``
-from the step. The toy arena (``empirics.ppo.toy_arena``) keeps no velocity, so its heading
+from the step. The toy arena (``empirics.arenas.toy``) keeps no velocity, so its heading
 is always the world axis and ``aligned`` is 0; other arenas get no features (semantics then
 has ``sector`` and ``elapsed`` only).
 """
@@ -263,7 +263,7 @@ def feature_extractor(
             return planar_features(data.qpos[0:2], data.qvel[0:2], state.info["goal"], cfg)
 
         return uav_ugv
-    from empirics.ppo.toy_arena import ToySignalling
+    from empirics.arenas.toy import ToySignalling
 
     if isinstance(arena, ToySignalling):
 

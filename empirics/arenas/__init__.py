@@ -2,6 +2,10 @@
 
 >>> names()
 ('uav_ugv', 'bimanual', 'bimanual_pc', 'bihumanoid', 'uav_ugv_balanced')
+
+Besides the MuJoCo arenas it holds ``toy`` (:mod:`empirics.arenas.toy`), the pure-JAX
+signalling arena the trainer's tests learn on: ``load("toy")`` builds it like any other, but
+``names()`` leaves it out, since it has no physics to render, benchmark or measure.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ _REGISTRY: dict[str, tuple[str, str]] = {
     "bihumanoid": ("empirics.arenas.bihumanoid", "BiHumanoid"),
     "uav_ugv_balanced": ("empirics.arenas.uav_ugv_balanced", "UavUgvBalanced"),
 }
+#: arenas ``load`` builds but ``names`` does not list (no MuJoCo model)
+_UNLISTED: dict[str, tuple[str, str]] = {"toy": ("empirics.arenas.toy", "ToySignalling")}
 
 __all__ = ["MESSAGE_SLOTS", "MultiAgentArena", "State", "default_config", "load", "names"]
 
@@ -32,9 +38,9 @@ def names() -> tuple[str, ...]:
 def _module(name: str):
     if not isinstance(name, str):
         raise TypeError(f"arena name must be a string, got {type(name).__name__}")
-    if name not in _REGISTRY:
+    if name not in _REGISTRY and name not in _UNLISTED:
         raise ValueError(f"unknown arena {name!r}; known arenas: {', '.join(_REGISTRY)}")
-    return importlib.import_module(_REGISTRY[name][0])
+    return importlib.import_module({**_REGISTRY, **_UNLISTED}[name][0])
 
 
 def default_config(name: str) -> Any:
@@ -49,4 +55,4 @@ def load(name: str, **overrides: Any) -> MultiAgentArena:
     """
     module = _module(name)
     config = replace_config(module.default_config(), overrides)
-    return getattr(module, _REGISTRY[name][1])(config)
+    return getattr(module, {**_REGISTRY, **_UNLISTED}[name][1])(config)

@@ -53,7 +53,7 @@ def packable_fields(config: Any) -> tuple[str, ...]:
     """The fields of an arena configuration that may vary within one program at its values:
     ``config.packable()`` where the configuration defines it, else its ``PACKABLE``, else ().
 
-    >>> from empirics.ppo.toy_arena import ToyConfig
+    >>> from empirics.arenas.toy import ToyConfig
     >>> "speed" in packable_fields(ToyConfig()), "horizon" in packable_fields(ToyConfig())
     (True, False)
     """
@@ -69,7 +69,7 @@ def arena_config(name: str, overrides: Sequence[tuple[str, Any]] = ()) -> Any:
     from empirics.arenas.base import replace_config
 
     if name == "toy":
-        from empirics.ppo.toy_arena import default_config
+        from empirics.arenas.toy import default_config
     else:
         from empirics.arenas import _module
 
@@ -81,7 +81,7 @@ def varying_fields(configs: Sequence[Any]) -> tuple[str, ...]:
     """The fields of ``configs`` (arena configurations of one class) whose values are not
     all equal, in declaration order.
 
-    >>> from empirics.ppo.toy_arena import ToyConfig
+    >>> from empirics.arenas.toy import ToyConfig
     >>> varying_fields([ToyConfig(), ToyConfig(speed=0.3, horizon=16.0)])
     ('speed',)
     """

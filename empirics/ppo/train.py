@@ -42,8 +42,6 @@ from empirics.ppo import losses, packing
 from empirics.ppo.layout import JitCache, ProgramLayout, seed_mesh, shard
 from empirics.ppo.networks import Actor, Critic, gaussian_logp
 
-TOY_ARENA = "toy"
-
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
@@ -51,7 +49,7 @@ class TrainConfig:
 
     Attributes
     ----------
-    arena, condition : registry names (``"toy"`` = ``empirics.ppo.toy_arena``).
+    arena, condition : registry names (``"toy"``: ``empirics.arenas.toy``).
     arena_overrides, channel_overrides : ``((field, value), ...)`` replacing defaults.
     critic : ``"ippo"`` (own-observation critics) or ``"mappo"`` (centralised critics).
     total_steps : environment steps per seed.
@@ -135,16 +133,7 @@ class TrainConfig:
 
 
 def load_arena(name: str, **overrides: Any) -> MultiAgentArena:
-    """The arena ``name``: ``"toy"`` here, anything else from ``empirics.arenas.load``."""
-    if name == TOY_ARENA:
-        from empirics.ppo.toy_arena import ToySignalling, default_config
-
-        cfg = default_config()
-        if overrides:
-            from empirics.arenas.base import replace_config
-
-            cfg = replace_config(cfg, overrides)
-        return ToySignalling(cfg)
+    """The arena ``name`` from the registry (``empirics.arenas.load``; ``"toy"`` included)."""
     import empirics.arenas as arenas
 
     return arenas.load(name, **overrides)

@@ -23,7 +23,7 @@ MODULES = [
     "empirics.provenance",
     "empirics.atomic",
     "empirics.overrides",
-    "empirics.ppo.toy_arena",
+    "empirics.arenas.toy",
     "empirics.analysis.silent_ceiling",
     "empirics.arenas.commands",
 ]

@@ -34,10 +34,10 @@ from empirics.analysis.producer import (
 from empirics.analysis.rollouts import crossplay_path, load_crossplay, load_selfplay, selfplay_dir
 from empirics.analysis.semantics import CANDIDATES, decoders, semantics_table
 from empirics.arenas.base import MESSAGE_SLOTS
+from empirics.arenas.toy import SECTOR_ANGLES
 from empirics.channels import registry
 from empirics.channels.base import ChannelContext
 from empirics.ppo import checkpoint
-from empirics.ppo.toy_arena import SECTOR_ANGLES
 from empirics.ppo.train import TrainConfig, Trainer, seed_keys
 from theory.protocol import time_contexts
 

@@ -8,10 +8,10 @@ import jax
 import numpy as np
 import pytest
 
+from empirics.arenas.toy import ToyConfig, silence_success_bound
 from empirics.es.config import ESConfig
 from empirics.es.session import ESSession
 from empirics.es.train import ESTrainer, make_train, member_keys, merged, searched
-from empirics.ppo.toy_arena import ToyConfig, silence_success_bound
 from empirics.ppo.train import seed_keys
 
 TINY = dict(

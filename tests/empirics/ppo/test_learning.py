@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from empirics.ppo.toy_arena import ToyConfig, silence_success_bound
+from empirics.arenas.toy import ToyConfig, silence_success_bound
 from empirics.ppo.train import TrainConfig, Trainer, seed_keys
 
 HORIZON = 8

@@ -12,11 +12,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from empirics.arenas.toy import ToySignalling, default_config
 from empirics.experiments.ledger import Ledger
 from empirics.ppo import checkpoint, packing
 from empirics.ppo import commands as train_commands
 from empirics.ppo.session import PackedJob, TrainSession
-from empirics.ppo.toy_arena import ToySignalling, default_config
 from empirics.ppo.train import TrainConfig, load_arena
 
 TINY = dict(
