@@ -59,7 +59,10 @@ SectionProvider = Callable[[Sequence[Mapping[str, Any]], Path, int], tuple[list[
 #: This tuple is the one place a new section module is hooked in, e.g.
 #:   from empirics.analysis.coupling_section import coupling_section  ->  ("coupling", ...)
 #:   from empirics.analysis.es_section import es_section              ->  ("es", ...)
-SECTION_PROVIDERS: tuple[tuple[str, SectionProvider], ...] = (("balanced", balanced_section),)
+SECTION_PROVIDERS: tuple[tuple[str, SectionProvider], ...] = (
+    ("balanced", balanced_section),
+    # <- ("coupling", coupling_section), ("es", es_section) go here, with their imports above
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,15 +112,15 @@ def ledger_sections(
         for c in WARM_CONTROLS
     )
     return (
-        LedgerSection("main", lambda r, n: main_section(r, n), False),
-        LedgerSection("baselines", lambda r, n: baselines_section(r, n), False),
+        LedgerSection("main", main_section, False),
+        LedgerSection("baselines", baselines_section, False),
         LedgerSection("estimator", estimator_section, True),
         LedgerSection("warmstart", warmstart_section, True),
         *controls,
         LedgerSection("transfer", lambda r, n: transfer_section(root), False),
         LedgerSection("mappo", mappo_section, True),
         LedgerSection("rate_sweep", lambda r, n, a=None: rate_sweep_section(r, n, rates, a), True),
-        LedgerSection("open_channel", lambda r, n: open_channel_section(r, n), False),
+        LedgerSection("open_channel", open_channel_section, False),
     )
 
 

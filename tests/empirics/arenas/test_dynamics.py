@@ -26,12 +26,7 @@ def _random_actions(env, rng, batch):
     }
 
 
-#: the uncoupled arena's full horizon in the default suite; the contact arenas' (about 15 s
-#: each on 2 cores) behind `slow`, their key discipline and auto-reset in test_auto_reset
-FULL_HORIZON = [NAMES[0], *(pytest.param(n, marks=pytest.mark.slow) for n in NAMES[1:])]
-
-
-@pytest.mark.parametrize("name", FULL_HORIZON)
+@pytest.mark.parametrize("name", NAMES)
 def test_determinism_finite_and_key_discipline_over_full_horizon(built, batch, name):
     """The same key gives the same episode; a full horizon of random actions (beyond the
     clip range) keeps every observation and reward finite and ends every episode; one more
