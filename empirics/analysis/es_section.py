@@ -191,6 +191,42 @@ def _reading(rows: Sequence[Row], contrasts: Mapping[tuple[int, str], Any], adj)
     return out
 
 
+def _learners_compared(rows: Sequence[Row]) -> str | None:
+    """One computed sentence on the paper's arena at the paper's budget: ES's ``vq_k4`` minus
+    PPO's, paired by seed, and what it says of the paper's reading that the matched-rate
+    shortfall is a fact about what the search finds."""
+    arena = ARENAS[0][0]
+    by = {(r.learner, r.spec): r for r in rows if r.arena == arena}
+    es, ppo = by.get(("ES", "es_main")), by.get(("PPO", "main"))
+    if es is None or ppo is None or es.steps != ppo.steps:
+        return None
+    a, b = es.success["vq_k4"], ppo.success["vq_k4"]
+    seeds = sorted(set(a) & set(b))
+    if len(seeds) < 2:
+        return None
+    c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
+    text = (
+        f"At {es.steps / 1e6:g} M steps on {arena}, ES's vq_k4 minus PPO's, paired by seed: "
+        f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
+        f"(n={c.n}). "
+    )
+    if c.high < 0:
+        return text + (
+            "A second, gradient-free search finds less at matched rate than PPO, not more: "
+            "at this budget the shortfall is not an artefact of PPO's estimator through the "
+            "channel, and the paper's reading stands."
+        )
+    if c.low > 0:
+        return text + (
+            "A second, gradient-free search finds more at matched rate than PPO: part of "
+            "the shortfall belongs to PPO's search, as the paper's reading allows."
+        )
+    return text + (
+        "The two searches are not distinguishable at matched rate at this budget: the "
+        "shortfall does not depend on which of the two searches is used."
+    )
+
+
 def es_section(
     records: Sequence[Mapping[str, Any]], results_root: Path | None = None, n_boot: int = 5_000
 ) -> tuple[list[str], dict]:
@@ -262,6 +298,9 @@ def es_section(
     reading = _reading(rows, contrasts, adj)
     if reading:
         lines += ["On the paper's arena: " + " ".join(reading), ""]
+    versus = _learners_compared(rows)
+    if versus:
+        lines += [versus, ""]
     throughput = _throughput_lines(root)
     if throughput:
         lines += ["Throughput, both learners timed in one run on one device:", "", *throughput, ""]

@@ -15,6 +15,8 @@ from typing import Any
 
 from empirics.analysis import paper_values
 from empirics.analysis.balanced_section import balanced_section
+from empirics.analysis.coupling_section import coupling_section
+from empirics.analysis.es_section import es_section
 from empirics.analysis.report.codes import crossplay_section, semantics_section
 from empirics.analysis.report.coverage import (
     other_records_section,
@@ -56,12 +58,11 @@ SectionProvider = Callable[[Sequence[Mapping[str, Any]], Path, int], tuple[list[
 #: and its tables under ``Report.tables[key]``. Every provider has the interface of
 #: :func:`empirics.analysis.balanced_section.balanced_section` (:data:`SectionProvider`)
 #: and runs only when a results directory is given, with at most 5,000 bootstrap draws.
-#: This tuple is the one place a new section module is hooked in, e.g.
-#:   from empirics.analysis.coupling_section import coupling_section  ->  ("coupling", ...)
-#:   from empirics.analysis.es_section import es_section              ->  ("es", ...)
+#: This tuple is the one place a new section module is hooked in.
 SECTION_PROVIDERS: tuple[tuple[str, SectionProvider], ...] = (
     ("balanced", balanced_section),
-    # <- ("coupling", coupling_section), ("es", es_section) go here, with their imports above
+    ("coupling", coupling_section),
+    ("es", es_section),
 )
 
 

@@ -23,8 +23,9 @@ from empirics.experiments.specs import ARENA_LABELS, LEGACY_PARTIAL, PARTIAL, SP
 
 def draw_figures(report: Report, records, out_dir: Path) -> list[Path]:
     """Write the four figures (those with data) under ``out_dir``, figure 2 again for the
-    earlier construction of the partial arena where it has main-spec records, and the
-    warm-start controls' figure where any control has records; returns the paths."""
+    earlier construction of the partial arena where it has main-spec records, the
+    warm-start controls' figure where any control has records, and the coupling axis
+    (success contrasts against measured disclosure); returns the paths."""
     from empirics.analysis import figures
 
     paths = []
@@ -61,6 +62,10 @@ def draw_figures(report: Report, records, out_dir: Path) -> list[Path]:
             if suffix:
                 name_earlier(fig)
             paths.append(figures.save(fig, out_dir / f"warm_controls{suffix}.png"))
+    if "coupling" in report.tables:
+        from empirics.analysis.coupling_section import draw_coupling_figure
+
+        paths.append(draw_coupling_figure(report.tables["coupling"], out_dir))
     return paths
 
 
