@@ -36,6 +36,7 @@ sys.path.insert(0, str(REPO))
 
 from empirics.es.config import ESConfig  # noqa: E402
 from empirics.es.train import ESTrainer  # noqa: E402
+from empirics.overrides import field_value_argument  # noqa: E402
 from empirics.ppo.session import device_label  # noqa: E402
 from empirics.ppo.train import (  # noqa: E402
     TrainConfig,
@@ -179,20 +180,13 @@ def write_record(rec: dict, out: Path) -> Path:
     return path
 
 
-def _kv(text: str) -> tuple[str, object]:
-    from empirics.ppo.commands import field_value
-
-    try:
-        return field_value(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--arena", required=True)
     p.add_argument("--condition", default="vq_k4")
-    p.add_argument("--arena-set", type=_kv, action="append", default=[], metavar="F=V")
+    p.add_argument(
+        "--arena-set", type=field_value_argument, action="append", default=[], metavar="F=V"
+    )
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--hidden", default="128,128")
     p.add_argument("--num-envs", type=int, default=512, help="PPO environments per seed")

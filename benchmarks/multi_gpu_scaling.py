@@ -50,14 +50,7 @@ os.environ["JAX_ENABLE_COMPILATION_CACHE"] = "false"
 
 from empirics.experiments.specs import Job  # noqa: E402
 from empirics.experiments.workers import WorkerSettings, parse_devices, run_workers  # noqa: E402
-
-
-def _kv(text: str):
-    key, _, value = text.partition("=")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
+from empirics.overrides import field_value_argument  # noqa: E402
 
 
 def sweep(tag: str, arena: str, condition: str, chunks: int, seeds: int, steps: int):
@@ -107,7 +100,7 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=25, help="seeds per chunk")
     p.add_argument("--steps", type=int, default=2_000_000, help="environment steps per seed")
     p.add_argument("--checkpoint-every", type=int, default=50)
-    p.add_argument("--set", type=_kv, action="append", default=[], metavar="F=V")
+    p.add_argument("--set", type=field_value_argument, action="append", default=[], metavar="F=V")
     p.add_argument("--work-dir", default=None, help="scratch folder (default: a temporary one)")
     p.add_argument("--out", default=None, help="write the JSON record here")
     args = p.parse_args(argv)

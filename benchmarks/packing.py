@@ -46,7 +46,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from empirics.atomic import write_text_atomic  # noqa: E402
-from empirics.overrides import field_value  # noqa: E402
+from empirics.overrides import field_value_argument  # noqa: E402
 from empirics.ppo.session import PackedJob, TrainSession, device_label  # noqa: E402
 from empirics.ppo.train import TrainConfig, physics_steps_per_second, seed_keys  # noqa: E402
 
@@ -151,20 +151,13 @@ def jobs_argument(text: str) -> list[int]:
     return ks
 
 
-def field_value_type(text: str):
-    try:
-        return field_value(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--arena", default="bimanual_pc")
     p.add_argument("--condition", default="vq_k4")
     p.add_argument("--field", default="backdrive", help="the packable arena field jobs differ in")
     p.add_argument("--values", type=values_argument, default=[0.0, 0.0003, 0.001, 0.01])
-    p.add_argument("--arena-set", type=field_value_type, action="append", default=[])
+    p.add_argument("--arena-set", type=field_value_argument, action="append", default=[])
     p.add_argument("--jobs", type=jobs_argument, default=[1, 2, 4], help="job counts, e.g. 1,2,4")
     p.add_argument("--seeds", type=int, default=25, help="seeds per job")
     p.add_argument("--num-envs", type=int, default=512)
