@@ -8,13 +8,16 @@ Subcommands
     per spec, arena and condition: seeds recorded against seeds planned.
 ``plan``
     the pending jobs cut into chunks that fit one accelerator command, from a throughput
-    estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``); with
-    ``--commands``, chunks that pay trained as one program (``sweep.pack_chunks``) and chunks
-    that fit together packed into one command each, with the ``JOBS`` line
-    ``empirics/experiments/gpu_queue.sh`` runs them from.
+    estimate (``--steps-per-s 2e5`` or per arena ``--steps-per-s bimanual=5e4``), chunks of
+    jobs that differ only in packable arena fields trained as one program where it pays
+    (``sweep.pack_chunks``; ``--no-pack``: every group a chunk of its own); with
+    ``--commands``, chunks that fit together packed into one command each, with the ``JOBS``
+    line ``empirics/experiments/gpu_queue.sh`` runs them from.
 ``run``
-    train the pending chunks through the trainer (:mod:`empirics.experiments.runner`, which
-    drives ``empirics.ppo.session.TrainSession``), recording every seed in the ledger;
+    train the chunks ``plan`` lists (``--no-pack`` as there) through the trainer
+    (:mod:`empirics.experiments.runner`, which drives ``empirics.ppo.session.TrainSession``;
+    a packed chunk is one program, as ``ratebound train --pack`` trains it), recording every
+    seed in the ledger;
     with ``--max-wall-s`` it stops when the time is spent, leaving checkpoints to resume
     from (exit status 3). The trainer is imported only here. ``--devices all`` trains the
     chunks one per local GPU, in one worker process each (:mod:`empirics.experiments.workers`);
@@ -129,6 +132,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 help="every N-th job of the specs from the I-th (0-based), for the tasks of "
                 "an sbatch --array job: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT",
             )
+        if name in ("plan", "run"):
+            p.add_argument(
+                "--no-pack",
+                action="store_true",
+                help="train every group of jobs in a program of its own, even where jobs that "
+                "differ only in packable arena fields would share one (default: packed where "
+                "it pays)",
+            )
         if name == "plan":
             p.add_argument(
                 "--commands",
@@ -204,9 +215,13 @@ def parse_throughput(values: Sequence[str] | None, overhead_s: float, max_seeds:
 
 
 def _chunk_json(c: Chunk) -> dict:
+    """A chunk for ``sweep plan --json``: its first job's settings, and with ``specs`` the
+    spec of every job of its program (one unless packed); a packed chunk adds each spec's
+    ``arena_overrides`` as ``arena_overrides_by_spec``."""
     j = c.head
-    return {
+    out = {
         "spec": j.spec,
+        "specs": list(c.specs),
         "arena": j.arena,
         "condition": j.condition,
         "steps": j.steps,
@@ -216,6 +231,9 @@ def _chunk_json(c: Chunk) -> dict:
         "segments": c.segments,
         "seconds_per_segment": round(c.seconds_per_segment, 1),
     }
+    if len(c.groups) > 1:
+        out["arena_overrides_by_spec"] = {g[0]: dict(g[4]) for g in c.groups}
+    return out
 
 
 def queue_jobs(command: Sequence[Chunk]) -> str | None:
@@ -257,7 +275,6 @@ def queue_seed_range(command: Sequence[Chunk]) -> tuple[int, int] | None:
 
 
 def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
-    chunks = pack_chunks(chunks, budget_s=budget_s)
     commands = pack_commands(chunks, budget_s=budget_s)
     total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
@@ -369,7 +386,8 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
 
         everything = shard_jobs(everything, *parse_shard(args.shard))
     jobs = pending(everything, ledger)
-    return plan_chunks(jobs, tp, budget_s=args.budget_s)
+    chunks = plan_chunks(jobs, tp, budget_s=args.budget_s)
+    return chunks if args.no_pack else pack_chunks(chunks, budget_s=args.budget_s)
 
 
 def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
@@ -425,13 +443,19 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
         if args.coordinator is not None or args.num_processes is not None:
             raise ValueError("--devices runs one process per device; drop --coordinator")
         devices = parse_devices(args.devices)
-    for c in todo:  # every chunk's configuration, before the first one trains
-        try:
-            problem = config_problem(train_config(c.head, dict(args.set)))
-        except (TypeError, ZeroDivisionError) as err:  # an unknown field, num_minibatches=0
-            problem = str(err)
+    from empirics.experiments.runner import job_groups, pack_refusal
+
+    for c in todo:  # every chunk's configurations, before the first one trains
+        for group in job_groups(c.jobs):
+            try:
+                problem = config_problem(train_config(group[0], dict(args.set)))
+            except (TypeError, ZeroDivisionError) as err:  # an unknown field, num_minibatches=0
+                problem = str(err)
+            if problem is not None:
+                raise ValueError(f"--set: {problem}")
+        problem = pack_refusal(c.jobs, dict(args.set))
         if problem is not None:
-            raise ValueError(f"--set: {problem}")
+            raise ValueError(problem)
     if devices is not None:
         return _run_workers(args, todo, ledger, devices)
     from empirics.ppo.commands import join_processes

@@ -1,9 +1,15 @@
 """Run sweep chunks through the trainer (``empirics.ppo.session.TrainSession``).
 
-A chunk (:class:`empirics.experiments.sweep.Chunk`) is a group of jobs differing only by
-seed; it becomes one :class:`~empirics.ppo.session.TrainSession`: one vmapped program,
-checkpointed every ``checkpoint_every`` updates under ``checkpoint_dir`` and resumed from
-there by the next command. When training completes, every seed's record is appended to the
+A chunk (:class:`empirics.experiments.sweep.Chunk`) is one group of jobs differing only by
+seed, or several such groups packed into one program by the planner
+(:func:`empirics.experiments.sweep.pack_chunks`: jobs that differ only in packable arena
+fields, :mod:`empirics.ppo.packing`). It becomes one
+:class:`~empirics.ppo.session.TrainSession`, built as ``ratebound train --pack`` builds its
+own (:func:`empirics.ppo.packing.packed_session`): one vmapped program, checkpointed every
+``checkpoint_every`` updates under ``checkpoint_dir`` (a packed program in the pack's own
+folder) and resumed from there by the next command. Every group keeps what it has alone: its
+seeds' keys, configuration hash, run folder and ledger records (which add
+``n_jobs_program``). When training completes, every seed's record is appended to the
 ledger, except a seed another run recorded meanwhile, which is reported and left as the ledger
 holds it (:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`). The trainer is
 imported only when a chunk runs, so planning never imports JAX.
@@ -45,8 +51,11 @@ __all__ = [
     "warm_start_dirs",
     "warm_start_dir",
     "train_config",
+    "job_groups",
+    "pack_refusal",
     "run_chunk",
     "recorded_meanwhile",
+    "meanwhile_lines",
     "adopt_run_records",
 ]
 
@@ -168,6 +177,52 @@ def train_config(job: Job, overrides: Mapping[str, Any] | None = None):
     )
 
 
+def job_groups(jobs: Sequence[Job]) -> list[list[Job]]:
+    """``jobs`` by group (:attr:`Job.group`: jobs that differ only by seed), groups in the
+    order of their first job, each group's jobs in their given order.
+
+    >>> from empirics.experiments.specs import Job
+    >>> jobs = [Job("a", "toy", "c", 0, 8), Job("b", "toy", "c", 0, 8), Job("a", "toy", "c", 1, 8)]
+    >>> [[(j.spec, j.seed) for j in g] for g in job_groups(jobs)]
+    [[('a', 0), ('a', 1)], [('b', 0)]]
+    """
+    groups: dict[tuple, list[Job]] = {}
+    for job in jobs:
+        groups.setdefault(job.group, []).append(job)
+    return list(groups.values())
+
+
+def pack_refusal(jobs: Sequence[Job], overrides: Mapping[str, Any] | None = None) -> str | None:
+    """Why the groups of ``jobs`` cannot be trained as one program, as a one-line message;
+    None where they can, or where the jobs are one group.
+
+    A packed program trains cold starts only, so no group may warm-start; and the groups'
+    training configurations (:func:`train_config` under ``overrides``) may differ only in
+    packable arena fields (:func:`empirics.ppo.packing.pack_problem`). Imports the trainer's
+    configuration (not JAX's backend) where there are several groups.
+    """
+    groups = job_groups(jobs)
+    if len(groups) < 2:
+        return None
+    names = "+".join(f"{g[0].spec}/{g[0].condition}" for g in groups)
+    for g in groups:
+        source = dict(g[0].trainer).get("warm_start")
+        if source:
+            return (
+                f"chunk {names} on {g[0].arena}: {g[0].spec} warm-starts from {source}, and a "
+                "program of several jobs trains cold starts only; give it a chunk of its own"
+            )
+    from empirics.ppo.packing import pack_problem
+
+    try:
+        problem = pack_problem([train_config(g[0], overrides) for g in groups])
+    except (TypeError, ValueError) as err:  # an unknown arena or TrainConfig field
+        problem = str(err)
+    if problem is None:
+        return None
+    return f"chunk {names} on {groups[0][0].arena} cannot be one program: {problem}"
+
+
 def run_chunk(
     jobs: Sequence[Job],
     ledger: Ledger,
@@ -183,44 +238,75 @@ def run_chunk(
 ) -> int:
     """Train one chunk and record it; returns :data:`EXIT_DONE` or :data:`EXIT_PAUSED`.
 
-    Seeds already in the ledger are dropped first. ``session_factory`` defaults to
+    Seeds already in the ledger are dropped first, job by job. A chunk of one group is one
+    session (one per warm-start source run: :func:`warm_start_dirs`); a chunk of several
+    groups is one session of them all, the first group the session's own and every other a
+    :class:`~empirics.ppo.session.PackedJob` (:func:`empirics.ppo.packing.packed_session`), its
+    groups refused first where they cannot share a program (:func:`pack_refusal`). A group
+    whose seeds are all recorded is left out of the program. ``session_factory`` defaults to
     ``empirics.ppo.session.TrainSession`` (tests pass a stand-in); ``finals``: where else to
-    look for a warm start's source parameters (:func:`warm_start_dirs`).
+    look for a warm start's source parameters.
+
+    Raises
+    ------
+    ValueError
+        The groups cannot be one program, or a warm start's sources cannot be found.
     """
     jobs = [j for j in jobs if not ledger.has(j.key)]
     if not jobs:
         return EXIT_DONE
-    if len({j.group for j in jobs}) != 1:
-        raise ValueError("a chunk's jobs must differ only by seed")
+    problem = pack_refusal(jobs, overrides)
+    if problem is not None:
+        raise ValueError(problem)
+    from empirics.ppo.packing import packed_session
+    from empirics.ppo.session import PackedJob
+
     if session_factory is None:
         from empirics.ppo.session import TrainSession
 
         session_factory = TrainSession
-    groups = warm_start_dirs(jobs, ledger, finals)
-    parts = [(None, jobs)] if groups is None else list(groups.items())
-    config = train_config(jobs[0], overrides)
+    groups = job_groups(jobs)
+    warm_parts = warm_start_dirs(jobs, ledger, finals) if len(groups) == 1 else None
+    # (warm start, the groups of one program)
+    parts = [(None, groups)] if warm_parts is None else [(w, [p]) for w, p in warm_parts.items()]
     t0 = time.perf_counter()
-    for warm, part in parts:
+    for warm, members in parts:
         left = None if max_wall_s is None else max_wall_s - (time.perf_counter() - t0)
         if left is not None and left <= 0:
             return EXIT_PAUSED
-        session = session_factory(
-            config,
-            [j.seed for j in part],
-            spec=part[0].spec,
-            label=part[0].condition,
+        head = members[0][0]
+        program = [
+            PackedJob(train_config(g[0], overrides), tuple(j.seed for j in g), g[0].spec,
+                      g[0].condition)
+            for g in members
+        ]  # fmt: skip
+        session = packed_session(
+            session_factory,
+            program,
             checkpoint_dir=Path(checkpoint_dir),
             chunk=checkpoint_every,
             warm_start=warm,
-            warm_fresh=tuple(dict(part[0].trainer).get("warm_fresh", ())),
+            warm_fresh=tuple(dict(head.trainer).get("warm_fresh", ())),
             device_name=device_name,
         )
         if not session.train(max_wall_s=left, progress=progress):
             return EXIT_PAUSED
         _, held = ledger.extend_unrecorded(session.finish())
         if held and progress is not None:
-            progress(recorded_meanwhile(held, session.config_hash, ledger.path, session.run_dir))
+            for line in meanwhile_lines(held, session, ledger.path):
+                progress(line)
     return EXIT_DONE
+
+
+def meanwhile_lines(held: Sequence[Mapping[str, Any]], session: Any, ledger: Any) -> list[str]:
+    """:func:`recorded_meanwhile` for each job of ``session`` (its ``jobs``, else the session
+    itself) that ``held`` has records of, under that job's hash and run folder."""
+    lines = []
+    for job in getattr(session, "jobs", None) or (session,):
+        mine = [r for r in held if (r["spec"], r["condition"]) == (job.spec, job.label)]
+        if mine:
+            lines.append(recorded_meanwhile(mine, job.config_hash, ledger, job.run_dir))
+    return lines
 
 
 def recorded_meanwhile(

@@ -552,24 +552,19 @@ def run_cli(args: argparse.Namespace) -> int:
 
     def session_for(todo: Sequence[Sequence[int]], warm_start: Path | None = None):
         """The session training seeds ``todo[j]`` of job ``j`` (jobs with none left out)."""
+        from empirics.ppo.packing import packed_session
         from empirics.ppo.session import PackedJob
 
-        parts = [(spec, cfg, list(s)) for (spec, cfg), s in zip(jobs, todo, strict=True) if s]
-        (spec0, config0, seeds0), rest = parts[0], parts[1:]
         warm = warm_start or (Path(args.warm_start) if args.warm_start else None)
-        packed = [PackedJob(c, tuple(s), sp, label) for sp, c, s in rest]
-        return session_class(
-            config0,
-            seeds0,
-            spec=spec0,
-            label=label,
+        return packed_session(
+            session_class,
+            [PackedJob(c, tuple(s), sp, label) for (sp, c), s in zip(jobs, todo, strict=True)],
             checkpoint_dir=Path(args.checkpoint_dir),
             chunk=args.checkpoint_every,
             warm_start=warm,
             warm_fresh=args.warm_fresh or (),
             device_name=args.device_name,
             layout=args.layout,
-            **({"pack": packed} if packed else {}),
         )
 
     def job_runs(session: Any) -> list[Any]:

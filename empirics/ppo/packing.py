@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import jax
@@ -44,6 +44,7 @@ __all__ = [
     "bind",
     "pack_problem",
     "packable_fields",
+    "packed_session",
     "stack_params",
     "varying_fields",
 ]
@@ -160,3 +161,37 @@ def stack_params(per_job: Sequence[dict[str, Any]], counts: Sequence[int]) -> di
         return {}
     rows = [p for p, n in zip(per_job, counts, strict=True) for _ in range(n)]
     return jax.tree.map(lambda *xs: jnp.stack(xs), *rows)
+
+
+def packed_session(factory: Callable[..., Any], jobs: Sequence[Any], **kwargs: Any) -> Any:
+    """The session that trains ``jobs`` in one program, built by ``factory`` (a session
+    class such as ``empirics.ppo.session.TrainSession``).
+
+    Each job is a :class:`~empirics.ppo.session.PackedJob` (a configuration, its seeds and the
+    spec and label it is recorded under). The first job with seeds is the session's own, every
+    later job with seeds joins it through ``pack``; jobs without seeds are left out, and
+    ``pack`` is passed only where some job joins, so a class that trains one job alone (a
+    stand-in, ``ESSession``) takes a single job. ``kwargs`` are the session's other arguments
+    (``checkpoint_dir``, ``chunk``, ``warm_start``, ...). This is the one place where
+    ``ratebound train --pack`` and ``ratebound sweep run`` build their sessions, so a packed
+    chunk of the sweep is the program ``train --pack`` trains.
+
+    >>> from empirics.ppo.session import PackedJob
+    >>> def show(config, seeds, **kw):
+    ...     return config, seeds, kw["spec"], [(p.spec, p.seeds) for p in kw.get("pack", ())]
+    >>> packed_session(show, [PackedJob("a", (), "sa"), PackedJob("b", (0, 1), "sb"),
+    ...                       PackedJob("c", (1,), "sc")])
+    ('b', [0, 1], 'sb', [('sc', (1,))])
+
+    Raises
+    ------
+    ValueError
+        No job has seeds.
+    """
+    todo = [j for j in jobs if j.seeds]
+    if not todo:
+        raise ValueError("no job of the program has seeds left to train")
+    own, rest = todo[0], todo[1:]
+    if rest:
+        kwargs = {**kwargs, "pack": list(rest)}
+    return factory(own.config, list(own.seeds), spec=own.spec, label=own.label, **kwargs)

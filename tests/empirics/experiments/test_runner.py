@@ -34,30 +34,33 @@ class FakeSession:
 
     def __init__(
         self, config, seeds, *, spec, label, checkpoint_dir, chunk, warm_start, warm_fresh,
-        device_name,
+        device_name, pack=None,
     ):  # fmt: skip
         self.config, self.seeds, self.spec, self.label = config, seeds, spec, label
-        self.warm_start, self.warm_fresh = warm_start, warm_fresh
+        self.warm_start, self.warm_fresh, self.pack = warm_start, warm_fresh, pack
         FakeSession.made.append(self)
 
     def train(self, max_wall_s=None, progress=None):
         return max_wall_s is None or max_wall_s > 50
 
     def finish(self):
+        jobs = [(self.spec, self.label, self.config, self.seeds)]
+        jobs += [(p.spec, p.label, p.config, p.seeds) for p in self.pack or ()]
         return [
             dict(
-                spec=self.spec,
-                arena=self.config.arena,
-                condition=self.label,
+                spec=spec,
+                arena=config.arena,
+                condition=label,
                 seed=s,
-                steps=self.config.total_steps,
+                steps=config.total_steps,
                 success=0.7,
                 config_hash="x",
                 code_version="t",
                 device="fake",
                 wall_s=2.0,
             )
-            for s in self.seeds
+            for spec, label, config, seeds in jobs
+            for s in seeds
         ]
 
 
@@ -195,11 +198,82 @@ def test_warm_start_without_source_is_a_clear_error(tmp_path):
         runner.run_chunk(SPECS["warmstart"].jobs()[:2], led, session_factory=FakeSession)
 
 
-def test_mixed_groups_refused(tmp_path):
-    """Jobs of different conditions cannot share one program."""
-    jobs = [SPECS["main"].jobs()[0], SPECS["main"].jobs()[30]]
-    with pytest.raises(ValueError, match="differ only by seed"):
-        runner.run_chunk(jobs, Ledger(tmp_path / "l.jsonl"), session_factory=FakeSession)
+def _knob_jobs(condition="vq_k4", seeds=(0, 1, 2), specs=("coupling_b0", "coupling_b0p003")):
+    return [j for s in specs for j in SPECS[s].jobs(seeds) if j.condition == condition]
+
+
+def test_a_packed_chunk_is_one_session_of_its_jobs(tmp_path, monkeypatch):
+    """A chunk of two coupling knob values is one session: the first spec's job its own, the
+    second a PackedJob with that spec's TrainConfig (its backdrive), label and the seeds it
+    has left (seed 0, recorded, is dropped); every job-seed is recorded under its own key, and
+    a re-run trains nothing."""
+    monkeypatch.undo()  # the real train_config: packing compares TrainConfigs
+    from empirics.ppo.session import PackedJob
+
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = _knob_jobs()
+    led.append(_record(jobs[3]))  # coupling_b0p003 seed 0
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession, progress=None) == 0
+    (s,) = FakeSession.made
+    assert (s.spec, s.label, s.seeds) == ("coupling_b0", "vq_k4", [0, 1, 2])
+    assert s.config == runner.train_config(jobs[0]) and s.warm_start is None
+    assert s.pack == [PackedJob(runner.train_config(jobs[3]), (1, 2), "coupling_b0p003", "vq_k4")]
+    assert dict(s.pack[0].config.arena_overrides)["backdrive"] == 0.003
+    assert all(led.has(j.key) for j in jobs) and len(led) == 6
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession) == runner.EXIT_DONE
+    assert len(FakeSession.made) == 1
+
+
+def test_a_packed_chunk_with_one_job_left_trains_it_alone(tmp_path, monkeypatch):
+    """Where every seed of one job of a packed chunk is recorded, the other job trains in a
+    session of its own (no pack), as its chunk alone would."""
+    monkeypatch.undo()
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = _knob_jobs(seeds=(0, 1))
+    led.extend([_record(j) for j in jobs[:2]])  # coupling_b0, both seeds
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession, progress=None) == 0
+    (s,) = FakeSession.made
+    assert (s.spec, s.seeds, s.pack) == ("coupling_b0p003", [0, 1], None)
+
+
+def test_a_paused_packed_chunk_records_nothing(tmp_path, monkeypatch):
+    """A packed session stopped by the wall clock reports EXIT_PAUSED and appends nothing; a
+    re-run builds the same program (the same jobs and seeds, so the same checkpoint folder)."""
+    monkeypatch.undo()
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = _knob_jobs()
+    assert runner.run_chunk(jobs, led, max_wall_s=10, session_factory=FakeSession) == 3
+    assert len(led) == 0
+    assert runner.run_chunk(jobs, led, session_factory=FakeSession, progress=None) == 0
+    first, second = FakeSession.made
+    assert (first.config, first.seeds, first.pack) == (second.config, second.seeds, second.pack)
+
+
+@pytest.mark.parametrize(
+    "jobs, message",
+    [
+        # two conditions: the channel differs
+        (lambda: _knob_jobs(specs=("coupling_b0",)) + _knob_jobs("silence", specs=("coupling_b1",)),
+         "chunk coupling_b0/vq_k4+coupling_b1/silence on bimanual_pc cannot be one program: "
+         "jobs packed into one program must share every training setting but the arena's "
+         "fields; they differ in condition ('vq_k4' and 'silence')"),
+        # backdrive 1 runs MuJoCo's own step: another program
+        (lambda: _knob_jobs(specs=("coupling_b0", "coupling_b1")),
+         "they differ in backdrive"),
+        (lambda: SPECS["main"].jobs()[:1] + SPECS["warmstart"].jobs()[:1],
+         "warmstart warm-starts from main/engineered, and a program of several jobs trains "
+         "cold starts only"),
+    ],
+)  # fmt: skip
+def test_groups_that_cannot_share_a_program_are_refused(tmp_path, monkeypatch, jobs, message):
+    """A chunk of several groups that differ in more than packable arena fields, or one of
+    which warm-starts, is refused with a one-line message before any session is built."""
+    monkeypatch.undo()
+    led = Ledger(tmp_path / "l.jsonl")
+    with pytest.raises(ValueError) as err:
+        runner.run_chunk(jobs(), led, session_factory=FakeSession)
+    assert message in str(err.value) and "\n" not in str(err.value)
+    assert FakeSession.made == [] and len(led) == 0
 
 
 @pytest.mark.slow  # compiles a real (tiny) training program with JAX
