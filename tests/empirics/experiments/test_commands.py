@@ -365,3 +365,75 @@ def test_run_checks_every_chunk_s_configuration_before_training(
     assert main([*argv, "--steps-per-s", "2e5", "--set", setting]) == 2
     err = capsys.readouterr().err
     assert err.startswith("ratebound sweep: error: ") and message in err and calls == []
+
+
+def _coupling_run(tmp_path, monkeypatch, *extra):
+    """`sweep run --spec coupling` at 4 M steps/s with a stand-in run_chunk; the specs of
+    every chunk it was handed, and the output."""
+    from empirics.experiments import runner
+
+    calls = []
+
+    def fake(jobs, ledger, **kw):
+        calls.append(tuple(dict.fromkeys(j.spec for j in jobs)))
+        ledger.extend([_record(j) for j in jobs])
+        return runner.EXIT_DONE
+
+    monkeypatch.setattr(runner, "run_chunk", fake)
+    argv = ["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "coupling"]
+    assert main([*argv, "--steps-per-s", "4e6", *extra]) == 0
+    return calls
+
+
+def test_run_trains_packed_chunks_as_one_program_unless_no_pack(tmp_path, monkeypatch, capsys):
+    """At 4 M steps/s the coupling sweep's knob values below 1 pack three to a program per
+    condition (90 + 75 x 15 M / 4 M = 371 s, against 431 s in turn) and `sweep run` hands each
+    packed chunk to the runner whole; backdrive 1 (another program) runs alone. With
+    --no-pack every spec's condition is a chunk of its own. Both cover the same 300 jobs."""
+    below = ("coupling_b0", "coupling_b0p003", "coupling_b0p3")
+    calls = _coupling_run(tmp_path / "packed", monkeypatch)
+    assert calls == [below] * 3 + [("coupling_b1",)] * 3
+    assert "(3 jobs in one program)" in capsys.readouterr().out
+    calls = _coupling_run(tmp_path / "alone", monkeypatch, "--no-pack")
+    assert sorted(calls) == sorted([(s,) for s in (*below, "coupling_b1")] * 3)
+    assert "jobs in one program" not in capsys.readouterr().out
+    packed, alone = (Ledger(tmp_path / d / "l.jsonl") for d in ("packed", "alone"))
+    assert packed.keys() == alone.keys() and len(packed) == 300
+
+
+def test_plan_lists_the_packed_chunks_run_trains(tmp_path, capsys):
+    """`sweep plan --json` lists a packed chunk with every spec of its program and each one's
+    arena overrides; --no-pack lists the groups alone."""
+    led = tmp_path / "l.jsonl"
+    led.touch()
+    argv = ["sweep", "plan", "--ledger", str(led), "--spec", "coupling", "--steps-per-s", "4e6"]
+    assert main([*argv, "--json"]) == 0
+    chunks = json.loads(capsys.readouterr().out)
+    assert [c["specs"] for c in chunks][:1] == [["coupling_b0", "coupling_b0p003", "coupling_b0p3"]]
+    by_spec = chunks[0]["arena_overrides_by_spec"]
+    assert [by_spec[s]["backdrive"] for s in chunks[0]["specs"]] == [0.0, 0.003, 0.3]
+    assert chunks[-1]["specs"] == ["coupling_b1"] and "arena_overrides_by_spec" not in chunks[-1]
+    assert main([*argv, "--json", "--no-pack"]) == 0
+    alone = json.loads(capsys.readouterr().out)
+    assert len(alone) == 12 and all(len(c["specs"]) == 1 for c in alone)
+
+
+def test_run_refuses_a_chunk_that_cannot_be_one_program(tmp_path, monkeypatch, capsys):
+    """A packed chunk whose jobs cannot share a program (here backdrive 1 beside 0, as a
+    planner out of step with the arenas' declarations would pack them) is a one-line error,
+    exit 2, before any chunk reaches the runner."""
+    from empirics.experiments import commands, runner
+    from empirics.experiments.sweep import Chunk
+
+    def pack_everything(chunks, **kw):
+        jobs = tuple(j for c in chunks for j in c.jobs if c.head.condition == "vq_k4")
+        return [Chunk(jobs, 1, 100.0)]
+
+    calls = []
+    monkeypatch.setattr(commands, "pack_chunks", pack_everything)
+    monkeypatch.setattr(runner, "run_chunk", lambda jobs, ledger, **kw: calls.append(jobs))
+    argv = ["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "coupling"]
+    assert main([*argv, "--steps-per-s", "4e6"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ratebound sweep: error: chunk coupling_b0/vq_k4")
+    assert "cannot be one program" in err[0] and "differ in backdrive" in err[0] and calls == []

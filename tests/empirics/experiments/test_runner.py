@@ -303,6 +303,66 @@ def test_real_session_on_the_toy_arena(tmp_path, monkeypatch):
     assert rec["warm_start"] and 0.0 <= rec["success"] <= 1.0
 
 
+def _final_arrays(record) -> list:
+    import numpy as np
+
+    with np.load(record["checkpoint"]) as data:
+        return [data[k] for k in sorted(data.files) if k != "__meta__"]
+
+
+@pytest.mark.slow  # compiles four tiny training programs
+def test_a_packed_toy_chunk_records_what_separate_chunks_record(tmp_path, monkeypatch):
+    """Two toy jobs (step size 0.15 and 0.3, a packable field) x 2 seeds as one chunk: the
+    chunk pauses after its first update with its state in the pack's own folder, a re-run
+    resumes it there and records every job-seed; each record carries the key and
+    configuration hash of its job's chunk run alone, its success, return, training curve and
+    final parameters equal that run's to float tolerance, and it says ``n_jobs_program: 2``."""
+    import numpy as np
+
+    from empirics.experiments.specs import Job
+    from empirics.ppo import checkpoint
+
+    monkeypatch.undo()  # the real train_config
+    tiny = dict(
+        num_envs=8, rollout_len=4, update_epochs=1, num_minibatches=2, hidden=(16,), eval_episodes=8
+    )
+    jobs = [Job("pa", "toy", "vq_k4", s, 96) for s in (0, 1)]
+    jobs += [Job("pb", "toy", "vq_k4", s, 96, arena_overrides=(("speed", 0.3),)) for s in (0, 1)]
+
+    def run(chunk, where, **kw):
+        kw = dict(checkpoint_dir=where / "ck", checkpoint_every=1, overrides=tiny, **kw)
+        return runner.run_chunk(chunk, Ledger(where / "l.jsonl"), progress=None, **kw)
+
+    assert run(jobs, tmp_path / "p", max_wall_s=0.5) == runner.EXIT_PAUSED
+    (pack_dir,) = (tmp_path / "p" / "ck").iterdir()
+    assert pack_dir.name.startswith("pack2_toy_vq_k4_seeds0-1_96_")
+    meta = checkpoint.read_meta(pack_dir / "state.npz")
+    assert meta["updates_done"] == 1 and meta["seeds"] == [0, 1, 0, 1]
+    assert len(Ledger(tmp_path / "p" / "l.jsonl")) == 0
+    assert run(jobs, tmp_path / "p") == runner.EXIT_DONE
+    assert checkpoint.read_meta(pack_dir / "state.npz")["updates_done"] == 3  # resumed there
+    for alone in (jobs[:2], jobs[2:]):
+        assert run(alone, tmp_path / "s") == runner.EXIT_DONE
+    got = Ledger(tmp_path / "p" / "l.jsonl").records()
+    want = Ledger(tmp_path / "s" / "l.jsonl").records()
+    assert [(r["spec"], r["seed"]) for r in got] == [(j.spec, j.seed) for j in jobs]
+    assert [(r["spec"], r["seed"]) for r in want] == [(j.spec, j.seed) for j in jobs]
+    for g, w in zip(got, want, strict=True):
+        assert g["config_hash"] == w["config_hash"] and g["condition"] == w["condition"]
+        assert g["n_jobs_program"] == 2 and g["n_seeds_program"] == 4
+        assert "n_jobs_program" not in w and w["n_seeds_program"] == 2
+        np.testing.assert_allclose(g["success"], w["success"], atol=1e-6)
+        np.testing.assert_allclose(g["return"], w["return"], rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(
+            np.array(g["train_success_curve"]), np.array(w["train_success_curve"]), atol=1e-6
+        )
+        for x, y in zip(_final_arrays(g), _final_arrays(w), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-6)
+        # each job's finals lie in the folder its chunk alone writes
+        assert Path(g["checkpoint"]).parent.name == Path(w["checkpoint"]).parent.name
+    assert not np.allclose(_final_arrays(got[0])[-1], _final_arrays(got[2])[-1])
+
+
 def test_adopt_marks_the_seed_whose_parameters_are_nan(tmp_path, finished_run):
     """Adopting a finished folder gives one storable record per seed: the NaN seed is
     ``diverged`` with its return None, the other is not, both say ``adopted``."""
@@ -346,3 +406,11 @@ def test_spec_channel_overrides_configure_the_trained_channel(monkeypatch):
     assert Trainer.for_config(config).channel.init_codebook == "letters"
     plain = runner.train_config(SPECS["warmstart"].jobs()[0])
     assert plain.channel_overrides == ()
+
+
+def test_module_doctests():
+    """The runner's docstring examples (job groups, the recorded-meanwhile message) hold."""
+    import doctest
+
+    result = doctest.testmod(runner, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0

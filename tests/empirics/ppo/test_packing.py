@@ -241,3 +241,12 @@ def test_a_packed_run_resumes_from_its_checkpoint(tmp_path):
     assert [(r["spec"], r["seed"], r["return"]) for r in got] == [
         (r["spec"], r["seed"], r["return"]) for r in want
     ]
+
+
+def test_module_doctests():
+    """The packing module's docstring examples (packable and varying fields, how a session of
+    several jobs is built) hold."""
+    import doctest
+
+    result = doctest.testmod(packing)
+    assert result.attempted > 0 and result.failed == 0
