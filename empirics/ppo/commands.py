@@ -653,7 +653,7 @@ def run_cli(args: argparse.Namespace) -> int:
 def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> int:
     """Train ``session`` to the end (or pause), evaluate, and append its records."""
     from empirics.experiments.ledger import LedgerError
-    from empirics.experiments.runner import recorded_meanwhile
+    from empirics.experiments.runner import meanwhile_lines
 
     t0 = time.perf_counter()
     done = session.train(max_wall_s=max_wall_s, progress=print)
@@ -686,7 +686,7 @@ def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> in
     if held:
         ours = {str(r["config_hash"]) for r in records}
         same = all(r["config_hash"] in ours for r in held)
-        message = recorded_meanwhile(held, session.config_hash, ledger.path, session.run_dir)
-        print(f"ratebound train: {'note' if same else 'error'}: {message}", file=sys.stderr)
+        for message in meanwhile_lines(held, session, ledger.path):  # each job's hash and folder
+            print(f"ratebound train: {'note' if same else 'error'}: {message}", file=sys.stderr)
         return 0 if same else 1
     return 0
