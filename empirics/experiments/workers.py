@@ -1,7 +1,7 @@
 """A sweep over the GPUs of one host, one job per GPU; and a sweep cut across SLURM array tasks.
 
 A sweep is embarrassingly parallel over its chunks (one chunk: the seeds of one condition,
-one vmapped program), and one chunk per GPU beats one chunk sharded over GPUs: no
+or of several packed jobs, in one vmapped program), and one chunk per GPU beats one chunk sharded over GPUs: no
 communication, and every program keeps the batch it was tuned for. :func:`run_workers` is
 the dispatcher of ``ratebound sweep run --devices all``: it starts one worker process per
 device, pinned to it with ``CUDA_VISIBLE_DEVICES``, hands each the next pending chunk of the
