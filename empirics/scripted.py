@@ -17,6 +17,13 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
   measures how much of the target the coupling itself carries.
 * :func:`evaluate` -- success of a scripted team over a batch of first episodes.
 
+Policies and compiled programs are built once per static structure and reused: an arena is
+determined by its class and configuration, so the policy builders return the same functions
+for equal arenas and arguments, and :func:`evaluate` keeps its jitted programs per arena and
+policy (least recently used first out, :data:`POLICY_CACHE_SIZE` and
+:data:`PROGRAM_CACHE_SIZE`); keys enter the programs as arguments, never as constants.
+:func:`clear_caches` forgets both.
+
 A policy is a pair ``(init(key) -> memory, act(obs, symbol, memory) -> (actions, memory))``
 where ``obs`` maps agent name to its observation and ``symbol`` is an int32 in 0..3 (ignored
 by the floor).
@@ -25,6 +32,7 @@ by the floor).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -43,6 +51,54 @@ def _arena_name(arena: MultiAgentArena) -> str:
     if name is None:
         raise TypeError(f"{type(arena).__name__} is not a registered arena")
     return name
+
+
+class _ArenaKey:
+    """An arena as a cache key: equal for arenas of one class and one configuration.
+
+    An arena is built from its configuration alone (``type(arena)(config)``), so programs and
+    policies built for one serve every equal arena; the key holds the first arena it was made
+    for, to build from. An arena whose configuration is unhashable is keyed by identity.
+    """
+
+    __slots__ = ("arena", "key")
+
+    def __init__(self, arena: MultiAgentArena):
+        self.arena = arena
+        try:
+            hash(arena.config)
+            self.key: tuple = (type(arena), arena.config)
+        except TypeError:
+            self.key = (type(arena), id(arena))
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _ArenaKey) and self.key == other.key
+
+
+#: policies kept by the builders (each holds its arena's constants)
+POLICY_CACHE_SIZE = 32
+#: jitted ``(start, tick)`` pairs kept by :func:`evaluate` (each keeps its compiled shapes)
+PROGRAM_CACHE_SIZE = 8
+
+
+@functools.lru_cache(maxsize=POLICY_CACHE_SIZE)
+def _built(builder: Callable[..., Policy], arena: _ArenaKey, *params: Any) -> Policy:
+    """``builder(arena, *params)`` once per equal arena and parameters (hashable ``params``)."""
+    return tuple(builder(arena.arena, *params))
+
+
+def clear_caches() -> None:
+    """Forget every cached policy and compiled program; the next calls build afresh."""
+    _built.cache_clear()
+    _programs.cache_clear()
+
+
+def program_cache_info() -> Any:
+    """Hits, misses and size of :func:`evaluate`'s program cache (``functools`` statistics)."""
+    return _programs.cache_info()
 
 
 def engineered_symbol(arena: MultiAgentArena, sender_obs: jax.Array) -> jax.Array:
@@ -140,6 +196,10 @@ def floor_policy(arena: MultiAgentArena, floor: FloorConfig | None = None) -> Po
     floor = floor or FloorConfig()
     if floor.max_sectors is not None and floor.max_sectors < 1:
         raise ValueError(f"max_sectors must be >= 1, got {floor.max_sectors}")
+    return _built(_floor, _ArenaKey(arena), floor)
+
+
+def _floor(arena, floor: FloorConfig) -> Policy:
     n = arena.config.n_targets
     policy = _ugv_driver(
         arena,
@@ -148,7 +208,7 @@ def floor_policy(arena: MultiAgentArena, floor: FloorConfig | None = None) -> Po
         floor.max_sectors,
         _arrive_radius(arena, floor),
     )
-    return _in_world_frame(arena, policy) if name == "uav_ugv_balanced" else policy
+    return _in_world_frame(arena, policy) if _arena_name(arena) == "uav_ugv_balanced" else policy
 
 
 def expected_floor(config, max_sectors: int | None = None) -> tuple[float, int]:
@@ -383,7 +443,8 @@ def follower_policy(arena: MultiAgentArena, gain: float | None = None) -> Policy
     gain = FOLLOWER_GAIN[name] if gain is None else float(gain)
     if not math.isfinite(gain) or gain < 0:
         raise ValueError(f"follower gain must be finite and >= 0, got {gain}")
-    return builders[name](arena, gain)
+    # abs: -0.0 and 0.0 share a cache entry, so both act as 0.0 (+0 commands)
+    return _built(builders[name], _ArenaKey(arena), abs(gain))
 
 
 # ----------------------------------------------------------------------------- registry
@@ -401,7 +462,7 @@ def informed_policy(arena: MultiAgentArena) -> Policy:
     }
     if name not in builders:
         raise ValueError(f"no informed scripted policy for arena {name!r}")
-    return builders[name](arena)
+    return _built(builders[name], _ArenaKey(arena))
 
 
 # ----------------------------------------------------------------------------- evaluation
@@ -426,7 +487,8 @@ def evaluate(
     at the episode's first ``done`` (later steps belong to the auto-reset episode). The
     symbol handed to the policy is :func:`engineered_symbol` of the sender's observation.
     A Python loop over one jitted batched tick keeps compilation small (it is the arena's
-    ``step`` once, not a scanned horizon). Episodes run ``chunk`` at a time (the last chunk
+    ``step`` once, not a scanned horizon), built once per arena and policy
+    (:func:`_programs`). Episodes run ``chunk`` at a time (the last chunk
     padded to the same shape, so the tick compiles once); each keeps its own key, so the
     outcomes do not depend on ``chunk``. Returns ``success``
     (bool[episodes]), ``return`` (float32[episodes]), ``length`` (int32[episodes]), ``drop``
@@ -437,6 +499,29 @@ def evaluate(
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
+    start_b, tick_b = _programs(_ArenaKey(arena), tuple(policy))
+    keys = jax.random.split(key, episodes)
+    batch = min(chunk, episodes)
+    parts = []
+    for lo in range(0, episodes, batch):
+        # A short last chunk is padded with copies of its last key and trimmed afterwards,
+        # so every chunk has one shape and the tick compiles once.
+        idx = jnp.minimum(jnp.arange(lo, lo + batch), episodes - 1)
+        carry = start_b(keys[idx])
+        for _ in range(arena.horizon):
+            carry = tick_b(*carry)
+        parts.append({k: v[: episodes - lo] for k, v in carry[-1].items()})
+    out = {k: jnp.concatenate([p[k] for p in parts]) for k in parts[0]}
+    out.pop("ended")
+    return out
+
+
+@functools.lru_cache(maxsize=PROGRAM_CACHE_SIZE)
+def _programs(key: _ArenaKey, policy: Policy) -> tuple[Callable, Callable]:
+    """:func:`evaluate`'s jitted batched ``start(keys)`` and ``tick(*carry)`` for one arena and
+    policy. Everything per call (keys, hence targets and states) is an argument; ``jax.jit``
+    compiles once per batch shape and keeps it with the program."""
+    arena = key.arena
     init, act = policy
 
     def start(k):
@@ -466,22 +551,7 @@ def evaluate(
         }
         return nxt, memory, symbol, out
 
-    start_b = jax.jit(jax.vmap(start))
-    tick_b = jax.jit(jax.vmap(tick))
-    keys = jax.random.split(key, episodes)
-    batch = min(chunk, episodes)
-    parts = []
-    for lo in range(0, episodes, batch):
-        # A short last chunk is padded with copies of its last key and trimmed afterwards,
-        # so every chunk has one shape and the tick compiles once.
-        idx = jnp.minimum(jnp.arange(lo, lo + batch), episodes - 1)
-        carry = start_b(keys[idx])
-        for _ in range(arena.horizon):
-            carry = tick_b(*carry)
-        parts.append({k: v[: episodes - lo] for k, v in carry[-1].items()})
-    out = {k: jnp.concatenate([p[k] for p in parts]) for k in parts[0]}
-    out.pop("ended")
-    return out
+    return jax.jit(jax.vmap(start)), jax.jit(jax.vmap(tick))
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:

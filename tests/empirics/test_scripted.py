@@ -48,6 +48,44 @@ def test_expected_floor_grows_with_time():
     assert scripted.expected_floor(dataclasses.replace(cfg, ugv_speed=0.4)) == (0.0, 0)
 
 
+def test_evaluate_outcomes_depend_on_the_key_alone(uav):
+    """`evaluate`'s outcomes are a function of the arena, the policy, the key and the episode
+    count alone: not of the chunk (96 episodes in chunks of 40, the last 16 padded, give
+    exactly the outcomes of one batch of 96) and not of the programs earlier calls left in the
+    cache. A fresh build's first call, the same call again on an equal arena loaded anew (its
+    policy the builder's cached one, its program a cache hit), and a reused program handed
+    another key all return exactly what a fresh build gives for that key; the two keys'
+    outcomes differ, so a cache that returned earlier results would fail here. Policies are
+    shared between equal arenas and arguments only."""
+    k_a, k_b = jax.random.key(11), jax.random.key(5)
+    scripted.clear_caches()
+    fresh_b = scripted.evaluate(uav, scripted.floor_policy(uav), k_b, 96, chunk=40)
+    env = arenas.load("uav_ugv")
+    policy = scripted.floor_policy(env)
+    assert policy is scripted.floor_policy(uav)
+    again_b = scripted.evaluate(env, policy, k_b, 96, chunk=40)
+    reused_a = scripted.evaluate(env, policy, k_a, 96, chunk=40)
+    info = scripted.program_cache_info()
+    assert (info.misses, info.hits) == (1, 2)
+    scripted.clear_caches()
+    fresh_a = scripted.evaluate(uav, scripted.floor_policy(uav), k_a, 96)
+    reused_b = scripted.evaluate(uav, scripted.floor_policy(uav), k_b, 96)
+    assert scripted.program_cache_info().misses == 1
+    assert set(fresh_a) == set(fresh_b) == {"success", "return", "length", "drop", "reached"}
+    for name in fresh_a:
+        want_a, want_b = np.asarray(fresh_a[name]), np.asarray(fresh_b[name])
+        np.testing.assert_array_equal(np.asarray(reused_a[name]), want_a)
+        np.testing.assert_array_equal(np.asarray(again_b[name]), want_b)
+        np.testing.assert_array_equal(np.asarray(reused_b[name]), want_b)
+    assert not np.array_equal(np.asarray(fresh_a["return"]), np.asarray(fresh_b["return"]))
+    capped = scripted.FloorConfig(max_sectors=1)
+    assert scripted.floor_policy(uav, capped) is not scripted.floor_policy(uav)
+    other = arenas.load("uav_ugv", horizon=80)
+    assert scripted.floor_policy(other) is not scripted.floor_policy(uav)
+    with pytest.raises(ValueError, match="chunk"):
+        scripted.evaluate(uav, policy, k_a, 10, chunk=0)
+
+
 def test_floor_command_within_its_interval(capsys):
     """`ratebound arena floor --json` on 96 episodes: the floor's success and its share of
     episodes reaching a second sector are within 99% Wilson intervals of the geometric
@@ -229,16 +267,3 @@ def test_follower_solves_bihumanoid():
     out = scripted.evaluate(env, scripted.follower_policy(env), jax.random.key(2), 16)
     assert np.mean(np.asarray(out["success"])) >= 0.9
     assert not np.any(np.asarray(out["drop"]))
-
-
-def test_evaluate_outcomes_do_not_depend_on_the_chunk(uav):
-    """Episodes keep their own keys when evaluated in chunks: 10 episodes in chunks of 4
-    (4, 4 and a last 2 padded to 4) give exactly the outcomes of one batch of 10."""
-    policy = scripted.floor_policy(uav)
-    whole = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=10)
-    parts = scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=4)
-    assert set(whole) == set(parts)
-    for name in whole:
-        np.testing.assert_array_equal(np.asarray(whole[name]), np.asarray(parts[name]))
-    with pytest.raises(ValueError, match="chunk"):
-        scripted.evaluate(uav, policy, jax.random.key(5), 10, chunk=0)
