@@ -22,7 +22,9 @@ determined by its class and configuration, so the policy builders return the sam
 for equal arenas and arguments, and :func:`evaluate` keeps its jitted programs per arena and
 policy (least recently used first out, :data:`POLICY_CACHE_SIZE` and
 :data:`PROGRAM_CACHE_SIZE`); keys enter the programs as arguments, never as constants.
-:func:`clear_caches` forgets both.
+:func:`clear_caches` forgets both. A follower's gain stays a constant of its program, one
+program per gain: passed as an argument instead, XLA no longer folds it into the law's other
+constants and the returns move in the sixth digit (measured on the bimanual follower at gain 3).
 
 A policy is a pair ``(init(key) -> memory, act(obs, symbol, memory) -> (actions, memory))``
 where ``obs`` maps agent name to its observation and ``symbol`` is an int32 in 0..3 (ignored
