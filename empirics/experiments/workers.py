@@ -1,17 +1,17 @@
 """A sweep over the GPUs of one host, one job per GPU; and a sweep cut across SLURM array tasks.
 
 A sweep is embarrassingly parallel over its chunks (one chunk: the seeds of one condition,
-or of several packed jobs, in one vmapped program), and one chunk per GPU beats one chunk sharded over GPUs: no
-communication, and every program keeps the batch it was tuned for. :func:`run_workers` is
-the dispatcher of ``ratebound sweep run --devices all``: it starts one worker process per
-device, pinned to it with ``CUDA_VISIBLE_DEVICES``, hands each the next pending chunk of the
-plan, and hands a device whose worker finished the chunk after. A worker trains its chunk
-through :func:`empirics.experiments.runner.run_chunk` and appends its records to the one
-ledger under the ledger's lock (:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`),
-so the ledger is valid whatever happens to any worker. A worker that dies (a signal, a
-crash) leaves its chunk to be picked up again, by the next free worker, from the chunk's last
-checkpoint; a worker that refuses its chunk (exit 2: bad input) or pauses at the wall-clock
-limit (exit 3) does not.
+or of several packed jobs, in one vmapped program), and one chunk per GPU beats one chunk
+sharded over GPUs: no communication, and every program keeps the batch it was tuned for.
+:func:`run_workers` is the dispatcher of ``ratebound sweep run --devices all``: it starts
+one worker process per device, pinned to it with ``CUDA_VISIBLE_DEVICES``, hands each the
+next pending chunk of the plan, and hands a device whose worker finished the chunk after. A
+worker trains its chunk through :func:`empirics.experiments.runner.run_chunk` and appends
+its records to the one ledger under the ledger's lock
+(:meth:`~empirics.experiments.ledger.Ledger.extend_unrecorded`), so the ledger is valid
+whatever happens to any worker. A worker that dies (a signal, a crash) leaves its chunk to
+be picked up again, by the next free worker, from the chunk's last checkpoint; a worker that
+refuses its chunk (exit 2: bad input) or pauses at the wall-clock limit (exit 3) does not.
 
 ``--shard I/N`` (:func:`shard_jobs`) keeps every ``N``-th job of the specs' full job list,
 starting at ``I``, before the ledger is consulted, so the ``N`` tasks of an ``sbatch --array``
