@@ -33,8 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from empirics.analysis import paper_values as P
-from empirics.analysis import stats
+from empirics.analysis import paper_values, stats
+from empirics.analysis.report.document import markdown_table
+from empirics.analysis.report.formatting import interval, number
+from empirics.analysis.report.seeds import seed_values
 
 __all__ = ["ARENA", "CONDITION", "SPEC", "balanced_section", "frame_lifts"]
 
@@ -45,21 +47,6 @@ CONDITION = "vq_k4"
 REFERENCE = ("main", "uav_ugv")
 
 _REPO = Path(__file__).resolve().parents[2]
-
-
-def _f(x: float | None, nd: int = 3, sign: bool = False) -> str:
-    if x is None or not np.isfinite(x):
-        return "—"
-    return f"{x:+.{nd}f}" if sign else f"{x:.{nd}f}"
-
-
-def _ci(est: float, lo: float, hi: float, sign: bool = False) -> str:
-    return f"{_f(est, sign=sign)} [{_f(lo, sign=sign)}, {_f(hi, sign=sign)}]"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return out + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows] + [""]
 
 
 def _load_json(path: Path) -> dict | None:
@@ -76,12 +63,13 @@ def _arena_part(root: Path) -> list[str]:
     occ = inf["occupancy"]
     lines.append(
         f"Scripted teams over {doc['episodes']} episodes (code {doc['code_version']}): "
-        f"informed {_ci(inf['success'], *inf['ci95'])}, no-channel floor "
-        f"{_ci(flo['success'], *flo['ci95'])} (geometric expectation {_f(flo['expected'])}). "
+        f"informed {interval(inf['success'], *inf['ci95'])}, no-channel floor "
+        f"{interval(flo['success'], *flo['ci95'])} "
+        f"(geometric expectation {number(flo['expected'])}). "
         "Steps of the informed team's episodes per context cell: "
         f"[{', '.join(str(v) for v in occ['steps'])}], shares "
-        f"[{', '.join(_f(v) for v in occ['share'])}]; every cell holds at least "
-        f"{_f(occ['min_episode_share'])} of every episode's steps."
+        f"[{', '.join(number(v) for v in occ['share'])}]; every cell holds at least "
+        f"{number(occ['min_episode_share'])} of every episode's steps."
     )
     return lines + [""]
 
@@ -103,7 +91,7 @@ def _prediction_part(root: Path) -> list[str]:
         ]
         for r in doc["rows"]
     ]
-    lines += _table(
+    lines += markdown_table(
         ["payoff", "K", "V*", "optimal protocols", "Ĝ-orbits", "G-orbits", "one Ĝ, many G"],
         rows,
     )
@@ -115,27 +103,13 @@ def _prediction_part(root: Path) -> list[str]:
     ]
 
 
-def _seed_values(records, spec: str, arena: str, condition: str) -> dict[int, float]:
-    from empirics.experiments.specs import SPECS
-
-    steps = SPECS[spec].steps
-    return {
-        int(r["seed"]): float(r["success"])
-        for r in records
-        if r["spec"] == spec
-        and r["arena"] == arena
-        and r["condition"] == condition
-        and int(r["steps"]) == steps
-    }
-
-
 def _training_part(records) -> tuple[list[str], dict]:
     from empirics.experiments.specs import SPECS
 
     lines = ["### Training (spec `balanced`)", ""]
     conds = SPECS[SPEC].conditions
-    values = {c: _seed_values(records, SPEC, ARENA, c) for c in conds}
-    refs = {c: _seed_values(records, *REFERENCE, c) for c in conds}
+    values = {c: seed_values(records, SPEC, ARENA, c) for c in conds}
+    refs = {c: seed_values(records, *REFERENCE, c) for c in conds}
     if not any(values.values()):
         return lines + ["No records yet.", ""], {"values": values}
 
@@ -143,10 +117,10 @@ def _training_part(records) -> tuple[list[str], dict]:
         if not v:
             return "no records"
         m = stats.mean_ci(np.array([v[s] for s in sorted(v)]))
-        return f"{_f(m.mean)} ± {_f(m.half_width)} (n={m.n})"
+        return f"{number(m.mean)} ± {number(m.half_width)} (n={m.n})"
 
     rows = [[c, pm(values[c]), pm(refs[c])] for c in conds]
-    lines += _table(["condition", "balanced", "uncoupled (main)"], rows)
+    lines += markdown_table(["condition", "balanced", "uncoupled (main)"], rows)
     out: dict[str, Any] = {"values": values}
     v, s = values.get("vq_k4", {}), values.get("silence", {})
     seeds = sorted(set(v) & set(s))
@@ -154,8 +128,8 @@ def _training_part(records) -> tuple[list[str], dict]:
         c = stats.paired_contrast([v[k] for k in seeds], [s[k] for k in seeds])
         out["vq_minus_silence"] = c
         lines += [
-            f"vq_k4 − silence, paired by seed: {_f(c.mean, sign=True)} "
-            f"[{_f(c.low, sign=True)}, {_f(c.high, sign=True)}] (p {_f(c.p)}, n={len(seeds)}).",
+            f"vq_k4 − silence, paired by seed: {interval(c.mean, c.low, c.high, sign=True)} "
+            f"(p {number(c.p)}, n={len(seeds)}).",
             "",
         ]
     return lines, out
@@ -177,7 +151,7 @@ def frame_lifts(rollouts) -> list[tuple[int, float, float]]:
 
 
 def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
-    from empirics.analysis import crossplay as X
+    from empirics.analysis import crossplay as alignment
     from empirics.analysis.rollouts import (
         crossplay_path,
         load_crossplay,
@@ -192,44 +166,46 @@ def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
     if outcomes is None:
         lines += ["No cross-play records yet (`results/crossplay/`).", ""]
     else:
-        res = X.analyse(outcomes, n_boot=n_boot)
+        res = alignment.analyse(outcomes, n_boot=n_boot)
         out["analysis"] = res
-        pc = P.CROSSPLAY
+        pc = paper_values.CROSSPLAY
         rows = [
-            ["self-play", _ci(res.selfplay.estimate, res.selfplay.low, res.selfplay.high)],
+            ["self-play", interval(res.selfplay.estimate, res.selfplay.low, res.selfplay.high)],
             [
                 "cross-play, no alignment",
-                _ci(
+                interval(
                     res.crossplay["none"].estimate,
                     res.crossplay["none"].low,
                     res.crossplay["none"].high,
                 ),
             ],
-            ["gap", _ci(res.gap.estimate, res.gap.low, res.gap.high)],
+            ["gap", interval(res.gap.estimate, res.gap.low, res.gap.high)],
         ]
-        paper = [_ci(*pc["selfplay"]), _ci(*pc["cross_none"]), _ci(*pc["gap"])]
+        paper = [interval(*pc["selfplay"]), interval(*pc["cross_none"]), interval(*pc["gap"])]
         for m in ("global", "per_context", "shuffled"):
             if m in res.recovered:
                 r = res.recovered[m]
-                rows.append([f"share recovered: {m}", _ci(r.estimate, r.low, r.high)])
-                paper.append(_ci(*pc[f"recovered_{m}"]))
+                rows.append([f"share recovered: {m}", interval(r.estimate, r.low, r.high)])
+                paper.append(interval(*pc[f"recovered_{m}"]))
         g = res.ghat_minus_global
         if g is not None:
-            rows.append(["per-context − global (Ĝ − G)", _ci(g.estimate, g.low, g.high, True)])
-            paper.append(_ci(*pc["ghat_minus_global"], sign=True))
-            rows.append(["P(Ĝ − G ≤ 0)", _f(g.p_le_zero)])
-            paper.append(_f(pc["p_le_zero"]))
+            rows.append(["per-context − global (Ĝ − G)", interval(g.estimate, g.low, g.high, True)])
+            paper.append(interval(*pc["ghat_minus_global"], sign=True))
+            rows.append(["P(Ĝ − G ≤ 0)", number(g.p_le_zero)])
+            paper.append(number(pc["p_le_zero"]))
         rows = [row + [p] for row, p in zip(rows, paper)]
         lines.append(
             f"{res.n_seeds} seeds, {res.n_pairs} ordered pairs; seed-level cluster-bootstrap "
             "95% intervals. The paper's column is its uncoupled arena with time cells."
         )
         lines.append("")
-        lines += _table(["statistic", "balanced (ours)", "paper (uncoupled, time cells)"], rows)
+        header = ["statistic", "balanced (ours)", "paper (uncoupled, time cells)"]
+        lines += markdown_table(header, rows)
         if g is not None and not np.isfinite(g.estimate):
             lines += [
                 "Ĝ − G is undefined here: self-play leaves no gap over unaligned cross-play "
-                f"(gap {_f(res.gap.estimate)}), so there is nothing for an alignment to recover.",
+                f"(gap {number(res.gap.estimate)}), so there is nothing for an alignment to "
+                "recover.",
                 "",
             ]
         elif g is not None:
@@ -244,23 +220,26 @@ def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
                 f"**The test of T3's empirical leg that the paper could not run:** on balanced "
                 f"context cells, where the exact prediction is one Ĝ-orbit and many G-orbits, "
                 f"per-context alignment {verdict} global alignment: Ĝ − G = "
-                f"{_ci(g.estimate, g.low, g.high, True)}, P(≤ 0) = {_f(g.p_le_zero)} "
-                f"(paper, degenerate cells: {_ci(*pc['ghat_minus_global'], sign=True)}).",
+                f"{interval(g.estimate, g.low, g.high, True)}, P(≤ 0) = {number(g.p_le_zero)} "
+                f"(paper, degenerate cells: {interval(*pc['ghat_minus_global'], sign=True)}).",
                 "",
             ]
     if rollouts:
-        plan = X.plan_alignments(X.estimate_protocols(rollouts)) if len(rollouts) >= 2 else None
-        occ = X.occupancy(rollouts, plan)
+        plan = None
+        if len(rollouts) >= 2:
+            plan = alignment.plan_alignments(alignment.estimate_protocols(rollouts))
+        occ = alignment.occupancy(rollouts, plan)
         out["occupancy"] = occ
         lo, hi = occ.seed_share_range
         hist = occ.distinct_histogram()
         lines.append(
             "Context-cell occupancy (mean time-paired steps per cell over ordered pairs): "
             f"[{', '.join(f'{v:.1f}' for v in occ.per_pair)}], shares "
-            f"[{', '.join(_f(v) for v in occ.share)}] (any seed's cells: {_f(lo)} to "
-            f"{_f(hi)}); paper [{', '.join(f'{v:.1f}' for v in P.OCCUPANCY)}]. Distinct "
-            f"per-cell permutations per pair: mean {_f(occ.distinct_perms, 2)} (paper "
-            f"{P.CROSSPLAY['distinct_perms_per_pair']})"
+            f"[{', '.join(number(v) for v in occ.share)}] (any seed's cells: {number(lo)} to "
+            f"{number(hi)}); paper [{', '.join(f'{v:.1f}' for v in paper_values.OCCUPANCY)}]. "
+            "Distinct "
+            f"per-cell permutations per pair: mean {number(occ.distinct_perms, 2)} (paper "
+            f"{paper_values.CROSSPLAY['distinct_perms_per_pair']})"
             + (
                 "; pairs with 1, 2, 3, 4: " + ", ".join(str(hist[k]) for k in sorted(hist)) + "."
                 if hist
@@ -274,9 +253,9 @@ def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
             "majority rate; 0.75 is a code naming that label exactly):",
             "",
         ]
-        lines += _table(
+        lines += markdown_table(
             ["seed", "lift on world sector x", "lift on body sector (x − c) mod 4"],
-            [[str(s), _f(w), _f(b)] for s, w, b in lifts],
+            [[str(s), number(w), number(b)] for s, w, b in lifts],
         )
         out["frame_lifts"] = lifts
     elif outcomes is not None:
@@ -285,21 +264,22 @@ def _crossplay_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
 
 
 def _semantics_part(root: Path, n_boot: int) -> tuple[list[str], dict]:
-    from empirics.analysis import semantics as M
+    from empirics.analysis import semantics
     from empirics.analysis.rollouts import load_selfplay, selfplay_dir
 
     lines = ["### What the variant's code carries", ""]
     rollouts = load_selfplay(selfplay_dir(SPEC, ARENA, CONDITION, root))
     if not rollouts:
         return lines + ["No self-play rollouts yet.", ""], {}
-    rows_ = M.semantics_table(rollouts, n_boot=n_boot)
+    rows_ = semantics.semantics_table(rollouts, n_boot=n_boot)
     rows = [
-        [r.candidate, _f(r.nmi), _f(r.lift, sign=True), f"[{_f(r.low)}, {_f(r.high)}]"]
+        [r.candidate, number(r.nmi), number(r.lift, sign=True)]
+        + [f"[{number(r.low)}, {number(r.high)}]"]
         + [f"{r.p_holm:.3g}" if np.isfinite(r.p_holm) else "—"]
         for r in rows_
     ]
-    lines += _table(["candidate", "NMI", "lift", "95% CI (seeds)", "p (Holm)"], rows)
-    return lines, {"table": M.table_dict(rows_)}
+    lines += markdown_table(["candidate", "NMI", "lift", "95% CI (seeds)", "p (Holm)"], rows)
+    return lines, {"table": semantics.table_dict(rows_)}
 
 
 # --------------------------------------------------------------------------- the section

@@ -48,6 +48,9 @@ from typing import Any
 import numpy as np
 
 from empirics.analysis import stats
+from empirics.analysis.report.document import markdown_table
+from empirics.analysis.report.formatting import interval, number
+from empirics.analysis.report.seeds import contrast, seed_values
 
 __all__ = [
     "CONTRASTS",
@@ -233,17 +236,6 @@ def _se(c: stats.PairedContrast) -> float:
     return c.half_width / q if q > 0 else math.nan
 
 
-def _f(x: float | None, nd: int = 3, sign: bool = False) -> str:
-    if x is None or not np.isfinite(x):
-        return "—"
-    return f"{x:+.{nd}f}" if sign else f"{x:.{nd}f}"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return out + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows] + [""]
-
-
 def _read_measurements(root: Path) -> dict[str, Mapping[str, Any]]:
     path = root / "disclosure.json"
     if not path.exists():
@@ -256,8 +248,6 @@ def _read_measurements(root: Path) -> dict[str, Mapping[str, Any]]:
 
 
 def _point_table(point: Point, records, measurements) -> dict[str, Any]:
-    from empirics.analysis.report.seeds import contrast, seed_values
-
     found = matching_measurement(measurements, point.arena, dict(point.overrides))
     disclosure = None
     if found is not None:
@@ -314,7 +304,7 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
         left = (
             " Left out, every seed tied (zero-width interval): "
             + ", ".join(
-                f"{r['point'].short} ({_f(r['contrasts'][name].mean, sign=True)})" for r in tied
+                f"{r['point'].short} ({number(r['contrasts'][name].mean, sign=True)})" for r in tied
             )
             + "."
             if tied
@@ -333,13 +323,14 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
         else:
             verdict = "shows no trend in disclosure distinguishable from flat"
         along = "; ".join(
-            f"{r['point'].short} {_f(r['disclosure']['bits'], 2)} bits: {_f(c.mean, sign=True)}"
+            f"{r['point'].short} {number(r['disclosure']['bits'], 2)} bits: "
+            f"{number(c.mean, sign=True)}"
             for r, c in zip(use, cs)
         )
         lines.append(
             f"`{name}` {verdict} over {over} ({t['n']} points): weighted slope "
-            f"{_f(t['slope'], sign=True)} per bit [{_f(t['low'], sign=True)}, "
-            f"{_f(t['high'], sign=True)}] (by disclosure: {along}).{left}"
+            f"{number(t['slope'], sign=True)} per bit [{number(t['low'], sign=True)}, "
+            f"{number(t['high'], sign=True)}] (by disclosure: {along}).{left}"
         )
     return lines, out
 
@@ -378,7 +369,7 @@ def coupling_section(
             "not measured"
             if d is None
             else (
-                f"{_f(d['bits'])} [{_f(d['ci95'][0])}, {_f(d['ci95'][1])}] "
+                f"{number(d['bits'])} [{number(d['ci95'][0])}, {number(d['ci95'][1])}] "
                 f"({d['episodes']} episodes, {d['device']})"
             )
         )
@@ -388,12 +379,11 @@ def coupling_section(
             cells.append(
                 "no records"
                 if c is None
-                else f"{_f(c.mean, sign=True)} [{_f(c.low, sign=True)}, {_f(c.high, sign=True)}]"
-                f" (n={c.n})"
+                else f"{interval(c.mean, c.low, c.high, sign=True)} (n={c.n})"
             )
         n = ", ".join(f"{c} {k}" for c, k in r["n"].items())
         table.append([p.label, f"`{p.spec}` / `{p.arena}`", dcell, *cells, n])
-    lines += _table(
+    lines += markdown_table(
         [
             "point",
             "spec / arena",
@@ -409,8 +399,7 @@ def coupling_section(
             f"The knob values were chosen from these measurements alone, before any learning run "
             f"on them (the paper's partial arena, receiver encoder noise {COUPLING_NOISE:g} m): "
             + "; ".join(
-                f"backdrive {b:g}: {_f(e['bits'])} [{_f(e['ci95'][0])}, {_f(e['ci95'][1])}]"
-                f" ({e['episodes']} episodes)"
+                f"backdrive {b:g}: {interval(e['bits'], *e['ci95'])} ({e['episodes']} episodes)"
                 for b, _, e in knob
             )
             + ".",

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 
 from empirics.analysis import stats
+from empirics.analysis.report.document import markdown_table
+from empirics.analysis.report.formatting import interval, number, plus_minus
 
 __all__ = ["ARENAS", "CONTRASTS", "PLANNED", "ROWS", "Row", "es_section", "rows_of"]
 
@@ -120,19 +122,13 @@ def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
     return out
 
 
-def _number(x: float | None, sign: bool = False) -> str:
-    if x is None or not np.isfinite(x):
-        return "—"
-    return f"{x:+.3f}" if sign else f"{x:.3f}"
-
-
 def _success_cell(values: Mapping[int, float]) -> str:
     if not values:
         return "—"
     if len(values) == 1:
-        return f"{_number(next(iter(values.values())))} (n=1)"
+        return f"{number(next(iter(values.values())))} (n=1)"
     m = stats.mean_ci([values[s] for s in sorted(values)])
-    return f"{_number(m.mean)} ± {_number(m.half_width)} (n={m.n})"
+    return f"{plus_minus(m.mean, m.half_width)} (n={m.n})"
 
 
 def _contrast(row: Row, a: str, b: str) -> stats.PairedContrast | None:
@@ -185,7 +181,7 @@ def _reading(rows: Sequence[Row], contrasts: Mapping[tuple[int, str], Any], adj)
         )
         out.append(
             f"{row.learner} at {row.steps / 1e6:g} M steps: engineered − vq_k4 = "
-            f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
+            f"{interval(c.mean, c.low, c.high, sign=True)} "
             f"(n={c.n}): {verdict}."
         )
     return out
@@ -207,7 +203,7 @@ def _learners_compared(rows: Sequence[Row]) -> str | None:
     c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
     text = (
         f"At {es.steps / 1e6:g} M steps on {arena}, ES's vq_k4 minus PPO's, paired by seed: "
-        f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
+        f"{interval(c.mean, c.low, c.high, sign=True)} "
         f"(n={c.n}). "
     )
     if c.high < 0:
@@ -258,8 +254,7 @@ def es_section(
     adjusted = stats.holm([contrasts[k].p for k in keyed]) if keyed else []
     adj = dict(zip(keyed, (float(v) for v in adjusted), strict=True))
     header = ["arena", "learner", "steps", *CONDITIONS, *(n for n, _, _ in CONTRASTS)]
-    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    table = []
+    cell_rows, table = [], []
     for i, row in enumerate(rows):
         steps = f"{row.steps / 1e6:g} M" + (f" ({', '.join(row.borrowed)})" if row.borrowed else "")
         cells = [row.arena, row.learner, steps]
@@ -279,14 +274,11 @@ def es_section(
                 continue
             p = adj.get((i, name))
             p_text = "—" if p is None else f"{p:.3g}"
-            cells.append(
-                f"{_number(c.mean, True)} [{_number(c.low, True)}, {_number(c.high, True)}] "
-                f"p {p_text}"
-            )
+            cells.append(f"{interval(c.mean, c.low, c.high, sign=True)} p {p_text}")
             entry[name] = {"mean": c.mean, "low": c.low, "high": c.high, "n": c.n, "p_holm": p}
-        lines.append("| " + " | ".join(cells) + " |")
+        cell_rows.append(cells)
         table.append(entry)
-    lines.append("")
+    lines += markdown_table(header, cell_rows)
     learner_of = dict((spec, learner) for learner, spec in ROWS)
     missing = [
         f"{arena} {learner_of[spec]} (spec `{spec}`)"
