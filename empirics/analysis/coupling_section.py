@@ -32,8 +32,10 @@ the t quantile),
 
 (weighted means :math:`\bar D, \bar y`), a normal 95% interval ``b +- 1.96 se(b)``; the
 points are separate training runs, hence independent. The uncertainty of ``D`` is shown, not
-propagated. The statement is made over the sweep's points when at least three have records,
-else over every point with records, and it names which.
+propagated. The statement is made over the sweep's points when at least three have records;
+else over the knob's arena alone (the sweep's points with ``main``'s noise-free partial arena
+and its backdrivable construction, the knob's two ends), when at least three of those have
+records; else over every point with records; it names which.
 """
 
 from __future__ import annotations
@@ -272,6 +274,14 @@ def _point_table(point: Point, records, measurements) -> dict[str, Any]:
     }
 
 
+def _knob_arenas() -> tuple[str, ...]:
+    """The registry names of the knob's arena: the paper's partial arena and its earlier
+    backdrivable construction (``backdrive`` 0 and 1 of one class)."""
+    from empirics.experiments.specs import LEGACY_PARTIAL, PARTIAL
+
+    return (PARTIAL, LEGACY_PARTIAL)
+
+
 def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str, Any]]:
     """The computed statement of what the committed points show (module docstring).
 
@@ -286,13 +296,18 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
     out: dict[str, Any] = {}
     lines = []
     for name, _, _ in CONTRASTS:
-        sweep = [r for r in rows if r["point"].sweep and measured(r, name)]
         every = [r for r in rows if measured(r, name)]
-        use, over = (
-            (sweep, "the sweep's points")
-            if len(sweep) >= MIN_TREND_POINTS
-            else (every, "every point with records (the sweep's alone are too few)")
-        )
+        sweep = [r for r in every if r["point"].sweep]
+        knob = [r for r in every if r["point"].arena in _knob_arenas()]
+        if len(sweep) >= MIN_TREND_POINTS:
+            use, over = sweep, "the sweep's points"
+        elif len(knob) >= MIN_TREND_POINTS:
+            use, over = knob, (
+                "the partial arena's points (the sweep's alone are too few; with `main`'s "
+                "noise-free ends of the knob)"
+            )
+        else:
+            use, over = every, "every point with records (the sweep's alone are too few)"
         tied = [r for r in use if not _se(r["contrasts"][name]) > 0]
         use = sorted((r for r in use if r not in tied), key=lambda r: r["disclosure"]["bits"])
         xs = [r["disclosure"]["bits"] for r in use]

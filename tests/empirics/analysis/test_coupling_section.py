@@ -188,6 +188,39 @@ def test_without_sweep_records_the_section_says_so_and_uses_mains_points(tmp_pat
     assert "`vq_k4 - silence` falls with disclosure over every point with records" in text
 
 
+def test_with_two_sweep_points_the_statement_is_over_the_knobs_arena(tmp_path):
+    """With records at two interior knob values and main's four arenas, the sweep's points
+    alone are too few, and the statement is made over the knob's arena: those two, main's
+    noise-free partial arena and its backdrivable construction (the knob's ends), leaving the
+    uncoupled and rigid arenas out; the slope is that of those four points."""
+    root = _root(tmp_path, _bits)
+    interior = [b for b in S.COUPLING_BACKDRIVE if 0.0 < b < 1.0]
+    recs = []
+    for i, b in enumerate(interior):
+        g = 0.4 - 0.1 * _bits(b)
+        means = {"silence": 0.3, "vq_k4": 0.3 + g, "engineered": 0.95}
+        recs += _records(S.coupling_spec_name(b), S.PARTIAL, means, seed0=10 + i)
+    recs += (
+        _records("main", "uav_ugv", {"silence": 0.2, "vq_k4": 0.9, "engineered": 0.9})
+        + _records("main", S.PARTIAL, {"silence": 0.5, "vq_k4": 0.9, "engineered": 0.95}, 1)
+        + _records("main", S.LEGACY_PARTIAL, {"silence": 0.8, "vq_k4": 0.8, "engineered": 1.0}, 2)
+        + _records("main", "bihumanoid", {"silence": 0.1, "vq_k4": 0.9, "engineered": 1.0}, 3)
+    )
+    lines, tables = C.coupling_section(recs, root)
+    t = tables["trend"]["vq_k4 - silence"]
+    assert t["n"] == 4 and t["over"].startswith("the partial arena's points")
+    assert not any(p.endswith("(main)") and ("uncoupled" in p or "rigid" in p) for p in t["points"])
+    rows = [r for r in tables["points"] if r["point"].arena in (S.PARTIAL, S.LEGACY_PARTIAL)]
+    rows = [r for r in rows if r["contrasts"]["vq_k4 - silence"] is not None]
+    xs = [r["disclosure"]["bits"] for r in rows]
+    cs = [r["contrasts"]["vq_k4 - silence"] for r in rows]
+    se = [c.half_width / sps.t.ppf(0.975, c.n - 1) for c in cs]
+    expected = np.polyfit(xs, [c.mean for c in cs], 1, w=1 / np.array(se))[0]
+    assert t["slope"] == pytest.approx(expected, rel=1e-9)
+    statement = next(x for x in lines if x.startswith("**What the committed points show.**"))
+    assert "`vq_k4 - silence` falls with disclosure over the partial arena's points" in statement
+
+
 def test_figure_draws_both_contrasts_over_disclosure(tmp_path):
     """The figure has two panels whose x axis is disclosure in bits; the sweep's line joins
     one vertex per sweep point, at the points' measured disclosures."""
