@@ -302,10 +302,11 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
         if len(sweep) >= MIN_TREND_POINTS:
             use, over = sweep, "the sweep's points"
         elif len(knob) >= MIN_TREND_POINTS:
-            use, over = knob, (
+            over = (
                 "the partial arena's points (the sweep's alone are too few; with `main`'s "
                 "noise-free ends of the knob)"
             )
+            use = knob
         else:
             use, over = every, "every point with records (the sweep's alone are too few)"
         tied = [r for r in use if not _se(r["contrasts"][name]) > 0]
