@@ -31,6 +31,12 @@ Subcommands
     append the records of a finished run folder whose ledger write failed (its
     ``records.json``, checked against its final parameters for diverged seeds;
     :func:`empirics.experiments.runner.adopt_run_records`).
+``replica``
+    keep a second run of a recorded configuration (trained under a scratch ledger, e.g.
+    ``gpu_queue.sh``'s ``ARENA:CONDITION:SPEC:replica`` job) under the recorded run's folder
+    name in ``results/checkpoints``, with ``replica.json`` comparing its outcomes with the
+    ledger's: the source of a warm start whose recorded finals were never kept
+    (:func:`empirics.experiments.replica.install_replica`).
 ``compact``
     drop the critics from a finished run folder's final parameters, in place, keeping its
     actors byte-identical: enough for cross-play and the semantics, half the bytes
@@ -92,6 +98,16 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
     c = sub.add_parser("compact", help="drop the critics from a run folder's final parameters")
     c.add_argument("run_dir", help="folder with final_seed<s>.npz files")
+    r = sub.add_parser(
+        "replica", help="keep a second run of a recorded configuration for its final parameters"
+    )
+    r.add_argument("run_dir", help="finished run folder, trained under a scratch ledger")
+    r.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
+    r.add_argument(
+        "--finals-dir",
+        default=str(default_ledger_path().parent / "checkpoints"),
+        help="where kept run folders live (default results/checkpoints)",
+    )
     for name, help_ in (
         ("status", "seeds recorded per spec, arena and condition"),
         ("plan", "pending jobs cut into chunks that fit one accelerator command"),
@@ -274,7 +290,38 @@ def queue_seed_range(command: Sequence[Chunk]) -> tuple[int, int] | None:
     return ranges.pop() if len(ranges) == 1 else None
 
 
-def _print_commands(chunks: list[Chunk], budget_s: float) -> None:
+def warm_start_notes(chunks: Sequence[Chunk], ledger: Ledger) -> list[str]:
+    """One line per warm-starting chunk whose source's final parameters are on this machine
+    nowhere (:func:`empirics.experiments.runner.warm_start_dirs`): the queue would skip it.
+    Where the source's seeds are recorded, the line names the replica job that trains them
+    again and ``ratebound sweep replica``, which keeps its finals for the warm start."""
+    from empirics.experiments.runner import warm_start_dirs
+
+    notes: list[str] = []
+    for c in chunks:
+        source = dict(c.head.trainer).get("warm_start")
+        if not source:
+            continue
+        try:
+            warm_start_dirs(c.jobs, ledger)
+        except ValueError as err:
+            spec, cond = str(source).split("/")
+            why = (
+                f"{source}'s final parameters on {c.head.arena} are not on this machine; "
+                f'train them again first: JOBS="{c.head.arena}:{cond}:{spec}:replica", then '
+                "`ratebound sweep replica <its folder>` here, and carry the kept folder"
+                if "not on this machine" in str(err)
+                else str(err)
+            )
+            line = f"  note: {c.head.spec}/{c.head.arena} cannot start yet: {why}"
+            if line not in notes:
+                notes.append(line)
+    return notes
+
+
+def _print_commands(chunks: list[Chunk], budget_s: float, ledger: Ledger) -> None:
+    for line in warm_start_notes(chunks, ledger):
+        print(line)
     commands = pack_commands(chunks, budget_s=budget_s)
     total = sum(cmd[0].segments for cmd in commands)  # a segmented chunk travels alone
     print(f"{len(chunks)} chunks in {total} accelerator commands of at most {budget_s:.0f} s")
@@ -588,6 +635,14 @@ def run_cli(args) -> int:
                 f"{done.bytes_before:,} -> {done.bytes_after:,} bytes (actors kept)"
             )
             return 0
+        if args.action == "replica":
+            from empirics.experiments.replica import install_replica
+
+            rep = install_replica(
+                args.run_dir, Ledger(args.ledger, must_exist=True), args.finals_dir
+            )
+            print(f"{rep.summary()}; kept as {Path(args.finals_dir) / rep.name}")
+            return 0
         if args.action == "status":
             ledger = Ledger(args.ledger, must_exist=True)
             print(f"ledger {ledger.path}: {len(ledger)} records")
@@ -604,7 +659,7 @@ def run_cli(args) -> int:
             if args.json:
                 print(json.dumps([_chunk_json(c) for c in chunks], indent=1))
             elif args.commands:
-                _print_commands(chunks, args.budget_s)
+                _print_commands(chunks, args.budget_s, ledger)
             else:
                 total = sum(c.segments for c in chunks)
                 print(f"{len(chunks)} chunks, {total} accelerator commands")

@@ -27,7 +27,11 @@
 # 2): its records could not be traced to code. ALLOW_DIRTY=1 records under it with a warning.
 #
 # KEEP_FINALS (conditions, default "engineered vq_k4") names the runs whose final parameters
-# come back: warm starts load the engineered ones, cross-play reads the vq_k4 ones.
+# come back: warm starts load the engineered ones, cross-play reads the vq_k4 ones. A job
+# ARENA:CONDITION:SPEC:replica trains recorded seeds again under a scratch ledger
+# ($R/replica_*.jsonl, never merged) and always brings its finals back, for
+# `ratebound sweep replica` (a warm-start source whose recorded finals were not kept); a warm
+# start later in the same call finds it (under $CK/replica).
 #
 # A run longer than one command (a longer budget) pauses at the deadline (train's exit 3) and
 # its training checkpoint comes back as $OUT/ck_<run>.tgz, if it fits a returned file (16 MiB;
@@ -95,12 +99,13 @@ sys.exit(not names_a_commit(sys.argv[1]))' "$RATEBOUND_CODE_VERSION"; then
   echo "warning: recording under $RATEBOUND_CODE_VERSION (ALLOW_DIRTY=1); pass RATEBOUND_CODE_VERSION from the checkout (sweep plan --commands)"
 fi
 rb() { "$PYTHON" -c 'import sys; from empirics.cli import main; sys.exit(main(sys.argv[1:]))' "$@"; }
-py_warm_start_dir() {
+py_warm_start_dir() {  # also where a replica of this call keeps its finals
   "$PYTHON" -c 'import sys
 from empirics.experiments.ledger import Ledger
-from empirics.experiments.runner import warm_start_dir
-d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"))
-print("" if d is None else d)' "$@"
+from empirics.experiments.runner import default_finals_dirs, warm_start_dir
+d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"),
+                   (*default_finals_dirs(), sys.argv[3]))
+print("" if d is None else d)' "$@" "$CK/replica"
 }
 py_physics_twin() {
   "$PYTHON" -c 'import sys
@@ -131,7 +136,14 @@ carry_paused() {
 }
 
 for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}; do
-  IFS=: read -r a c s <<< "$job"; s=${s:-main}
+  IFS=: read -r a c s flag <<< "$job"; s=${s:-main}; flag=${flag:-}
+  # ARENA:CONDITION:SPEC:replica trains a recorded configuration again under a scratch ledger
+  # and keeps its finals (a warm start's source whose recorded finals were never kept; back
+  # here `ratebound sweep replica` checks it against the ledger and keeps it)
+  ledger="$R/ledger.jsonl" ck="$CK"
+  if [ "$flag" = replica ]; then ledger="$R/replica_${a}_${c}_${s}.jsonl" ck="$CK/replica"
+    : > "$ledger"
+  elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; continue; fi
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s),
@@ -149,14 +161,14 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   echo "== $job ($left s left) ${extra[*]:-}"
   rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET" \
      --steps "$STEPS" --spec "$s" \
-     --checkpoint-dir "$CK" --ledger "$R/ledger.jsonl" --max-wall-s "$left" \
+     --checkpoint-dir "$ck" --ledger "$ledger" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
   rc=$?; echo "rc $rc after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
   [ "$rc" -eq 3 ] && carry_paused  # paused at the deadline (ppo.commands.EXIT_PAUSED)
-  for keep in $KEEP_FINALS; do
+  for keep in $KEEP_FINALS ${flag:+$c}; do
     [ "$c" = "$keep" ] || continue
     for sp in "${specs[@]}"; do
-      for d in "$CK/${sp}_${a}_${c}_${RUN}"_*/; do
+      for d in "$ck/${sp}_${a}_${c}_${RUN}"_*/; do
         ls "$d"/final_seed*.npz > /dev/null 2>&1 || continue
         n=$(basename "$d"); mkdir -p "$R/final/$n"
         cp "$d"/final_seed*.npz "$d"/channel_seed*.npz "$d"/*.json "$R/final/$n/" 2>/dev/null

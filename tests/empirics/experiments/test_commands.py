@@ -437,3 +437,24 @@ def test_run_refuses_a_chunk_that_cannot_be_one_program(tmp_path, monkeypatch, c
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("ratebound sweep: error: chunk coupling_b0/vq_k4")
     assert "cannot be one program" in err[0] and "differ in backdrive" in err[0] and calls == []
+
+
+def test_plan_commands_name_the_replica_a_warm_start_waits_for(tmp_path, capsys):
+    """With main's engineered seeds recorded but their finals nowhere here, the plan says that
+    the warm start cannot start and prints the replica job that trains its source again;
+    once a folder of that name holds the finals, the note is gone."""
+    led = Ledger(tmp_path / "l.jsonl")
+    source = [j for j in SPECS["main"].jobs() if (j.arena, j.condition) == (PARTIAL, "engineered")]
+    folder = tmp_path / "ck" / f"main_{PARTIAL}_engineered_seeds0-24_15000000_h"
+    led.extend([{**_record(j), "checkpoint": str(folder / f"final_seed{j.seed}.npz")}
+                for j in source])  # fmt: skip
+    args = ["sweep", "plan", "--ledger", str(led.path), "--spec", "warmstart", "--commands"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert f'JOBS="{PARTIAL}:engineered:main:replica"' in out
+    assert f"note: warmstart/{PARTIAL} cannot start yet" in out
+    folder.mkdir(parents=True)
+    for j in source:
+        (folder / f"final_seed{j.seed}.npz").write_bytes(b"")
+    assert main(args) == 0
+    assert "cannot start yet" not in capsys.readouterr().out

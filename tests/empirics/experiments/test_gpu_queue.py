@@ -92,6 +92,30 @@ def test_queue_records_each_job_and_returns_the_kept_finals(tmp_path):
     assert {"final_seed0.npz", "final_seed1.npz", "channel_seed0.npz"} <= kept
 
 
+@pytest.mark.slow  # two fresh JAX processes that each compile a trainer: about 50 s on 2 cores
+def test_a_replica_job_trains_under_a_scratch_ledger_and_reproduces_on_the_cpu(tmp_path):
+    """A job, then its replica (ARENA:CONDITION:SPEC:replica) in one call: the replica's
+    records stay out of the queue's ledger copy, its finals come back although KEEP_FINALS
+    does not name its condition, and `sweep replica` keeps them with every seed identical
+    (on the CPU the second run is the same run)."""
+    from empirics.experiments.ledger import Ledger
+    from empirics.experiments.replica import install_replica
+
+    jobs = "toy:silence:queue_test toy:silence:queue_test:replica"
+    proc = _run_queue(tmp_path, jobs, 2000)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    ledger = Ledger(tmp_path / "r" / "ledger.jsonl", must_exist=True)
+    mine = [r for r in ledger.records() if r["spec"] == "queue_test"]
+    assert sorted(r["seed"] for r in mine) == [0, 1]
+    (tar_path,) = (tmp_path / "out").glob("f_queue_test_toy_silence_*.tgz")
+    back = tmp_path / "back"
+    with tarfile.open(tar_path) as tar:
+        tar.extractall(back, filter="data")
+    (run,) = back.iterdir()
+    rep = install_replica(run, ledger, tmp_path / "kept")
+    assert rep.identical == 2 and (tmp_path / "kept" / run.name / "replica.json").is_file()
+
+
 def test_queue_skips_a_job_that_cannot_finish(tmp_path):
     """With 100 s before the deadline a contact-rich-sized job (~380 s) is not started."""
     proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100)
