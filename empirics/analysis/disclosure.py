@@ -61,6 +61,7 @@ __all__ = [
     "ProbeReading",
     "Disclosure",
     "probe_family",
+    "probe_program",
     "probe_histories",
     "information_lower_bound",
     "measure",
@@ -110,26 +111,13 @@ def probe_family(arena: MultiAgentArena) -> tuple[Probe, ...]:
     return tuple(probes)
 
 
-def probe_histories(
-    arena: MultiAgentArena,
-    probes: Sequence[Probe],
-    key: jax.Array,
-    episodes: int,
-    *,
-    stride: int = 2,
-    chunk: int = scripted.EVAL_CHUNK,
-) -> list[dict[str, np.ndarray]]:
-    """Roll ``episodes`` episodes per probe for the arena's whole horizon, never terminating.
-
-    Every probe sees the same keys (hence the same targets). Per probe, returns ``target``
-    (int[N]), ``history`` (float32[N, F]: the receiver's non-message observation at steps
-    ``0, stride, 2 stride, ...`` up to the horizon, flattened) and ``success`` (bool[N]: the
-    team's success latched at the episode's first end, what :func:`empirics.scripted.evaluate`
-    reports). One program serves all probes (the probe index selects the policy through
-    ``lax.switch``), so the arena compiles once; episodes run ``chunk`` at a time.
-    """
-    if episodes < 1 or stride < 1 or chunk < 1:
-        raise ValueError(f"need episodes, stride, chunk >= 1; got {episodes}, {stride}, {chunk}")
+def probe_program(arena: MultiAgentArena, probes: Sequence[Probe], stride: int = 2):
+    """The jitted roll-out of :func:`probe_histories`: ``(keys[B], probe index) -> (target[B],
+    history[B, F], success[B])``. One program serves all probes (the probe index selects the
+    policy through ``lax.switch``), so the arena compiles once per batch shape; build it once
+    and pass it to every :func:`probe_histories` call of one measurement."""
+    if stride < 1:
+        raise ValueError(f"need stride >= 1; got {stride}")
     policies = [probe.make(arena) for probe in probes]
     init = policies[0][0]
     acts = [act for _, act in policies]
@@ -154,7 +142,32 @@ def probe_histories(
         obs = jnp.concatenate([state.obs[arena.receiver][None, :width], obs])[::stride]
         return state.info["hidden"], jnp.reshape(obs, (-1,)), success
 
-    run = jax.jit(jax.vmap(one, in_axes=(0, None)))
+    return jax.jit(jax.vmap(one, in_axes=(0, None)))
+
+
+def probe_histories(
+    arena: MultiAgentArena,
+    probes: Sequence[Probe],
+    key: jax.Array,
+    episodes: int,
+    *,
+    stride: int = 2,
+    chunk: int = scripted.EVAL_CHUNK,
+    program: Callable | None = None,
+) -> list[dict[str, np.ndarray]]:
+    """Roll ``episodes`` episodes per probe for the arena's whole horizon, never terminating.
+
+    Every probe sees the same keys (hence the same targets). Per probe, returns ``target``
+    (int[N]), ``history`` (float32[N, F]: the receiver's non-message observation at steps
+    ``0, stride, 2 stride, ...`` up to the horizon, flattened) and ``success`` (bool[N]: the
+    team's success latched at the episode's first end, what :func:`empirics.scripted.evaluate`
+    reports). Episodes run ``chunk`` at a time through ``program`` (default: a fresh
+    :func:`probe_program` of ``arena``, ``probes`` and ``stride``; pass the same one to every
+    call over one arena so that it compiles once).
+    """
+    if episodes < 1 or stride < 1 or chunk < 1:
+        raise ValueError(f"need episodes, stride, chunk >= 1; got {episodes}, {stride}, {chunk}")
+    run = program if program is not None else probe_program(arena, probes, stride)
     keys = jax.random.split(key, episodes)
     batch = min(chunk, episodes)
     out = []
@@ -363,8 +376,11 @@ def measure(
     k_train, k_test = jax.random.split(jax.random.key(seed))
     n_train = episodes // 2
     probes = tuple(probes or probe_family(arena))
-    trains = probe_histories(arena, probes, k_train, n_train, stride=stride)
-    tests = probe_histories(arena, probes, k_test, episodes - n_train, stride=stride)
+    program = probe_program(arena, probes, stride)  # both halves share one compilation
+    trains = probe_histories(arena, probes, k_train, n_train, stride=stride, program=program)
+    tests = probe_histories(
+        arena, probes, k_test, episodes - n_train, stride=stride, program=program
+    )
     readings = []
     for probe, train, test in zip(probes, trains, tests):
         bound = information_lower_bound(

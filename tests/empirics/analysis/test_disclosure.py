@@ -115,3 +115,21 @@ def test_silent_ceiling_of_a_square_of_targets():
     assert tilted.fraction == 1.0
     assert S.reachable(targets, np.zeros(2), *tilted.half_span, 0.07).all()
     assert not S.reachable(targets, np.zeros(2), 0.305, 0.305, 0.07).any()
+
+
+def test_a_measurement_compiles_one_program_for_both_halves(monkeypatch):
+    """`measure` builds one roll-out program and rolls both halves (fit and score) through it
+    (it built one per half before, so every measurement compiled the arena twice)."""
+    from empirics import arenas
+
+    arena = arenas.load("uav_ugv")
+    built = []
+    real = D.probe_program
+
+    def counting(*args, **kw):
+        built.append(args)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(D, "probe_program", counting)
+    reading = D.measure(arena, episodes=16)
+    assert len(built) == 1 and reading.readings[0].train_episodes == 8
