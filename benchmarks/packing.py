@@ -12,9 +12,11 @@ unpacked program of one job. Rates are environment steps per second summed over 
 
 Reported per ``k``: ``ratio_train_over_physics`` (the issue's goal: >= 0.8 at the packed
 size) and ``speedup_over_one_job``, the training rate over that of ``k = 1`` in the same run
-(goal: >= 1.5). Prints progress and one JSON record, written under ``results/benchmarks/``
-(or ``--out``) as a new file named by arena, seeds and device; an existing file is never
-overwritten.
+(goal: >= 1.5). With ``--phases`` each row also splits an update's time into the physics
+inside its rollout, the policy and channel of the rollout, and the PPO update
+(:func:`bench_phases`), which says where the rest of the physics-only rate goes. Prints
+progress and one JSON record, written under ``results/benchmarks/`` (or ``--out``) as a new
+file named by arena, seeds and device; an existing file is never overwritten.
 
 On the GPU machine (MuJoCo wheels carried as ``.whl``, ``../shared/device.md``); it takes
 about 170 s on one H200, three programs compiled at 30-47 s each and three physics runs
@@ -111,7 +113,9 @@ def bench_packed(args, k: int, tmp: Path) -> dict:
         f"{k} job(s): train {train:,.0f} steps/s = {train / phys:.3f} x physics "
         f"(compile + first chunk {compile_s:.1f} s, chunks {[round(t, 3) for t in times]})"
     )
+    phases = bench_phases(args, trainer, state, min(times) / args.chunk, phys, n_envs)
     return {
+        **({"phases": phases} if phases else {}),
         "n_jobs": k,
         "values": {args.field: list(args.values[:k])},
         "packed_fields": list(session.packed_fields),
@@ -125,6 +129,58 @@ def bench_packed(args, k: int, tmp: Path) -> dict:
         "timed_chunks_s": [round(t, 4) for t in times],
         "updates_per_chunk": args.chunk,
     }
+
+
+def rollout_program(trainer):
+    """One rollout of every seed (``Trainer._rollout``, as an update starts), jitted and
+    vmapped like ``Trainer.run``; it returns every trajectory leaf summed, so that nothing the
+    update would read (critic values included) is eliminated as dead code."""
+
+    def one(s):
+        arena = trainer.arena_for(s.arena_params)
+        env_state, key, traj = trainer._rollout(s.params, s.env_state, s.key, arena)
+        return env_state, key, jax.tree.map(lambda x: x.sum(), traj)
+
+    return jax.jit(jax.vmap(one))
+
+
+def bench_phases(args, trainer, state, update_s: float, phys: float, n_envs: int) -> dict:
+    r"""Where an update's time goes (``--phases``): the rollout alone timed as its own program,
+    the rest of the update (GAE, the epochs of minibatch steps, the channel refresh) as the
+    difference, and the physics inside the rollout from the physics-only rate:
+
+    .. math::
+
+        t_{update} = \underbrace{t_{physics}}_{n\,L / r_{phys}}
+            + \underbrace{(t_{rollout} - t_{physics})}_{policy,\ channel}
+            + \underbrace{(t_{update} - t_{rollout})}_{PPO\ update}
+
+    with ``n`` environments and ``L`` steps per rollout. Empty without ``--phases``."""
+    if not args.phases:
+        return {}
+    run = rollout_program(trainer)
+    jax.block_until_ready(run(state))  # compile
+    times = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        for _ in range(args.chunk):
+            jax.block_until_ready(run(state))
+        times.append((time.perf_counter() - t0) / args.chunk)
+    rollout_s = min(times)
+    physics_s = n_envs * args.rollout_len / phys
+    out = {
+        "update_s": round(update_s, 5),
+        "rollout_s": round(rollout_s, 5),
+        "physics_in_rollout_s": round(physics_s, 5),
+        "policy_and_channel_s": round(rollout_s - physics_s, 5),
+        "ppo_update_s": round(update_s - rollout_s, 5),
+    }
+    out["shares"] = {
+        k: round(out[k] / update_s, 4)
+        for k in ("physics_in_rollout_s", "policy_and_channel_s", "ppo_update_s")
+    }
+    say(f"phases per update: {out}")
+    return out
 
 
 def values_argument(text: str) -> list[float]:
@@ -166,6 +222,11 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--physics-steps", type=int, default=64, help="control steps per physics run")
     p.add_argument("--target-steps", type=int, default=15_000_000, help="the jobs' budget")
+    p.add_argument(
+        "--phases",
+        action="store_true",
+        help="also time the rollout alone, splitting an update into physics, policy and PPO",
+    )
     p.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     args = p.parse_args(argv)
     for name in ("seeds", "num_envs", "rollout_len", "chunk", "repeats", "physics_steps"):

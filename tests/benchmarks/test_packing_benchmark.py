@@ -54,8 +54,9 @@ def test_a_record_never_replaces_an_earlier_one(tmp_path):
 def test_cpu_smoke_run_writes_one_row_per_job_count(tmp_path):
     """1 and 2 packed toy jobs: each row has positive rates, the packed size (2 and 4 seeds of
     8 environments), its ratio to physics, the packed field, and the speed-up over one job
-    (1 for one job itself)."""
-    assert _bench().main([*TOY, "--jobs", "1,2", "--out", str(tmp_path)]) == 0
+    (1 for one job itself); with --phases, the update's time splits into physics, policy and
+    PPO parts that add up to it, the rollout timed on its own."""
+    assert _bench().main([*TOY, "--jobs", "1,2", "--phases", "--out", str(tmp_path)]) == 0
     (path,) = tmp_path.glob("packing_toy_vq_k4_2seeds_*.json")
     rec = json.loads(path.read_text())
     one, two = rec["rows"]
@@ -67,6 +68,11 @@ def test_cpu_smoke_run_writes_one_row_per_job_count(tmp_path):
         assert row["train_steps_per_s"] > 0 and row["physics_steps_per_s"] > 0
         ratio = row["train_steps_per_s"] / row["physics_steps_per_s"]
         assert row["ratio_train_over_physics"] == pytest.approx(ratio, abs=1e-4)  # 4 places
+        ph = row["phases"]
+        assert 0 < ph["rollout_s"] and ph["physics_in_rollout_s"] > 0
+        parts = ph["physics_in_rollout_s"] + ph["policy_and_channel_s"] + ph["ppo_update_s"]
+        assert parts == pytest.approx(ph["update_s"], abs=3e-5)
+        assert sum(ph["shares"].values()) == pytest.approx(1.0, abs=1e-3)
     assert one["speedup_over_one_job"] == 1.0
     assert two["speedup_over_one_job"] == pytest.approx(
         two["train_steps_per_s"] / one["train_steps_per_s"], abs=1e-4
