@@ -46,6 +46,47 @@ def contrast_cells(c: Mapping[str, Any]) -> list[str]:
             number(c["dz"], 2), upper_note(c)]  # fmt: skip
 
 
+def source_notes(records, spec: str, arena: str, finals=None) -> list[str]:
+    """What a spec's warm starts on ``arena`` started from, where that is a replica
+    (:mod:`empirics.experiments.replica`): one sentence per replica source, from the
+    ``replica.json`` of the recorded ``warm_start`` folder or of the kept folder of its name
+    under ``finals`` (default ``results/checkpoints``); empty where every source is the
+    recorded run itself."""
+    from empirics.experiments.replica import read_replica
+    from empirics.experiments.runner import default_finals_dirs
+
+    where = default_finals_dirs() if finals is None else tuple(Path(d) for d in finals)
+    paths = sorted(
+        {
+            str(r["warm_start"])
+            for r in records
+            if r.get("spec") == spec and r.get("arena") == arena and r.get("warm_start")
+        }
+    )
+    notes = []
+    for path in paths:
+        doc = next(
+            (d for d in map(read_replica, (Path(path), *(w / Path(path).name for w in where)))
+             if d is not None),
+            None,
+        )  # fmt: skip
+        if doc is None:
+            continue
+        n = len(doc["seeds"])
+        notes.append(
+            f"Its sources are a replica of `{doc['spec']}`'s `{doc['condition']}` run on "
+            f"`{doc['arena']}` (folder `{doc['folder']}`): the recorded run's final parameters "
+            f"were never kept, so that configuration was trained again (code "
+            f"{', '.join(doc['replica_code_version'])}, {', '.join(doc['replica_device'])}; the "
+            f"recorded run: {', '.join(doc['ledger_code_version'])}, "
+            f"{', '.join(doc['ledger_device'])}). The replica's success is "
+            f"{number(doc['mean_success_replica'])} against the recorded "
+            f"{number(doc['mean_success_ledger'])}, {doc['identical_seeds']} of {n} seeds "
+            "identical; the contrasts pair with the recorded runs."
+        )
+    return notes
+
+
 def warmstart_section(records, n_boot: int, arena: str | None = None) -> Section:
     """The warm start against the cold start (the main table's ``vq_k4``), silence and the
     engineered sender, paired by seed; the paper's values beside ours."""
@@ -92,6 +133,7 @@ def warmstart_section(records, n_boot: int, arena: str | None = None) -> Section
         head,
         Table.of(("condition", "n", "success", "paper"), rows),
         Table.of(CONTRAST_HEADER + ("paper", "paper p", "paper d_z", "paper upper"), crows),
+        *map(Paragraph, source_notes(records, "warmstart", arena)),
     ]
     wc = h["warm-cold"]
     if wc["n"]:
@@ -205,6 +247,7 @@ def warm_control_section(
         tally = "—" if c["n"] == 0 else f"{c['improved']} / {c['worse']} / {c['tied']}"
         rows.append([name, *contrast_cells(c), tally])
     blocks.append(Table.of(CONTRAST_HEADER + ("better / worse / tied",), rows))
+    blocks.extend(map(Paragraph, source_notes(records, control.spec, arena)))
     return Section(tuple(blocks), out)
 
 

@@ -162,3 +162,28 @@ def test_public_names_stay_importable_from_the_package():
         "GENERATED_MARK",
     ):
         assert name in report.__all__  # fmt: skip
+
+
+def test_a_warm_start_from_a_replica_says_so(tmp_path):
+    """A warm start whose recorded source folder is kept with a replica.json gets a sentence
+    naming the replica, both runs' code and success and the identical count; one whose
+    source is the recorded run gets none."""
+    import json
+
+    from empirics.analysis.report import warm_start
+    from empirics.experiments.specs import PARTIAL
+
+    name = f"main_{PARTIAL}_engineered_seeds0-24_15000000_abcd1234"
+    (tmp_path / name).mkdir()
+    doc = dict(spec="main", arena=PARTIAL, condition="engineered", folder=name,
+               seeds=list(range(25)), mean_success_replica=0.96, mean_success_ledger=1.0,
+               identical_seeds=3, replica_code_version=["new"], replica_device=["gpu:B"],
+               ledger_code_version=["old"], ledger_device=["gpu:A"])  # fmt: skip
+    (tmp_path / name / "replica.json").write_text(json.dumps(doc))
+    recs = [dict(spec="warmstart", arena=PARTIAL, condition="vq_k4", seed=s,
+                 warm_start=f"/elsewhere/replica/{name}") for s in range(2)]  # fmt: skip
+    (note,) = warm_start.source_notes(recs, "warmstart", PARTIAL, finals=[tmp_path])
+    assert "replica" in note and "0.960 against the recorded 1.000" in note
+    assert "3 of 25 seeds identical" in note and "new" in note and "old" in note
+    plain = [{**r, "warm_start": "/elsewhere/main_other"} for r in recs]
+    assert warm_start.source_notes(plain, "warmstart", PARTIAL, finals=[tmp_path]) == []
