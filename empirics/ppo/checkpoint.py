@@ -10,9 +10,11 @@ file in the same directory and are moved into place with ``os.replace``.
 
 A *compact* checkpoint (:func:`compact`) keeps only some leaves, for instance a run's final
 actors without their critics, which is all that cross-play and the semantics read and about
-half the bytes. Its metadata lists the kept leaf indices and the full tree's leaf count;
-:func:`load` refuses it unless the caller says that the missing leaves may come from the
-template (``fill_missing=True``), so a reader that needs a critic (a warm start) can never be
+half the bytes; :func:`save` with ``keep`` writes one directly (a training state without
+the environment state its next update recomputes, :meth:`empirics.ppo.train.Trainer.resume_leaves`).
+Its metadata lists the kept leaf indices and the full tree's leaf count; :func:`load` refuses
+it unless the caller says which missing leaves may come from the template (``fill_missing``:
+True for any, or a mask per leaf), so a reader that needs a critic (a warm start) can never be
 handed a fresh one silently.
 """
 
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -45,16 +47,47 @@ def _to_numpy(x: Any) -> np.ndarray:
     return np.asarray(jax.device_get(x))
 
 
-def save(path: str | os.PathLike[str], tree: Any, meta: dict[str, Any] | None = None) -> Path:
-    """Write ``tree`` (and JSON-able ``meta``) to ``path`` atomically; returns the path."""
+def save(
+    path: str | os.PathLike[str],
+    tree: Any,
+    meta: dict[str, Any] | None = None,
+    *,
+    keep: Sequence[bool] | None = None,
+) -> Path:
+    """Write ``tree`` (and JSON-able ``meta``) to ``path`` atomically; returns the path.
+
+    ``keep`` (one flag per leaf, ``jax.tree_util`` order) writes a compact checkpoint of the
+    flagged leaves alone; keeping every leaf writes a full one.
+
+    Raises
+    ------
+    ValueError
+        ``keep`` has another length than the tree's leaves, or keeps none.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     leaves = jax.tree_util.tree_leaves(tree)
-    arrays = {f"arr_{i}": _to_numpy(x) for i, x in enumerate(leaves)}
-    arrays[_META] = np.array(json.dumps(meta or {}, sort_keys=True))
+    meta = dict(meta or {})
+    kept = list(range(len(leaves)))
+    if keep is not None:
+        if len(keep) != len(leaves) or not any(keep):
+            raise ValueError(
+                f"keep flags {sum(map(bool, keep))} of {len(keep)} leaves, the "
+                f"tree has {len(leaves)}: nothing or the wrong tree to keep"
+            )
+        if not all(keep):
+            kept = [i for i, k in enumerate(keep) if k]
+            meta.update({KEPT: kept, TOTAL: len(leaves)})
+    arrays = {f"arr_{j}": _to_numpy(leaves[i]) for j, i in enumerate(kept)}
+    _write(path, arrays, meta)
+    return path
+
+
+def _write(path: Path, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    """``arrays`` and ``meta`` as one ``.npz`` at ``path``, atomically."""
+    arrays = {**arrays, _META: np.array(json.dumps(meta, sort_keys=True))}
     with replacing(path, "wb") as fh:
         np.savez(fh, **arrays)
-    return path
 
 
 def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -64,26 +97,30 @@ def read_meta(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 def load(
-    path: str | os.PathLike[str], template: Any, *, fill_missing: bool = False
+    path: str | os.PathLike[str],
+    template: Any,
+    *,
+    fill_missing: bool | Sequence[bool] = False,
 ) -> tuple[Any, dict[str, Any]]:
     """Restore the tree saved at ``path`` into the structure of ``template``.
 
     Returns ``(tree, meta)``. Leaves come back as ``jax.Array`` with the template's
     placement (sharding) when the template leaf has one. A compact checkpoint's missing
-    leaves are the template's own, and only with ``fill_missing=True``.
+    leaves are the template's own, and only where ``fill_missing`` allows: True for every
+    leaf, or a flag per template leaf (``jax.tree_util`` order).
 
     Raises
     ------
     ValueError
         The checkpoint's leaf count, a shape or a dtype differs from the template's, or it is
-        compact and ``fill_missing`` is False.
+        compact and misses a leaf that ``fill_missing`` does not allow.
     """
     leaves_t, treedef = jax.tree_util.tree_flatten(template)
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data[_META]))
         stored = len(data.files) - 1
         if KEPT in meta:
-            if not fill_missing:
+            if fill_missing is False:
                 raise ValueError(
                     f"checkpoint {path} is compact (it keeps {stored} of {meta[TOTAL]} leaves): "
                     "this reader needs a full one, e.g. the run's finals from the machine that "
@@ -97,11 +134,14 @@ def load(
                 f"checkpoint {path} has {n} leaves, the template has {len(leaves_t)}: "
                 "it was written by a different configuration"
             )
+        if fill_missing is not True and len(kept) < n:
+            _check_fillable(path, template, set(range(n)) - set(kept), fill_missing)
         arrays = {i: data[f"arr_{j}"] for j, i in enumerate(kept)}
         out = []
         for i, t in enumerate(leaves_t):
-            if i not in arrays:
-                out.append(t)
+            if i not in arrays:  # placed as a loaded leaf is, so a program sees one signature
+                sharding = getattr(t, "sharding", None)
+                out.append(t if sharding is None else jax.device_put(t, sharding))
                 continue
             arr = arrays[i]
             if _is_typed_key(t):
@@ -151,10 +191,24 @@ def compact(
         raise ValueError(f"keeping {len(kept)} of {len(paths)} leaves of {path} compacts nothing")
     before = path.stat().st_size
     out = {f"arr_{j}": arrays[i] for j, i in enumerate(kept)}
-    out[_META] = np.array(json.dumps({**meta, KEPT: kept, TOTAL: len(paths)}, sort_keys=True))
-    with replacing(path, "wb") as fh:
-        np.savez(fh, **out)
+    _write(path, out, {**meta, KEPT: kept, TOTAL: len(paths)})
     return before, path.stat().st_size
+
+
+def _check_fillable(path: Path, template: Any, missing: set[int], fillable: Sequence[bool]) -> None:
+    """Refuse a compact checkpoint that misses a leaf the template may not stand in for."""
+    named = jax.tree_util.tree_flatten_with_path(template)[0]
+    if len(fillable) != len(named):
+        raise ValueError(
+            f"fill_missing flags {len(fillable)} leaves, the template has {len(named)}"
+        )
+    refused = [i for i in sorted(missing) if not fillable[i]]
+    if refused:
+        names = ", ".join("/".join(_key_names(named[i][0])) for i in refused[:3])
+        raise ValueError(
+            f"checkpoint {path} leaves out {len(refused)} leaves that this reader cannot take "
+            f"from the template ({names}{', ...' if len(refused) > 3 else ''})"
+        )
 
 
 def _key_names(key_path: Any) -> tuple[str, ...]:
