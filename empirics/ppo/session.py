@@ -3,11 +3,15 @@
 ``TrainSession(config, seeds, ...)`` owns one run directory under ``checkpoint_dir``, named
 by spec, arena, label, seeds, steps and the configuration hash. ``train()`` runs the
 updates in chunks of ``chunk`` updates (one compiled program, reused), writing after each
-chunk the full training state (``state.npz``: parameters, optimiser state, environment
-state, keys, update counter) and the metric history (``history.npz``). A new session on
-the same directory resumes from ``state.npz``; since a chunk is a pure function of the
-state, the resumed run is bit-for-bit the uninterrupted one. ``finish()`` evaluates every
-seed, writes its final parameters and returns the ledger records.
+chunk the training state (``state.npz``: parameters, optimiser state, environment state,
+keys, update counter) and the metric history (``history.npz``). A new session on the same
+directory resumes from ``state.npz``; since a chunk is a pure function of the state, the
+resumed run is bit-for-bit the uninterrupted one. The state is stored without the leaves of
+the environment state that the next update recomputes before reading them
+(:meth:`Trainer.resume_leaves`: most of MJX's ``Data``; a fifth to a quarter of its bytes stay);
+a resume takes those from the fresh state, and reads a full ``state.npz`` as well.
+``finish()`` evaluates every seed, writes its final parameters and returns the ledger
+records.
 
 A session may train several *jobs* in its one program (``pack``: :class:`PackedJob`), jobs
 that differ only in packable arena fields (:mod:`empirics.ppo.packing`). Each job keeps what
@@ -352,7 +356,10 @@ class TrainSession:
                     f"checkpoint {path} was written under program layout {written}, this "
                     f"session runs {self.layout.label}: resume with --layout {written}"
                 )
-            self.state, meta = checkpoint.load(path, self._fresh_state())
+            template = self._fresh_state()
+            needed = self._resume_leaves(template)
+            fill = True if needed is None else [not k for k in needed]
+            self.state, meta = checkpoint.load(path, template, fill_missing=fill)
             self.train_wall_s = float(meta.get("train_wall_s", 0.0))
             self.compute_s = float(meta.get("compute_s", 0.0))
             self.compute_updates = int(meta.get("compute_updates", 0))
@@ -369,9 +376,17 @@ class TrainSession:
         state = distributed.fetch(self.state)
         if not distributed.is_writer():
             return
-        checkpoint.save(self.run_dir / "state.npz", state, self._meta())
+        keep = self._resume_leaves(state)
+        checkpoint.save(self.run_dir / "state.npz", state, self._meta(), keep=keep)
         with replacing(self.run_dir / "history.npz", "wb") as fh:
             np.savez(fh, **self.history)
+
+    def _resume_leaves(self, state: Any) -> tuple[bool, ...] | None:
+        """Per leaf of ``state``, whether the checkpoint stores it
+        (:meth:`Trainer.resume_leaves`); None, every leaf, for a trainer without that rule
+        (the ES program, whose state holds no environments)."""
+        rule = getattr(self.trainer, "resume_leaves", None)
+        return None if rule is None else rule(state)
 
     def _agreed(self) -> dict[str, Any]:
         """What every process of a distributed run must share before training."""

@@ -38,7 +38,7 @@ from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena
 from empirics.arenas.bench import physics_steps_per_second
 from empirics.channels import load as load_channel
 from empirics.channels.base import Channel, ChannelContext, perplexity
-from empirics.ppo import losses, packing
+from empirics.ppo import liveness, losses, packing
 from empirics.ppo.layout import JitCache, ProgramLayout, seed_mesh, shard
 from empirics.ppo.networks import Actor, Critic, gaussian_logp
 
@@ -270,6 +270,7 @@ class Trainer:
         self.optimizer = optax.flatten(optimizer) if self.layout.flat_optimizer else optimizer
         self.devices = list(devices) if devices is not None else jax.local_devices()
         self._jit = JitCache()
+        self._resume_leaves: dict[Any, tuple[bool, ...]] = {}
 
     @classmethod
     def for_config(cls, config: TrainConfig, layout: ProgramLayout | None = None) -> Trainer:
@@ -483,6 +484,29 @@ class Trainer:
             jax.random.fold_in(key, 0x5EED),
         )
         return {**params, "channel": chan}
+
+    def resume_leaves(self, state: RunnerState) -> tuple[bool, ...]:
+        """Per leaf of ``state`` (several seeds: a leading seed axis on every leaf;
+        ``jax.tree_util`` order), whether resuming from it needs the leaf's value.
+
+        Every leaf is needed but those of ``env_state`` that :meth:`update_one` never reads:
+        the physics state that the next control step recomputes before anything reads it
+        (``mjx.step`` runs ``forward`` first: kinematics, inertia, contacts, constraints,
+        actuation) and the last step's reward and metrics. Since the state is the update's
+        only input, an update from ``state`` with those leaves replaced by anything is the
+        update from ``state``, bit for bit. Which leaves those are is read off the update's
+        jaxpr (:func:`empirics.ppo.liveness.read_leaves`), so it follows the arena, its
+        configuration and MJX; fields that ``step`` passes through unwritten (applied forces,
+        mocap bodies, ...) are read and kept. Cached per state structure.
+        """
+        one = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape[1:], x.dtype), state)
+        leaves, treedef = jax.tree_util.tree_flatten(one)
+        key = (treedef, tuple((x.shape, x.dtype) for x in leaves))
+        if key not in self._resume_leaves:
+            (read,) = liveness.read_leaves(self.update_one, one)
+            needed = jax.tree.map(lambda _: True, one).replace(env_state=read.env_state)
+            self._resume_leaves[key] = tuple(jax.tree_util.tree_leaves(needed))
+        return self._resume_leaves[key]
 
     def run_one(self, state: RunnerState, n_updates: int):
         """``n_updates`` updates of one seed as a ``lax.scan``; metrics stacked ``[n]``."""

@@ -1,0 +1,187 @@
+"""The session's training checkpoint stores only what a bit-exact resume needs: per arena, the
+leaves it leaves out are recomputed before they are read (an update from garbage there is the
+same update), a run resumed from the small checkpoint is the uninterrupted run bit for bit,
+and a full checkpoint of before still resumes."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import empirics.arenas as arenas
+from empirics.ppo import checkpoint
+from empirics.ppo.checkpoint import _key_names
+from empirics.ppo.session import TrainSession
+from empirics.ppo.train import TrainConfig, Trainer, seed_keys
+
+TINY = dict(
+    num_envs=4,
+    rollout_len=4,
+    update_epochs=1,
+    num_minibatches=2,
+    hidden=(16,),
+    eval_episodes=4,
+    total_steps=4 * 4 * 3,
+)
+#: toy and two MuJoCo arenas in the default suite, every other registered arena slow
+CHEAP = ("toy", "uav_ugv", "bimanual_pc")
+ARENAS = [
+    a if a in CHEAP else pytest.param(a, marks=pytest.mark.slow) for a in ("toy", *arenas.names())
+]
+#: the resume itself compiles a training program: toy alone in the default suite
+RESUMED = ["toy", *(pytest.param(a, marks=pytest.mark.slow) for a in arenas.names())]
+
+
+def tiny(arena: str) -> TrainConfig:
+    """Three updates of a few environments; the toy's with 64 environments, since its
+    unstored leaves are 20 of its 142 bytes per environment and only so many of them
+    outweigh the list of kept leaves in the metadata."""
+    n = 64 if arena == "toy" else 4
+    return TrainConfig(arena=arena, **{**TINY, "num_envs": n, "total_steps": n * 4 * 3})
+
+
+def leaves_equal(a, b) -> bool:
+    la, lb = jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)
+    return len(la) == len(lb) and all(
+        np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(la, lb)
+    )
+
+
+def env_leaves(trainer: Trainer, state) -> dict[str, tuple[bool, int]]:
+    """``pipeline_state/qpos``-style name -> (stored, bytes per environment) of every leaf of
+    the environment state."""
+    needed = trainer.resume_leaves(state)
+    named = jax.tree_util.tree_flatten_with_path(state)[0]
+    n_envs = state.env_state.done.shape[-1]
+    out = {}
+    for (path, x), keep in zip(named, needed, strict=True):
+        names = _key_names(path)
+        if names[0] == "env_state":
+            nbytes = int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize
+            out["/".join(names[1:]).replace("_impl/", "")] = (keep, nbytes // n_envs)
+    return out
+
+
+@pytest.mark.parametrize("arena", ARENAS)
+def test_the_checkpoint_keeps_the_integrated_state_and_drops_the_derived(arena):
+    """Of the environment state, the checkpoint keeps what a step integrates or carries
+    (positions, velocities, time, warm start, observations, the arena's bookkeeping) and
+    leaves out what the next step's ``forward`` recomputes (kinematics, inertia, contacts,
+    constraints) and the last step's reward and metrics; in a MuJoCo arena that is at least
+    70% of the bytes per environment."""
+    trainer = Trainer(tiny(arena))
+    state = jax.eval_shape(jax.vmap(trainer.init_one), seed_keys([0]))
+    leaves = env_leaves(trainer, state)
+    stored = {name for name, (keep, _) in leaves.items() if keep}
+    dropped = set(leaves) - stored
+    assert {"done", "info/key", "info/step", "info/hidden"} <= stored
+    assert {n for n in leaves if n.startswith("obs/")} <= stored
+    assert {n for n in leaves if n.startswith(("reward/", "metrics/"))} <= dropped
+    if arena == "toy":
+        assert "pipeline_state" in stored
+        return
+    physics = {f"pipeline_state/{f}" for f in ("qpos", "qvel", "time")}
+    derived = {
+        f"pipeline_state/{f}"
+        for f in ("xpos", "xquat", "xmat", "geom_xpos", "geom_xmat", "cdof", "cvel", "M", "qLD")
+        + ("qfrc_bias", "actuator_force", "efc_J", "efc_force", "contact/dist", "contact/frame")
+    }
+    assert physics <= stored and derived <= dropped
+    full = sum(b for _, b in leaves.values())
+    kept = sum(b for keep, b in leaves.values() if keep)
+    assert kept <= 0.3 * full, (arena, kept, full)
+
+
+def _garbage(x, keep: bool):
+    """``x`` where the leaf is stored, else something no resume would ever hold."""
+    if keep:
+        return x
+    if jnp.issubdtype(x.dtype, jnp.floating):
+        return jnp.full_like(x, jnp.nan)
+    if x.dtype == jnp.bool_:
+        return ~x
+    return jnp.full_like(x, 12345)
+
+
+@pytest.mark.parametrize("arena", RESUMED)
+def test_a_run_resumed_from_the_small_checkpoint_is_the_uninterrupted_run(arena, tmp_path):
+    """Pausing after one update writes a checkpoint smaller than the full state (in a MuJoCo
+    arena by at least 70% of the environment state's bytes); a new session resumed from it
+    ends in the uninterrupted run's state and history, bit for bit."""
+    cfg = tiny(arena)
+    straight = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "a", chunk=1)
+    assert straight.train()
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    assert first.train(max_updates=1) is False
+    small = first.run_dir / "state.npz"
+    meta = checkpoint.read_meta(small)
+    del meta[checkpoint.KEPT], meta[checkpoint.TOTAL]  # else the same metadata
+    full = checkpoint.save(tmp_path / "full.npz", first.state, meta)
+    env_bytes = sum(b for _, b in env_leaves(first.trainer, first.state).values()) * cfg.num_envs
+    saved = full.stat().st_size - small.stat().st_size
+    assert saved > (0 if arena == "toy" else 0.7 * env_bytes), (saved, env_bytes)
+    resumed = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    assert resumed.train()
+    assert leaves_equal(straight.state, resumed.state)
+    assert set(straight.history) == set(resumed.history)
+    for k in straight.history:
+        np.testing.assert_array_equal(straight.history[k], resumed.history[k])
+
+
+@pytest.mark.parametrize("arena", RESUMED)
+def test_an_update_ignores_whatever_the_unstored_leaves_hold(arena):
+    """From a state one update in (contacts active in a carrying arena), an update whose
+    every unstored leaf holds garbage (NaN, flipped flags, out-of-range integers) returns
+    the same state and metrics bit for bit: those leaves are recomputed before being read."""
+    trainer = Trainer.for_config(tiny(arena))
+    state, _ = trainer.run(trainer.init(seed_keys([0])), 1)
+    data = state.env_state.pipeline_state
+    efc = getattr(getattr(data, "_impl", None), "efc_force", None)
+    if efc is not None and efc.size:
+        assert np.any(np.asarray(efc) != 0), "no active constraint to recompute"
+    needed = trainer.resume_leaves(state)
+    leaves, treedef = jax.tree_util.tree_flatten(state)
+    assert not all(needed)
+    garbled = jax.tree_util.tree_unflatten(
+        treedef, [_garbage(x, k) for x, k in zip(leaves, needed, strict=True)]
+    )
+    a, ma = trainer.run(state, 1)
+    b, mb = trainer.run(garbled, 1)
+    assert leaves_equal(a, b) and leaves_equal(ma, mb)
+
+
+def test_a_full_checkpoint_of_before_still_resumes(tmp_path):
+    """A ``state.npz`` holding every leaf (as sessions wrote before the small checkpoint)
+    resumes to the uninterrupted run's state and history."""
+    cfg = tiny("toy")
+    straight = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "a", chunk=1)
+    assert straight.train()
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    assert first.train(max_updates=1) is False
+    path = first.run_dir / "state.npz"
+    meta = checkpoint.read_meta(path)
+    del meta[checkpoint.KEPT], meta[checkpoint.TOTAL]
+    checkpoint.save(path, first.state, meta)
+    resumed = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    assert resumed.train()
+    assert leaves_equal(straight.state, resumed.state)
+    for k in straight.history:
+        np.testing.assert_array_equal(straight.history[k], resumed.history[k])
+
+
+def test_a_state_missing_a_leaf_the_update_reads_is_refused(tmp_path):
+    """A ``state.npz`` that leaves out a leaf the update reads (here the parameters) is
+    refused at resume, naming the leaf, instead of training on a fresh one."""
+    cfg = tiny("toy")
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1)
+    assert first.train(max_updates=1) is False
+    path = first.run_dir / "state.npz"
+    meta = checkpoint.read_meta(path)
+    del meta[checkpoint.KEPT], meta[checkpoint.TOTAL]
+    named = jax.tree_util.tree_flatten_with_path(first.state)[0]
+    keep = [_key_names(p)[0] != "params" for p, _ in named]
+    checkpoint.save(path, first.state, meta, keep=keep)
+    with pytest.raises(ValueError, match="cannot take from the template.*params"):
+        TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1).load_or_init()
