@@ -35,7 +35,12 @@
 #
 # A run longer than one command (a longer budget) pauses at the deadline (train's exit 3) and
 # its training checkpoint comes back as $OUT/ck_<run>.tgz, if it fits a returned file (16 MiB;
-# an ES run's does, a PPO run's holds every environment's state and fits only for few seeds).
+# an ES run's does). A PPO run's holds per seed ~1 MB of parameters and Adam moments and per
+# environment only what the next update reads (Trainer.resume_leaves): 0.8 KB on uav_ugv,
+# 1.0 KB on uav_ugv_balanced, 1.2 KB on bimanual_pc, 1.8 KB on bihumanoid (the whole state: 3.5,
+# 4.0, 6.5, 10.4 KB). Before compression that is 1.4, 1.5, 1.6 and 1.9 MB a seed of 512
+# environments, so a file carries at least 12, 11, 10 and 8 seeds (the full state: 6, 5, 3, 2)
+# and the ~14 MiB the 64 MiB tree has left for CK_IN 10, 9, 9 and 7; the parameters dominate.
 # Keep those files in a folder carried to the next call (e.g. .ck) and pass CK_IN=../.ck there:
 # they are unpacked into $CK before any job, so the same JOBS line resumes them, bit for bit.
 # Set NEED to what a chunk needs (not the whole run), so a resumable job is started at all.
