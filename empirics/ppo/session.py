@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -208,6 +209,7 @@ class TrainSession:
         self.label = label or config.condition
         self.warm_start = Path(warm_start) if warm_start else None
         self.warm_fresh = check_warm_fresh(warm_fresh)
+        self._warned_resume_rule = False
         if self.warm_fresh and self.warm_start is None:
             raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
         if pack and self.warm_start is not None:
@@ -386,7 +388,19 @@ class TrainSession:
         (:meth:`Trainer.resume_leaves`); None, every leaf, for a trainer without that rule
         (the ES program, whose state holds no environments)."""
         rule = getattr(self.trainer, "resume_leaves", None)
-        return None if rule is None else rule(state)
+        if rule is None:
+            return None
+        try:
+            return rule(state)
+        except Exception as err:  # noqa: BLE001 -- a JAX whose jaxprs the rule cannot read
+            # the rule only shrinks the file: without it every leaf is stored, and the run goes on
+            if not self._warned_resume_rule:
+                print(
+                    f"warning: checkpoint stores every leaf: the resume rule failed ({err!r:.200})",
+                    file=sys.stderr,
+                )
+                self._warned_resume_rule = True
+            return None
 
     def _agreed(self) -> dict[str, Any]:
         """What every process of a distributed run must share before training."""

@@ -185,3 +185,30 @@ def test_a_state_missing_a_leaf_the_update_reads_is_refused(tmp_path):
     checkpoint.save(path, first.state, meta, keep=keep)
     with pytest.raises(ValueError, match="cannot take from the template.*params"):
         TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1).load_or_init()
+
+
+def test_a_resume_rule_that_fails_stores_every_leaf_and_training_goes_on(tmp_path, capsys):
+    """Where the rule cannot be read (a JAX whose jaxprs it does not know, say), the session
+    warns once on stderr and writes a full checkpoint instead of stopping the run."""
+    cfg = tiny("toy")
+    session = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1)
+
+    def broken(state):
+        raise NotImplementedError("no such primitive")
+
+    session.trainer = _Wrapped(session.trainer, broken)
+    assert session.train(max_updates=2) is False
+    meta = checkpoint.read_meta(session.run_dir / "state.npz")
+    assert checkpoint.KEPT not in meta
+    err = capsys.readouterr().err
+    assert err.count("checkpoint stores every leaf") == 1 and "no such primitive" in err
+
+
+class _Wrapped:
+    """A trainer whose ``resume_leaves`` is replaced, everything else delegated."""
+
+    def __init__(self, trainer, rule):
+        self._trainer, self.resume_leaves = trainer, rule
+
+    def __getattr__(self, name):
+        return getattr(self._trainer, name)
