@@ -67,11 +67,11 @@ from empirics.experiments.ledger import (
 from empirics.experiments.specs import ARENAS, SPECS, Job, get_spec
 from empirics.experiments.sweep import (
     COMMAND_BUDGET_S,
-    THROUGHPUT_TWIN,
     Chunk,
     Throughput,
     borrow_curve,
     command_seconds,
+    curve_donor,
     fit_throughput,
     pack_chunks,
     pack_commands,
@@ -253,21 +253,20 @@ def _chunk_json(c: Chunk) -> dict:
 
 
 def queue_jobs(command: Sequence[Chunk]) -> str | None:
-    """The ``JOBS`` value that runs ``command`` through ``gpu_queue.sh``, or None where a chunk
-    is not a queue job (seeds outside 0..24, other step counts, or several segments).
+    """The ``JOBS`` value that runs ``command`` through ``gpu_queue.sh``, or None where the
+    queue cannot take it in one line: chunks of different step budgets (the queue's ``STEPS``
+    is one for the call). A chunk of several segments is one line run once per segment (the
+    queue carries a paused run's checkpoint to the next call).
 
     >>> from empirics.experiments.specs import SPECS
     >>> tp = Throughput(steps_per_s=4e6, overhead_s=90.0)
     >>> queue_jobs(plan_chunks(SPECS["baselines"].jobs()[:25], tp))
     'uav_ugv:rial:baselines'
     """
-    words = []
-    for c in command:
-        j = c.head
-        if c.segments != 1 or j.steps != QUEUE_STEPS or not set(c.seeds) <= set(range(QUEUE_SEEDS)):
-            return None
-        words.append(f"{j.arena}:{j.condition}:{'+'.join(c.specs)}")  # + : one program
-    return " ".join(words)
+    if len({c.head.steps for c in command}) != 1:
+        return None
+    words = [f"{c.head.arena}:{c.head.condition}:{'+'.join(c.specs)}" for c in command]
+    return " ".join(words)  # + : one program
 
 
 def queue_seed_range(command: Sequence[Chunk]) -> tuple[int, int] | None:
@@ -339,15 +338,41 @@ def _print_commands(chunks: list[Chunk], budget_s: float, ledger: Ledger) -> Non
         for c in cmd:
             print(f"      {c.describe()}")
         if jobs and seeds:
-            # the queue's default is all 25 seeds; a part left over names its range, and its
-            # planned time, since the queue's assumed time per job is that of 25 seeds
-            part = ""
-            if seeds != (0, QUEUE_SEEDS):
-                need = math.ceil(command_seconds(cmd) / 10) * 10
-                part = f"SEED_OFFSET={seeds[0]} SEEDS={seeds[1]} NEED={need} "
-            print(f'      RATEBOUND_CODE_VERSION={version} {part}JOBS="{jobs}"')
+            settings = queue_settings(cmd, seeds)
+            print(f'      RATEBOUND_CODE_VERSION={version} {settings}JOBS="{jobs}"')
+            if cmd[0].segments > 1:
+                print(
+                    f"      (run this line {cmd[0].segments} times, one command each: each "
+                    "pauses at its deadline and returns $OUT/ck_<run>.tgz; keep it in a folder "
+                    "carried to the next call (.ck) and add CK_IN=../.ck)"
+                )
         else:
             print("      (not a queue job: ratebound sweep run)")
+
+
+def queue_settings(command: Sequence[Chunk], seeds: tuple[int, int]) -> str:
+    """The queue variables a command's line sets besides ``JOBS``: ``SEED_OFFSET`` and
+    ``SEEDS`` unless it trains the queue's default seeds 0..24, ``STEPS`` unless the paper's
+    budget, and then ``NEED``, the planned seconds of one segment (the queue's own assumed
+    time is that of 25 seeds at 15 M steps, and a segment needs only its own share).
+
+    >>> from empirics.experiments.specs import SPECS
+    >>> tp = Throughput(steps_per_s=4e6, overhead_s=90.0)
+    >>> chunks = plan_chunks([j for j in SPECS["long"].jobs() if j.condition == "silence"], tp)
+    >>> queue_settings(chunks[:1], queue_seed_range(chunks[:1]))
+    'SEEDS=10 STEPS=60000000 NEED=240 '
+    """
+    parts = []
+    if seeds != (0, QUEUE_SEEDS):
+        parts += [f"SEED_OFFSET={seeds[0]}"] if seeds[0] else []
+        parts += [f"SEEDS={seeds[1]}"]
+    steps = command[0].head.steps
+    if steps != QUEUE_STEPS:
+        parts.append(f"STEPS={steps}")
+    if parts or command[0].segments > 1:  # the queue's NEED is per job: the longest one's
+        need = max(c.seconds_per_segment for c in command)
+        parts.append(f"NEED={math.ceil(need / 10) * 10}")
+    return "".join(p + " " for p in parts)
 
 
 def measured_throughput(
@@ -451,11 +476,13 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
             if a not in measured:
                 benched.setdefault(a, Throughput(v, args.overhead_s, args.max_seeds))
     own = {**benched, **measured}
-    curves = {}  # an arena measured at one seed count takes its twin's saturation curve
+    curves = {}  # an arena measured at one seed count takes a donor's saturation curve
     for a, tp in measured.items():
-        twin = THROUGHPUT_TWIN.get(a)
-        if twin in measured and (curved := borrow_curve(tp, measured[twin], args.max_seeds)) != tp:
-            own[a], curves[a] = curved, twin
+        donor = curve_donor(a, measured)
+        if donor is None:
+            continue
+        if (curved := borrow_curve(tp, measured[donor], args.max_seeds)) != tp:
+            own[a], curves[a] = curved, donor
     borrowed = {
         a: src for a in ARENAS if (src := throughput_source(a, own)) is not None and src != a
     }

@@ -63,6 +63,7 @@ __all__ = [
     "THROUGHPUT_TWIN",
     "throughput_source",
     "fit_throughput",
+    "curve_donor",
     "borrow_curve",
     "Chunk",
     "pending",
@@ -213,6 +214,33 @@ def fit_throughput(
         if slope > 0:
             return Throughput(float(1 / slope), overhead_s, max_seeds, float(intercept / slope))
     return Throughput(medians[-1], overhead_s, max_seeds)
+
+
+def curve_donor(
+    arena: str, measured: Mapping[str, Throughput], twins: Mapping[str, str] = THROUGHPUT_TWIN
+) -> str | None:
+    """The arena whose saturation curve an arena measured at one seed count borrows
+    (:func:`borrow_curve`): its physics twin where that has a curve, else, of the arenas
+    with one, that of the largest ``h``, the most gradual; None where ``arena`` has a curve of
+    its own or no arena has one.
+
+    The largest ``h`` is the cautious choice for the chunks a plan shortens: at fewer seeds
+    than were measured it predicts the lowest rate, so a chunk is planned long rather than
+    cut off at its deadline with a checkpoint too large to carry.
+
+    >>> m = {"a": Throughput(2e6, half_seeds=20.0), "b": Throughput(1e6, half_seeds=30.0),
+    ...      "c": Throughput(1e6), "d": Throughput(1e6)}
+    >>> curve_donor("c", m, {"c": "a"}), curve_donor("d", m, {}), curve_donor("a", m, {})
+    ('a', 'b', None)
+    """
+    own = measured.get(arena)
+    if own is not None and own.half_seeds > 0:
+        return None
+    twin = twins.get(arena)
+    if twin in measured and measured[twin].half_seeds > 0:
+        return twin
+    curved = [(tp.half_seeds, a) for a, tp in measured.items() if tp.half_seeds > 0]
+    return max(curved)[1] if curved else None
 
 
 def borrow_curve(own: Throughput, twin: Throughput, n_seeds: int) -> Throughput:

@@ -159,6 +159,29 @@ def test_plan_uses_measured_throughput(tmp_path, capsys):
     assert chunks[0]["segments"] > 1
 
 
+def test_an_arena_without_a_twin_takes_the_most_gradual_curve(tmp_path, capsys):
+    """bihumanoid, measured at 25 seeds only and with no physics twin, is planned on the
+    curve of largest h among the fitted arenas (here bimanual's h = 16), through its own
+    rate: R = 1.0e6 x (25 + 16) / 25 = 1,640,000, so a 10-seed chunk is priced at the lower
+    rate r(10) rather than the 25-seed one."""
+    led = Ledger(tmp_path / "l.jsonl")
+    twin = [dataclasses.replace(j, arena=LEGACY_PARTIAL) for j in SPECS["warmstart"].jobs()]
+    for job, n in zip(twin[:10], [8] * 5 + [24] * 5):
+        led.append(
+            {**_record(job), "throughput_steps_per_s": 2.4e6 * n / (n + 16), "n_seeds_program": n}
+        )
+    rigid = [j for j in SPECS["main"].jobs() if j.arena == "bihumanoid"][0]
+    led.append({**_record(rigid), "throughput_steps_per_s": 1.0e6, "n_seeds_program": 25})
+    assert main(["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert f"bihumanoid 1,640,000 x n / (n + 16.0) (ledger, curve of {LEGACY_PARTIAL})" in (
+        captured.err
+    )
+    chunk = next(c for c in json.loads(captured.out) if c["arena"] == "bihumanoid")
+    total = (len(chunk["seeds"]) + 16) * 60e6 / 1.64e6
+    assert chunk["seconds_per_segment"] == pytest.approx(90 + total / chunk["segments"], abs=0.1)
+
+
 def test_plan_fits_the_rate_to_the_program_seed_count(tmp_path, capsys):
     """Rates recorded at several seed counts are fitted to r(n) = R n / (n + h): planted
     R = 2.4e6 and h = 16 are recovered, a short smoke run at its own count does not enter, and
@@ -315,17 +338,38 @@ def test_plan_commands_name_the_seeds_left_over(tmp_path, capsys):
 
 
 def test_queue_jobs_refuses_what_the_queue_cannot_run():
-    """A chunk with seeds past 24 or other step counts has no JOBS line."""
+    """One queue call has one step budget: a command mixing two has no JOBS line; a chunk of
+    several segments (run once per segment) and seeds past 24 (SEED_OFFSET) have one."""
     import dataclasses
 
     from empirics.experiments.commands import queue_jobs
     from empirics.experiments.sweep import Chunk
 
     job = SPECS["main"].jobs()[0]
-    assert queue_jobs([Chunk((job,), 1, 100.0)]) == f"{job.arena}:{job.condition}:main"
-    assert queue_jobs([Chunk((job,), 2, 100.0)]) is None
+    line = f"{job.arena}:{job.condition}:main"
+    assert queue_jobs([Chunk((job,), 1, 100.0)]) == line
+    assert queue_jobs([Chunk((job,), 2, 100.0)]) == line
     late = dataclasses.replace(job, seed=30)
-    assert queue_jobs([Chunk((late,), 1, 100.0)]) is None
+    assert queue_jobs([Chunk((late,), 1, 100.0)]) == line
+    longer = dataclasses.replace(job, steps=4 * job.steps)
+    assert queue_jobs([Chunk((job,), 1, 100.0), Chunk((longer,), 1, 100.0)]) is None
+
+
+def test_plan_commands_of_a_longer_budget_say_steps_need_and_segments(tmp_path, capsys):
+    """The `long` spec's chunks (60 M steps, 10 seeds) print SEEDS, STEPS and NEED (the
+    planned seconds of one segment) on their JOBS line, and a chunk of several segments says
+    to run that line once per segment, carrying the paused checkpoint with CK_IN."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--commands"]
+    assert main([*argv, "--steps-per-s", "1e5"]) == 0
+    out = capsys.readouterr().out
+    lines = [x for x in out.splitlines() if "JOBS=" in x]
+    assert len(lines) == 4 and all("SEEDS=10 STEPS=60000000 NEED=" in x for x in lines)
+    # one seed alone (600 s at 1e5 steps/s) outlasts a command's 0.8 x 600 - 90 = 390 s, so
+    # all 10 seeds train as one chunk: 6000 s in ceil(6000 / 390) = 16 segments of 90 + 375 s
+    assert all("NEED=470 " in x for x in lines)
+    assert out.count("run this line 16 times") == 4 and "CK_IN=../.ck" in out
 
 
 def test_adopt_appends_a_run_folder_once(tmp_path, capsys, finished_run):
