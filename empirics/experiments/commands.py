@@ -70,6 +70,7 @@ from empirics.experiments.sweep import (
     Chunk,
     Throughput,
     borrow_curve,
+    carry_limits,
     command_seconds,
     curve_donor,
     fit_throughput,
@@ -139,6 +140,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--overhead-s", type=float, default=90.0)
             p.add_argument("--max-seeds", type=int, default=25)
             p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
+            p.add_argument(
+                "--carry-mib",
+                type=float,
+                default=CARRY_MIB,
+                help="most MiB of packed checkpoint a run of several commands carries between "
+                "them (sizes its chunks from results/benchmarks/checkpoint_sizes.json)",
+            )
             p.add_argument("--json", action="store_true", help="machine-readable output")
         if name in ("plan", "run"):
             p.add_argument(
@@ -458,8 +466,43 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
 
         everything = shard_jobs(everything, *parse_shard(args.shard))
     jobs = pending(everything, ledger)
-    chunks = plan_chunks(jobs, tp, budget_s=args.budget_s)
+    carry = _carry_seeds(ledger, args) if any(j.steps != QUEUE_STEPS for j in jobs) else {}
+    chunks = plan_chunks(jobs, tp, budget_s=args.budget_s, carry_seeds=carry)
     return chunks if args.no_pack else pack_chunks(chunks, budget_s=args.budget_s)
+
+
+#: what a paused run's checkpoint may weigh packed, MiB: a returned file holds 16 MiB, and the
+#: tree that travels to the next command (64 MiB) has about 13 MiB left beside the tracked
+#: files, the wheels and the snapshot
+CARRY_MIB = 12.0
+CHECKPOINT_SIZES = "checkpoint_sizes.json"
+
+
+def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
+    """Per arena, the most seeds of a chunk of several segments (``sweep.carry_limits`` over
+    the committed ``benchmarks/checkpoint_sizes.json`` beside the ledger, else the project's,
+    at ``--carry-mib``); said on stderr. Empty, with a note, where no sizes were measured."""
+    mib = getattr(args, "carry_mib", CARRY_MIB)
+    for parent in dict.fromkeys(
+        p.resolve() for p in (ledger.path.parent, default_ledger_path().parent)
+    ):
+        path = parent / "benchmarks" / CHECKPOINT_SIZES
+        if path.is_file():
+            sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
+            limits = carry_limits(sizes, mib * 2**20)
+            print(
+                f"a chunk of several segments carries at most {mib:g} MiB of checkpoint: "
+                + ", ".join(f"{a} {n} seeds" for a, n in sorted(limits.items()))
+                + f" ({path.name})",
+                file=sys.stderr,
+            )
+            return limits
+    print(
+        f"note: no {CHECKPOINT_SIZES}: chunks of several segments are not sized to carry "
+        "their checkpoints (python benchmarks/checkpoint_sizes.py)",
+        file=sys.stderr,
+    )
+    return {}
 
 
 def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:

@@ -54,6 +54,7 @@ import dataclasses
 import math
 import statistics
 from collections.abc import Collection, Iterable, Mapping, Sequence
+from typing import Any
 
 from empirics.experiments.ledger import Ledger
 from empirics.experiments.specs import SPECS, Job
@@ -68,6 +69,7 @@ __all__ = [
     "Chunk",
     "pending",
     "status_rows",
+    "carry_limits",
     "plan_chunks",
     "pack_commands",
     "command_seconds",
@@ -338,12 +340,37 @@ def _check_safety(safety: float) -> None:
         raise ValueError(f"safety must be in (0, 1], got {safety}")
 
 
+def carry_limits(
+    sizes: Mapping[str, Mapping[str, Mapping[str, Any]]],
+    carry_bytes: float,
+    twins: Mapping[str, str] = THROUGHPUT_TWIN,
+) -> dict[str, int]:
+    """Per arena, the most seeds whose paused checkpoint fits ``carry_bytes`` packed: the
+    floor of ``carry_bytes`` over the largest ``gzip_bytes_per_seed`` of any condition in
+    ``sizes`` (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``); an arena not
+    measured takes its physics twin's limit; at least 1.
+
+    >>> carry_limits({"a": {"x": {"gzip_bytes_per_seed": 3e6}, "y": {"gzip_bytes_per_seed": 4e6}}},
+    ...              12e6, {"b": "a"})
+    {'a': 3, 'b': 3}
+    """
+    out = {}
+    for arena, conds in sizes.items():
+        worst = max(float(c["gzip_bytes_per_seed"]) for c in conds.values())
+        out[arena] = max(1, math.floor(carry_bytes / worst))
+    for arena, twin in twins.items():
+        if arena not in out and twin in out:
+            out[arena] = out[twin]
+    return out
+
+
 def plan_chunks(
     jobs: Iterable[Job],
     throughput: Throughput | Mapping[str, Throughput],
     *,
     budget_s: float = COMMAND_BUDGET_S,
     safety: float = COMMAND_SAFETY,
+    carry_seeds: Mapping[str, int] | None = None,
 ) -> list[Chunk]:
     """Cut ``jobs`` into chunks that each fit one command of ``budget_s`` seconds.
 
@@ -355,6 +382,10 @@ def plan_chunks(
         One :class:`Throughput`, or one per arena name.
     budget_s, safety
         Each segment is planned to take at most ``safety * budget_s`` seconds.
+    carry_seeds
+        Per arena, the most seeds a chunk of several segments may hold, so that its paused
+        checkpoint travels between commands (:func:`carry_limits`); an arena not named is
+        limited by ``max_seeds`` alone.
 
     Raises
     ------
@@ -389,7 +420,7 @@ def plan_chunks(
                 seconds = tp.overhead_s + tp.program_seconds(len(part), steps)
                 chunks.append(Chunk(part, 1, seconds, tp))
         else:
-            size = tp.max_seeds
+            size = max(1, min(tp.max_seeds, (carry_seeds or {}).get(arena, tp.max_seeds)))
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
                 total = tp.program_seconds(len(part), steps)

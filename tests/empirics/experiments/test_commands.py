@@ -502,3 +502,20 @@ def test_plan_commands_name_the_replica_a_warm_start_waits_for(tmp_path, capsys)
         (folder / f"final_seed{j.seed}.npz").write_bytes(b"")
     assert main(args) == 0
     assert "cannot start yet" not in capsys.readouterr().out
+
+
+def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, capsys):
+    """With checkpoint_sizes.json beside the ledger putting a seed of the partial arena at
+    3 MiB packed, a 12 MiB carry holds 4 seeds: the long spec's 10 seeds there come in
+    chunks of at most 4, and stderr names the limit and its file."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()
+    (tmp_path / "benchmarks").mkdir()
+    sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": 3 * 2**20}}}}
+    (tmp_path / "benchmarks" / "checkpoint_sizes.json").write_text(json.dumps(sizes))
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--json"]
+    assert main([*argv, "--steps-per-s", "1e5"]) == 0
+    captured = capsys.readouterr()
+    assert f"{PARTIAL} 4 seeds" in captured.err and "checkpoint_sizes.json" in captured.err
+    partial = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
+    assert max(len(c["seeds"]) for c in partial) == 4

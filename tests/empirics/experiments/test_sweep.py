@@ -241,3 +241,18 @@ def test_only_jobs_that_can_share_a_program_are_packed():
     a, b = _knob_specs(0.0, 0.2)
     jobs = a.jobs(tuple(range(10))) + b.jobs(tuple(range(10, 20)))
     assert [c.specs for c in W.pack_chunks(W.plan_chunks(jobs, tp))] == [("knob0",), ("knob1",)]
+
+
+def test_a_chunk_of_several_segments_holds_no_more_seeds_than_its_checkpoint_carries():
+    """At 1e5 steps/s no seed of a 60 M-step job fits one command, so its seeds train in
+    chunks of several segments; with a carry limit of 4 seeds the 10 seeds come as 4 + 4 + 2,
+    without one as a single chunk; a chunk that fits one command is not limited."""
+    jobs = [j for j in SPECS["long"].jobs() if (j.arena, j.condition) == (PARTIAL, "silence")]
+    tp = W.Throughput(1e5, overhead_s=90.0)
+    limited = W.plan_chunks(jobs, tp, carry_seeds={PARTIAL: 4})
+    assert [c.n_seeds for c in limited] == [4, 4, 2] and all(c.segments > 1 for c in limited)
+    assert [c.n_seeds for c in W.plan_chunks(jobs, tp)] == [10]
+    fast = W.plan_chunks(jobs, W.Throughput(1e8, overhead_s=90.0), carry_seeds={PARTIAL: 1})
+    assert [c.n_seeds for c in fast] == [10] and fast[0].segments == 1
+    sizes = {"bimanual": {"vq_k4": {"gzip_bytes_per_seed": 2**20}}}
+    assert W.carry_limits(sizes, 4.5 * 2**20) == {"bimanual": 4, PARTIAL: 4}

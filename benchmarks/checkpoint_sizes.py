@@ -1,0 +1,107 @@
+"""Bytes per seed of a paused PPO run's training checkpoint, per arena, raw and packed.
+
+A run longer than one accelerator command pauses and its ``state.npz`` travels back
+(``$OUT/ck_<run>.tgz``, at most 16 MiB a file) and into the next command (inside the 64 MiB
+tree that travels). ``ratebound sweep plan`` sizes the chunks of such runs from this file
+(``results/benchmarks/checkpoint_sizes.json``), so that their checkpoints fit.
+
+For each registered arena at the trainer's default configuration (512 environments per seed)
+and each condition of ``--conditions``: one seed's training state after ``--updates``
+updates, written as the session writes it (:meth:`empirics.ppo.train.Trainer.resume_leaves`:
+the environment state an update recomputes is left out), then its bytes and those of the file
+gzip-compressed as the queue packs it. Sizes do not depend on the device; this runs on the
+CPU in a few minutes::
+
+    python benchmarks/checkpoint_sizes.py
+
+An existing output file is never overwritten (``--out`` names another).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import gzip
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from empirics import arenas  # noqa: E402
+from empirics.atomic import write_text_atomic  # noqa: E402
+from empirics.ppo import checkpoint  # noqa: E402
+from empirics.ppo.train import TrainConfig, Trainer, seed_keys  # noqa: E402
+
+DEFAULT_OUT = REPO / "results" / "benchmarks" / "checkpoint_sizes.json"
+
+
+def state_bytes(arena: str, condition: str, updates: int, tmp: Path) -> dict:
+    """One seed's stored checkpoint bytes, raw and gzip-compressed, after ``updates``."""
+    trainer = Trainer.for_config(TrainConfig(arena=arena, condition=condition))
+    state = trainer.init(seed_keys([0]), None, None)
+    if updates:
+        state, _ = trainer.run(state, updates)
+    jax.block_until_ready(state)
+    path = tmp / f"{arena}_{condition}.npz"
+    checkpoint.save(path, state, {}, keep=trainer.resume_leaves(state))
+    raw = path.read_bytes()
+    return {
+        "num_envs": trainer.config.num_envs,
+        "bytes_per_seed": len(raw),
+        "gzip_bytes_per_seed": len(gzip.compress(raw, compresslevel=6)),
+    }
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--arenas", default=",".join(arenas.names()), help="comma-separated")
+    p.add_argument("--conditions", default="vq_k4,silence", help="comma-separated")
+    p.add_argument("--updates", type=int, default=1, help="updates before the state is saved")
+    p.add_argument("--out", default=str(DEFAULT_OUT))
+    args = p.parse_args(argv)
+    names = [a for a in args.arenas.split(",") if a]
+    unknown = sorted(set(names) - set(arenas.names()) - {"toy"})
+    if unknown:
+        p.error(f"unknown arena(s) {unknown}; registered: {', '.join(arenas.names())}")
+    if args.updates < 0:
+        p.error(f"--updates must be >= 0, got {args.updates}")
+    out = Path(args.out)
+    if out.exists():
+        p.error(f"{out} exists: it is never overwritten; pass --out to write another file")
+    t0 = time.perf_counter()
+    rows: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for arena in names:
+            for cond in (c for c in args.conditions.split(",") if c):
+                row = state_bytes(arena, cond, args.updates, Path(tmp))
+                rows.setdefault(arena, {})[cond] = row
+                print(
+                    f"[{time.perf_counter() - t0:6.1f} s] {arena}/{cond}: "
+                    f"{row['bytes_per_seed']:,} bytes per seed, {row['gzip_bytes_per_seed']:,} "
+                    "gzip",
+                    flush=True,
+                )
+    doc = {
+        "bench": "checkpoint_sizes",
+        "what": "bytes of one seed's paused training checkpoint (state.npz as the session "
+        "writes it), raw and gzip-compressed, at the trainer's default configuration",
+        "updates_before_save": args.updates,
+        "arenas": rows,
+        "command": " ".join(["python", "benchmarks/checkpoint_sizes.py", *(argv or sys.argv[1:])]),
+        "jax": jax.__version__,
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
+    write_text_atomic(out, json.dumps(doc, indent=1) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
