@@ -1,16 +1,26 @@
-"""Bytes per seed of a paused PPO run's training checkpoint, per arena, raw and packed.
+r"""Bytes per seed of a paused PPO run's training checkpoint, per arena, raw and packed.
 
 A run longer than one accelerator command pauses and its ``state.npz`` travels back
 (``$OUT/ck_<run>.tgz``, at most 16 MiB a file) and into the next command (inside the 64 MiB
 tree that travels). ``ratebound sweep plan`` sizes the chunks of such runs from this file
 (``results/benchmarks/checkpoint_sizes.json``), so that their checkpoints fit.
 
-For each registered arena at the trainer's default configuration (512 environments per seed)
-and each condition of ``--conditions``: one seed's training state after ``--updates``
-updates, written as the session writes it (:meth:`empirics.ppo.train.Trainer.resume_leaves`:
-the environment state an update recomputes is left out), then its bytes and those of the file
-gzip-compressed as the queue packs it. Sizes do not depend on the device; this runs on the
-CPU in a few minutes::
+For each registered arena and each condition of ``--conditions``: one seed's training state
+after ``--updates`` updates, written as the session writes it
+(:meth:`empirics.ppo.train.Trainer.resume_leaves`: the environment state an update recomputes
+is left out), then its bytes and those of the file gzip-compressed as the queue packs it. A
+seed's checkpoint is its parameters and optimiser moments plus ``n`` environments, so its size
+is linear in ``n``: it is measured at the two small counts of ``--measure-envs`` and read off
+that line at the trainer's default ``n`` (512),
+
+.. math::
+
+    b(n) = b(n_1) + (n - n_1) \frac{b(n_2) - b(n_1)}{n_2 - n_1},
+
+for the raw and the packed bytes alike. Small counts keep the CPU run short, and they avoid
+the rigid arena's hang on the CPU backend at 256 or more environments per program
+(``results/logs/cpu_20261219_bihumanoid_hang``). Sizes do not depend on the device; this runs
+on the CPU in a few minutes::
 
     python benchmarks/checkpoint_sizes.py
 
@@ -41,21 +51,30 @@ from empirics.ppo.train import TrainConfig, Trainer, seed_keys  # noqa: E402
 DEFAULT_OUT = REPO / "results" / "benchmarks" / "checkpoint_sizes.json"
 
 
-def state_bytes(arena: str, condition: str, updates: int, tmp: Path) -> dict:
+def state_bytes(arena: str, condition: str, updates: int, num_envs: int, tmp: Path) -> dict:
     """One seed's stored checkpoint bytes, raw and gzip-compressed, after ``updates``."""
-    trainer = Trainer.for_config(TrainConfig(arena=arena, condition=condition))
+    cfg = TrainConfig(arena=arena, condition=condition, num_envs=num_envs)
+    trainer = Trainer.for_config(cfg)
     state = trainer.init(seed_keys([0]), None, None)
     if updates:
         state, _ = trainer.run(state, updates)
     jax.block_until_ready(state)
-    path = tmp / f"{arena}_{condition}.npz"
+    path = tmp / f"{arena}_{condition}_{num_envs}.npz"
     checkpoint.save(path, state, {}, keep=trainer.resume_leaves(state))
     raw = path.read_bytes()
-    return {
-        "num_envs": trainer.config.num_envs,
-        "bytes_per_seed": len(raw),
-        "gzip_bytes_per_seed": len(gzip.compress(raw, compresslevel=6)),
-    }
+    return {"bytes": len(raw), "gzip_bytes": len(gzip.compress(raw, compresslevel=6))}
+
+
+def at_default(points: dict[int, dict], n: int) -> dict:
+    """The row of one arena and condition: the measured points and, on the line through
+    them (module docstring), the bytes per seed at ``n`` environments."""
+    (n1, a), (n2, b) = sorted(points.items())
+    row = {"num_envs": n, "measured": {str(k): v for k, v in sorted(points.items())}}
+    for key, out in (("bytes", "bytes_per_seed"), ("gzip_bytes", "gzip_bytes_per_seed")):
+        slope = (b[key] - a[key]) / (n2 - n1)
+        row[out] = round(a[key] + (n - n1) * slope)
+        row[out.replace("_per_seed", "_per_env")] = round(slope, 1)
+    return row
 
 
 def main(argv=None) -> int:
@@ -63,6 +82,11 @@ def main(argv=None) -> int:
     p.add_argument("--arenas", default=",".join(arenas.names()), help="comma-separated")
     p.add_argument("--conditions", default="vq_k4,silence", help="comma-separated")
     p.add_argument("--updates", type=int, default=1, help="updates before the state is saved")
+    p.add_argument(
+        "--measure-envs",
+        default="32,64",
+        help="the two environment counts measured (comma-separated)",
+    )
     p.add_argument("--out", default=str(DEFAULT_OUT))
     args = p.parse_args(argv)
     names = [a for a in args.arenas.split(",") if a]
@@ -71,6 +95,13 @@ def main(argv=None) -> int:
         p.error(f"unknown arena(s) {unknown}; registered: {', '.join(arenas.names())}")
     if args.updates < 0:
         p.error(f"--updates must be >= 0, got {args.updates}")
+    try:
+        counts = sorted({int(v) for v in args.measure_envs.split(",") if v.strip()})
+    except ValueError:
+        counts = []
+    if len(counts) != 2 or counts[0] < 1:
+        p.error(f"--measure-envs takes two distinct counts >= 1, got {args.measure_envs!r}")
+    default_envs = TrainConfig(arena="toy").num_envs
     out = Path(args.out)
     if out.exists():
         p.error(f"{out} exists: it is never overwritten; pass --out to write another file")
@@ -79,7 +110,8 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for arena in names:
             for cond in (c for c in args.conditions.split(",") if c):
-                row = state_bytes(arena, cond, args.updates, Path(tmp))
+                points = {n: state_bytes(arena, cond, args.updates, n, Path(tmp)) for n in counts}
+                row = at_default(points, default_envs)
                 rows.setdefault(arena, {})[cond] = row
                 print(
                     f"[{time.perf_counter() - t0:6.1f} s] {arena}/{cond}: "
@@ -90,7 +122,8 @@ def main(argv=None) -> int:
     doc = {
         "bench": "checkpoint_sizes",
         "what": "bytes of one seed's paused training checkpoint (state.npz as the session "
-        "writes it), raw and gzip-compressed, at the trainer's default configuration",
+        "writes it), raw and gzip-compressed, at the trainer's default number of "
+        "environments, on the line through two measured counts",
         "updates_before_save": args.updates,
         "arenas": rows,
         "command": " ".join(["python", "benchmarks/checkpoint_sizes.py", *(argv or sys.argv[1:])]),

@@ -39,6 +39,7 @@ def test_toy_sizes_are_written_once(tmp_path, capsys):
     assert _bench().main(argv) == 0
     row = json.loads(out.read_text())["arenas"]["toy"]["silence"]
     assert row["num_envs"] == 512 and 0 < row["gzip_bytes_per_seed"] < row["bytes_per_seed"]
+    assert row["bytes_per_env"] > 0 and set(row["measured"]) == {"32", "64"}
     before = out.read_bytes()
     with pytest.raises(SystemExit):
         _bench().main(argv)
