@@ -282,6 +282,15 @@ def _knob_arenas() -> tuple[str, ...]:
     return (PARTIAL, LEGACY_PARTIAL)
 
 
+def _knob_value(point: Point) -> float:
+    """A knob-arena point's ``backdrive``: its override, else its arena's default (0 for the
+    paper's partial arena, 1 for the backdrivable construction)."""
+    from empirics.arenas import default_config
+
+    knob = dict(point.overrides).get("backdrive")
+    return float(knob if knob is not None else default_config(point.arena).backdrive)
+
+
 def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str, Any]]:
     """The computed statement of what the committed points show (module docstring).
 
@@ -487,6 +496,20 @@ def coupling_figure(tables: Mapping[str, Any]):
                     textcoords="offset points",
                     ha="right" if right else "left",
                 )
+        knob = sorted(
+            (_knob_value(r["point"]), r["disclosure"]["bits"], r["contrasts"][name].mean)
+            for r in rows
+            if r["point"].arena in _knob_arenas() and r["contrasts"][name] is not None
+        )
+        if len(knob) > len(sweep_x) and len(knob) >= 2:  # main's ends join the sweep's points
+            ax.plot(
+                [k[1] for k in knob],
+                [k[2] for k in knob],
+                color="0.6",
+                lw=0.8,
+                ls="--",
+                label="partial arena along the knob (ends noise-free)",
+            )
         if sweep_x:
             ax.plot(sweep_x, sweep_y, color="tab:blue", lw=1, label="coupling sweep (knob order)")
         ax.plot([], [], marker="s", color="tab:orange", ls="none", label="main spec's arenas")

@@ -219,6 +219,11 @@ def test_with_two_sweep_points_the_statement_is_over_the_knobs_arena(tmp_path):
     assert t["slope"] == pytest.approx(expected, rel=1e-9)
     statement = next(x for x in lines if x.startswith("**What the committed points show.**"))
     assert "`vq_k4 - silence` falls with disclosure over the partial arena's points" in statement
+    fig = C.coupling_figure(tables)
+    (knob,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("partial arena")]
+    # in knob order: main's partial arena (backdrive 0), the interior points, the backdrivable
+    want = [0.01, *(_bits(b) for b in sorted(interior)), 2.0]
+    assert list(knob.get_xdata()) == pytest.approx(want)
 
 
 def test_figure_draws_both_contrasts_over_disclosure(tmp_path):
