@@ -302,7 +302,7 @@ def warm_start_notes(chunks: Sequence[Chunk], ledger: Ledger) -> list[str]:
     nowhere (:func:`empirics.experiments.runner.warm_start_dirs`): the queue would skip it.
     Where the source's seeds are recorded, the line names the replica job that trains them
     again and ``ratebound sweep replica``, which keeps its finals for the warm start."""
-    from empirics.experiments.runner import warm_start_dirs
+    from empirics.experiments.runner import FinalsNotHere, warm_start_dirs
 
     notes: list[str] = []
     for c in chunks:
@@ -311,18 +311,20 @@ def warm_start_notes(chunks: Sequence[Chunk], ledger: Ledger) -> list[str]:
             continue
         try:
             warm_start_dirs(c.jobs, ledger)
-        except ValueError as err:
+        except FinalsNotHere:
             spec, cond = str(source).split("/")
             why = (
                 f"{source}'s final parameters on {c.head.arena} are not on this machine; "
                 f'train them again first: JOBS="{c.head.arena}:{cond}:{spec}:replica", then '
                 "`ratebound sweep replica <its folder>` here, and carry the kept folder"
-                if "not on this machine" in str(err)
-                else str(err)
             )
-            line = f"  note: {c.head.spec}/{c.head.arena} cannot start yet: {why}"
-            if line not in notes:
-                notes.append(line)
+        except ValueError as err:
+            why = str(err)
+        else:
+            continue
+        line = f"  note: {c.head.spec}/{c.head.arena} cannot start yet: {why}"
+        if line not in notes:
+            notes.append(line)
     return notes
 
 
@@ -478,14 +480,19 @@ CARRY_MIB = 12.0
 CHECKPOINT_SIZES = "checkpoint_sizes.json"
 
 
+def _results_dirs(ledger: Ledger) -> tuple[Path, ...]:
+    """Where a plan looks for committed benchmarks: beside the ledger, then the project's
+    results (for a ledger copied elsewhere)."""
+    places = (ledger.path.parent, default_ledger_path().parent)
+    return tuple(dict.fromkeys(p.resolve() for p in places))
+
+
 def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
     """Per arena, the most seeds of a chunk of several segments (``sweep.carry_limits`` over
     the committed ``benchmarks/checkpoint_sizes.json`` beside the ledger, else the project's,
     at ``--carry-mib``); said on stderr. Empty, with a note, where no sizes were measured."""
     mib = getattr(args, "carry_mib", CARRY_MIB)
-    for parent in dict.fromkeys(
-        p.resolve() for p in (ledger.path.parent, default_ledger_path().parent)
-    ):
+    for parent in _results_dirs(ledger):
         path = parent / "benchmarks" / CHECKPOINT_SIZES
         if path.is_file():
             sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
@@ -510,11 +517,8 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
     (:func:`empirics.experiments.sweep.throughput_source`), else a guess; the sources are
     printed on stderr."""
     measured = measured_throughput(ledger, args.overhead_s, args.max_seeds)
-    # beside the ledger, else the project's results (for a ledger copied elsewhere)
     benched: dict[str, Throughput] = {}
-    for parent in dict.fromkeys(
-        p.resolve() for p in (ledger.path.parent, default_ledger_path().parent)
-    ):
+    for parent in _results_dirs(ledger):
         for a, v in benchmarked_throughput(parent / "benchmarks").items():
             if a not in measured:
                 benched.setdefault(a, Throughput(v, args.overhead_s, args.max_seeds))

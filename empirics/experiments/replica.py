@@ -33,8 +33,6 @@ __all__ = ["REPLICA_FILE", "Replica", "check_replica", "install_replica", "read_
 
 #: the file beside a replica's parameters that says what it replicates
 REPLICA_FILE = "replica.json"
-#: the fields that identify a record's configuration (with the key)
-_SAME = ("config_hash",)
 
 
 @dataclass(frozen=True)
@@ -43,7 +41,6 @@ class Replica:
     success)``, and both runs' code versions and devices."""
 
     run_dir: Path
-    name: str
     key: tuple[str, str, str, int]  # spec, arena, condition, steps
     config_hash: str
     rows: tuple[tuple[int, float | None, float | None], ...]
@@ -51,6 +48,11 @@ class Replica:
     ledger_device: tuple[str, ...]
     replica_code: tuple[str, ...]
     replica_device: tuple[str, ...]
+
+    @property
+    def name(self) -> str:
+        """The run folder's name, the recorded run's."""
+        return self.run_dir.name
 
     @property
     def identical(self) -> int:
@@ -102,17 +104,6 @@ class Replica:
         }
 
 
-def _records(run_dir: Path) -> list[Mapping[str, Any]]:
-    path = run_dir / "records.json"
-    if not path.is_file():
-        raise ValueError(f"{run_dir} holds no records.json: it is not a finished run folder")
-    with open(path, encoding="utf-8") as fh:
-        recs = json.load(fh)
-    if not isinstance(recs, list) or not recs or not all(isinstance(r, dict) for r in recs):
-        raise ValueError(f"{path} must hold a non-empty list of records")
-    return recs
-
-
 def _success(rec: Mapping[str, Any]) -> float | None:
     v = rec.get("success")
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
@@ -125,18 +116,20 @@ def _distinct(values: Sequence[Any]) -> tuple[str, ...]:
 def check_replica(run_dir: str | Path, ledger: Ledger) -> Replica:
     """Check that ``run_dir`` replicates recorded runs of one configuration, seed by seed.
 
-    Every record of the folder's ``records.json`` must have a ledger record of the same key
-    (spec, arena, condition, seed, steps) and configuration hash, whose ``checkpoint`` lies
-    in a folder of the same name as ``run_dir``; the folder must hold each seed's
-    ``final_seed<s>.npz`` and ``channel_seed<s>.npz`` and must not be a compacted one.
+    The folder must be a finished run (:func:`empirics.experiments.runner.finished_run_records`:
+    records and each seed's parameters) and not a compacted one; every record must have a
+    ledger record of the same key (spec, arena, condition, seed, steps) and configuration
+    hash, whose ``checkpoint`` lies in a folder of the same name as ``run_dir``.
 
     Raises
     ------
     ValueError
         Naming the first thing that does not hold.
     """
+    from empirics.experiments.runner import finished_run_records
+
     run_dir = Path(run_dir)
-    recs = _records(run_dir)
+    recs = finished_run_records(run_dir)
     keys = {(r.get("spec"), r.get("arena"), r.get("condition"), r.get("steps")) for r in recs}
     hashes = {r.get("config_hash") for r in recs}
     if len(keys) != 1 or len(hashes) != 1:
@@ -144,36 +137,29 @@ def check_replica(run_dir: str | Path, ledger: Ledger) -> Replica:
     (spec, arena, cond, steps), (chash,) = next(iter(keys)), hashes
     rows, theirs = [], []
     for rec in sorted(recs, key=lambda r: r.get("seed", -1)):
-        seed = rec.get("seed")
-        if not isinstance(seed, int) or isinstance(seed, bool):
-            raise ValueError(f"{run_dir}/records.json: a record without an int seed")
+        seed = rec["seed"]
         led = ledger.get((spec, arena, cond, seed, steps))
         if led is None:
             raise ValueError(
                 f"{spec}/{arena}/{cond} seed {seed} at {steps} steps is not in {ledger.path}: "
                 "a replica stands in for a recorded run only"
             )
-        for f in _SAME:
-            if led.get(f) != rec.get(f):
-                raise ValueError(
-                    f"seed {seed}: {f} {rec.get(f)!r} differs from the ledger's {led.get(f)!r}: "
-                    "not the recorded configuration"
-                )
+        if led.get("config_hash") != rec.get("config_hash"):
+            raise ValueError(
+                f"seed {seed}: config_hash {rec.get('config_hash')!r} differs from the ledger's "
+                f"{led.get('config_hash')!r}: not the recorded configuration"
+            )
         recorded = Path(str(led.get("checkpoint") or "")).parent.name
         if recorded != run_dir.name:
             raise ValueError(
                 f"seed {seed}: the ledger's run folder is {recorded!r}, this one is "
                 f"{run_dir.name!r}"
             )
-        for f in (f"final_seed{seed}.npz", f"channel_seed{seed}.npz"):
-            if not (run_dir / f).is_file():
-                raise ValueError(f"{run_dir} lacks {f}")
         rows.append((seed, _success(led), _success(rec)))
         theirs.append(led)
     _refuse_compact(run_dir / f"final_seed{rows[0][0]}.npz")
     return Replica(
         run_dir=run_dir,
-        name=run_dir.name,
         key=(str(spec), str(arena), str(cond), int(steps)),
         config_hash=str(chash),
         rows=tuple(rows),

@@ -47,6 +47,7 @@ from empirics.ppo import divergence  # pure numpy: no JAX at planning time
 __all__ = [
     "EXIT_DONE",
     "EXIT_PAUSED",
+    "FinalsNotHere",
     "default_finals_dirs",
     "warm_start_dirs",
     "warm_start_dir",
@@ -56,12 +57,19 @@ __all__ = [
     "run_chunk",
     "recorded_meanwhile",
     "meanwhile_lines",
+    "finished_run_records",
     "adopt_run_records",
 ]
 
 EXIT_DONE = 0
 #: a chunk stopped at its wall-clock limit with its checkpoint on disk (resume later)
 EXIT_PAUSED = 3
+
+
+class FinalsNotHere(ValueError):
+    """A warm start's source seeds are recorded, but their final parameters are on this
+    machine nowhere (:func:`warm_start_dirs`): a replica can stand in for them
+    (:mod:`empirics.experiments.replica`)."""
 
 
 def default_finals_dirs() -> tuple[Path, ...]:
@@ -94,8 +102,8 @@ def warm_start_dirs(
     Raises
     ------
     ValueError
-        A source record is missing, carries no ``checkpoint`` path, or its final parameters
-        are in none of the places looked at.
+        A source record is missing or carries no ``checkpoint`` path;
+        :class:`FinalsNotHere` where the final parameters are in none of the places looked at.
     """
     opts = dict(jobs[0].trainer)
     source = opts.get("warm_start")
@@ -127,7 +135,7 @@ def warm_start_dirs(
         seeds = [s for s, _ in absent]
         names = sorted({str(r) for _, r in absent})
         looked = ", ".join(str(d) for d in finals) or "nowhere else"
-        raise ValueError(
+        raise FinalsNotHere(
             f"warm start from {source} on {jobs[0].arena}: the final parameters of seeds "
             f"{seeds} are not on this machine (recorded in {names}; also looked under "
             f"{looked}); copy that run's final_seed*.npz there or pass --finals-dir"
@@ -337,6 +345,35 @@ def recorded_meanwhile(
     )
 
 
+def finished_run_records(run_dir: str | Path) -> list[dict[str, Any]]:
+    """The ``records.json`` of a finished run folder, checked: a non-empty list of records
+    with an int ``seed`` each, every seed's ``final_seed<s>.npz`` and ``channel_seed<s>.npz``
+    beside it (NaN is read as NaN).
+
+    Raises
+    ------
+    ValueError
+        Naming what is missing or malformed.
+    """
+    run_dir = Path(run_dir)
+    source = run_dir / "records.json"
+    if not source.is_file():
+        raise ValueError(f"{run_dir} holds no records.json: it is not a finished run folder")
+    with open(source, encoding="utf-8") as fh:
+        records = json.load(fh)
+    if not isinstance(records, list) or not records:
+        raise ValueError(f"{source} must hold a non-empty list of records")
+    for rec in records:
+        seed = rec.get("seed") if isinstance(rec, Mapping) else None
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise ValueError(f"{source}: every record needs an int 'seed'; got {rec!r:.120}")
+        files = [run_dir / f"final_seed{seed}.npz", run_dir / f"channel_seed{seed}.npz"]
+        absent = [f.name for f in files if not f.is_file()]
+        if absent:
+            raise ValueError(f"{run_dir} lacks {', '.join(absent)} for the record of seed {seed}")
+    return records
+
+
 def adopt_run_records(run_dir: str | Path) -> list[dict[str, Any]]:
     """The per-seed records of a finished run folder, ready for the ledger.
 
@@ -355,22 +392,10 @@ def adopt_run_records(run_dir: str | Path) -> list[dict[str, Any]]:
         records with an int ``seed`` each.
     """
     run_dir = Path(run_dir)
-    source = run_dir / "records.json"
-    if not source.is_file():
-        raise ValueError(f"{run_dir} holds no records.json: it is not a finished run folder")
-    with open(source, encoding="utf-8") as fh:
-        records = json.load(fh)
-    if not isinstance(records, list) or not records:
-        raise ValueError(f"{source} must hold a non-empty list of records")
     out = []
-    for rec in records:
-        seed = rec.get("seed") if isinstance(rec, Mapping) else None
-        if not isinstance(seed, int) or isinstance(seed, bool):
-            raise ValueError(f"{source}: every record needs an int 'seed'; got {rec!r:.120}")
+    for rec in finished_run_records(run_dir):
+        seed = rec["seed"]
         files = [run_dir / f"final_seed{seed}.npz", run_dir / f"channel_seed{seed}.npz"]
-        absent = [f.name for f in files if not f.is_file()]
-        if absent:
-            raise ValueError(f"{run_dir} lacks {', '.join(absent)} for the record of seed {seed}")
         finite = all(divergence.npz_all_finite(f) for f in files)
         annotated = divergence.annotate(
             rec, params_finite=finite, diverged_at_step=rec.get("diverged_at_step")
