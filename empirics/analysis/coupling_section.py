@@ -36,6 +36,14 @@ propagated. The statement is made over the sweep's points when at least three ha
 else over the knob's arena alone (the sweep's points with ``main``'s noise-free partial arena
 and its backdrivable construction, the knob's two ends), when at least three of those have
 records; else over every point with records; it names which.
+
+The contrasts' parts are tabulated too (each condition's success at each point), and
+:func:`_silence_text` asks the question the contrasts hinge on: ``vq_k4 - silence`` falls
+with disclosure, the paper's thesis, only where a learned silent receiver turns the disclosed
+bits into success. It fits silence's success on disclosure the same way, compares each
+point's silence with the least disclosing point's, paired by seed (every spec trains and
+evaluates seed ``s`` from the same key), and counts the seeds whose evaluated success is one
+value at every sweep point.
 """
 
 from __future__ import annotations
@@ -62,6 +70,7 @@ __all__ = [
     "knob_measurements",
     "evenly_spaced_knob",
     "trend",
+    "same_outcome_seeds",
     "coupling_section",
     "coupling_figure",
     "draw_coupling_figure",
@@ -72,6 +81,8 @@ CONTRASTS: tuple[tuple[str, str, str], ...] = (
     ("vq_k4 - silence", "vq_k4", "silence"),
     ("engineered - vq_k4", "engineered", "vq_k4"),
 )
+#: the conditions trained at every point, whose success the section also tabulates
+CONDITIONS: tuple[str, ...] = ("engineered", "vq_k4", "silence")
 #: the sweep of :data:`empirics.experiments.specs.SWEEPS` this section reads
 SWEEP = "coupling"
 #: fewest points with records for a trend statement
@@ -261,15 +272,17 @@ def _point_table(point: Point, records, measurements) -> dict[str, Any]:
             "episodes": int(e.get("episodes", 0)),
             "device": str(e.get("device", "")),
         }
-    values = {
-        c: seed_values(records, point.spec, point.arena, c)
-        for c in ("engineered", "vq_k4", "silence")
-    }
+    values = {c: seed_values(records, point.spec, point.arena, c) for c in CONDITIONS}
     contrasts = {name: contrast(values[a], values[b]) for name, a, b in CONTRASTS}
     return {
         "point": point,
         "disclosure": disclosure,
         "n": {c: len(v) for c, v in values.items()},
+        "values": values,
+        "success": {
+            c: stats.mean_ci([v[s] for s in sorted(v)]) if len(v) >= 2 else None
+            for c, v in values.items()
+        },
         "contrasts": contrasts,
     }
 
@@ -291,6 +304,31 @@ def _knob_value(point: Point) -> float:
     return float(knob if knob is not None else default_config(point.arena).backdrive)
 
 
+def _trend_rows(every: Sequence[Mapping[str, Any]]) -> tuple[list, str]:
+    """The points a trend is stated over, of those with what it needs, and their name: the
+    sweep's when at least :data:`MIN_TREND_POINTS` have it, else the knob's arena's (the
+    sweep's with ``main``'s noise-free ends), else every one (module docstring)."""
+    sweep = [r for r in every if r["point"].sweep]
+    knob = [r for r in every if r["point"].arena in _knob_arenas()]
+    if len(sweep) >= MIN_TREND_POINTS:
+        return sweep, "the sweep's points"
+    if len(knob) >= MIN_TREND_POINTS:
+        return knob, (
+            "the partial arena's points (the sweep's alone are too few; with `main`'s "
+            "noise-free ends of the knob)"
+        )
+    return list(every), "every point with records (the sweep's alone are too few)"
+
+
+def _verdict(t: Mapping[str, float]) -> str:
+    """A fitted slope's direction, by whether its 95% interval excludes zero."""
+    if t["low"] > 0:
+        return "rises with disclosure"
+    if t["high"] < 0:
+        return "falls with disclosure"
+    return "shows no trend in disclosure distinguishable from flat"
+
+
 def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str, Any]]:
     """The computed statement of what the committed points show (module docstring).
 
@@ -305,19 +343,7 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
     out: dict[str, Any] = {}
     lines = []
     for name, _, _ in CONTRASTS:
-        every = [r for r in rows if measured(r, name)]
-        sweep = [r for r in every if r["point"].sweep]
-        knob = [r for r in every if r["point"].arena in _knob_arenas()]
-        if len(sweep) >= MIN_TREND_POINTS:
-            use, over = sweep, "the sweep's points"
-        elif len(knob) >= MIN_TREND_POINTS:
-            over = (
-                "the partial arena's points (the sweep's alone are too few; with `main`'s "
-                "noise-free ends of the knob)"
-            )
-            use = knob
-        else:
-            use, over = every, "every point with records (the sweep's alone are too few)"
+        use, over = _trend_rows([r for r in rows if measured(r, name)])
         tied = [r for r in use if not _se(r["contrasts"][name]) > 0]
         use = sorted((r for r in use if r not in tied), key=lambda r: r["disclosure"]["bits"])
         xs = [r["disclosure"]["bits"] for r in use]
@@ -341,12 +367,7 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
                 f"a measurement and an interval over {over}, so no trend is stated.{left}"
             )
             continue
-        if t["low"] > 0:
-            verdict = "rises with disclosure"
-        elif t["high"] < 0:
-            verdict = "falls with disclosure"
-        else:
-            verdict = "shows no trend in disclosure distinguishable from flat"
+        verdict = _verdict(t)
         along = "; ".join(
             f"{r['point'].short} {number(r['disclosure']['bits'], 2)} bits: "
             f"{number(c.mean, sign=True)}"
@@ -358,6 +379,120 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
             f"{number(t['high'], sign=True)}] (by disclosure: {along}).{left}"
         )
     return lines, out
+
+
+def same_outcome_seeds(per_point: Sequence[Mapping[int, float]]) -> tuple[int, int]:
+    """``(same, n)``: of the ``n`` seeds every mapping holds, how many have one value at all.
+
+    Each seed of a spec trains and is evaluated from its own key whatever the spec, so a seed
+    whose evaluated success is the same at every knob value reached the same episode
+    outcomes there: a sign that its learned behaviour does not depend on the knob.
+
+    >>> same_outcome_seeds([{0: 0.5, 1: 0.25, 2: 1.0}, {0: 0.5, 1: 0.75}])
+    (1, 2)
+    """
+    seeds = sorted(set.intersection(*(set(v) for v in per_point))) if per_point else []
+    same = sum(len({v[s] for v in per_point}) == 1 for s in seeds)
+    return same, len(seeds)
+
+
+def _silence_text(
+    rows: Sequence[Mapping[str, Any]], trends: Mapping[str, Any]
+) -> tuple[list[str], dict[str, Any]]:
+    """Whether the silent team's success follows the disclosure, and what that does to the
+    reading of the contrasts' trends.
+
+    ``vq_k4 - silence`` can fall with disclosure only if silence rises (or the code falls):
+    the contact substitutes for the channel only where a learned silent receiver reads what
+    it discloses. The fit is :func:`trend` of silence's mean success over the same choice of
+    points as the contrasts (:func:`_trend_rows`), each with its t standard error; the sweep's
+    points are also compared seed by seed (:func:`same_outcome_seeds`).
+    """
+    from scipy import stats as sps
+
+    def se(m: stats.MeanCI) -> float:
+        return m.half_width / float(sps.t.ppf(0.975, m.n - 1)) if m.n >= 2 else math.nan
+
+    have = [r for r in rows if r["disclosure"] is not None and r["success"]["silence"]]
+    use, over = _trend_rows(have)
+    use = sorted(
+        (r for r in use if se(r["success"]["silence"]) > 0), key=lambda r: r["disclosure"]["bits"]
+    )
+    ms = [r["success"]["silence"] for r in use]
+    t = trend([r["disclosure"]["bits"] for r in use], [m.mean for m in ms], [se(m) for m in ms])
+    t.update(points=[r["point"].label for r in use], over=over)
+    sweep = [r["values"]["silence"] for r in rows if r["point"].sweep and r["values"]["silence"]]
+    same = same_outcome_seeds(sweep) if len(sweep) >= 2 else None
+    t["same_outcome_seeds"] = same
+    lines = []
+    if len(use) < 2 or not math.isfinite(t["slope"]):
+        return ["`silence` success: too few points for a trend over " + over + "."], t
+    along = "; ".join(
+        f"{r['point'].short} {number(r['disclosure']['bits'], 2)} bits: {number(m.mean)}"
+        for r, m in zip(use, ms)
+    )
+    lines.append(
+        f"`silence` success {_verdict(t)} over {over} ({t['n']} points): weighted slope "
+        f"{number(t['slope'], sign=True)} per bit [{number(t['low'], sign=True)}, "
+        f"{number(t['high'], sign=True)}] (by disclosure: {along})."
+    )
+    if same is not None:
+        lines.append(
+            f"At the sweep's {len(sweep)} points with silence records, {same[0]} of {same[1]} "
+            "seeds reach the same evaluated success at every point."
+        )
+    ref = use[0]
+    base = ref["values"]["silence"]
+    above = []
+    for r in use[1:]:
+        c = contrast(r["values"]["silence"], base)
+        if c is not None:
+            above.append((r, c))
+    if above:
+        lines.append(
+            f"Against the point of least disclosure ({ref['point'].short}, "
+            f"{number(ref['disclosure']['bits'], 2)} bits), paired by seed: "
+            + "; ".join(
+                f"{r['point'].short}: {interval(c.mean, c.low, c.high, sign=True)}"
+                for r, c in above
+            )
+            + "."
+        )
+    gainers = [r for r, c in above if c.low > 0]
+    t["gainers"] = [r["point"].label for r in gainers]
+    gain = trends.get("vq_k4 - silence", {})
+    if math.isfinite(gain.get("slope", math.nan)):
+        code, quiet = _verdict(gain), _verdict(t)
+        if quiet.startswith("rises") and code.startswith("falls"):
+            lines.append(
+                "Read together: the silent team gains with disclosure and the code's value "
+                "shrinks with it, the substitution of contact for channel that the paper's "
+                "thesis predicts."
+            )
+        elif code.startswith("falls"):
+            lines.append(
+                f"Read together: `vq_k4 - silence` {code} while `silence` success {quiet}, so "
+                "`vq_k4`'s own success moves with disclosure as well; the change in the "
+                "channel's value is not the silent team's doing alone."
+            )
+        else:
+            unused = [r for r in use if r not in gainers]
+            top = max(r["disclosure"]["bits"] for r in unused)
+            where = (
+                ""
+                if not gainers
+                else " (silent success rises above the least-disclosing point only at "
+                + ", ".join(f"{r['point'].short}" for r in gainers)
+                + ")"
+            )
+            lines.append(
+                "Read together: at the points where the silent team does not gain, the "
+                f"disclosure the meter decodes (up to {number(top, 2)} bits) does not become "
+                f"silent success at this budget{where}, and the channel's value does not "
+                "fall with disclosure. Measured disclosure is what a probe decodes from the "
+                "contact, an upper bound on what coupling can replace, not what a learner takes."
+            )
+    return lines, t
 
 
 def coupling_section(
@@ -443,20 +578,46 @@ def coupling_section(
         lines += ["No disclosure measurement for: " + "; ".join(unmeasured) + ".", ""]
     text, trends = _trend_text(rows)
     lines += ["**What the committed points show.** " + " ".join(text), ""]
+    lines += [
+        "Success by condition at each point (mean over seeds, 95% t-interval), the parts of "
+        "the contrasts above:",
+        "",
+    ]
+    lines += markdown_table(
+        ["point", "disclosure (bits)", *[f"`{c}`" for c in CONDITIONS]],
+        [
+            [
+                r["point"].label,
+                "—" if r["disclosure"] is None else number(r["disclosure"]["bits"]),
+                *(
+                    "no records"
+                    if r["success"][c] is None
+                    else f"{interval(m.mean, m.low, m.high)} (n={m.n})"
+                    for c in CONDITIONS
+                    for m in (r["success"][c],)
+                ),
+            ]
+            for r in rows
+        ],
+    )
+    quiet, trends["silence"] = _silence_text(rows, trends)
+    lines += ["**Does the silent team read the disclosure?** " + " ".join(quiet), ""]
     return lines, {"points": rows, "trend": trends}
 
 
 # --------------------------------------------------------------------------- the figure
 def coupling_figure(tables: Mapping[str, Any]):
-    """Two panels over measured disclosure (bits): ``vq_k4 - silence`` and ``engineered -
-    vq_k4``, each point with its disclosure interval (x) and 95% contrast interval (y). The
+    """Three panels over measured disclosure (bits): ``vq_k4 - silence`` and ``engineered -
+    vq_k4``, each point with its disclosure interval (x) and 95% contrast interval (y), and
+    the conditions' success along the knob (:func:`_draw_success`). The
     sweep's points are joined in knob order; the ``main`` spec's are labelled markers. A point
     without records is marked on the axis as such, one without a measurement is left out (and
     said so in the section)."""
     from empirics.analysis.figures import plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8), sharex=True)
     rows = [r for r in tables["points"] if r["disclosure"] is not None]
+    _draw_success(axes[2], rows)
     for ax, (name, _, _) in zip(axes, CONTRASTS):
         sweep_x, sweep_y = [], []
         for r in rows:
@@ -518,10 +679,34 @@ def coupling_figure(tables: Mapping[str, Any]):
         ax.set_xlim(-0.1, 2.1)
         ax.set_xlabel("measured disclosure (bits)")
         ax.set_ylabel(name)
+    axes[2].set_xlabel("measured disclosure (bits)")
     axes[0].set_title("what a learned 2-bit code adds")
     axes[1].set_title("what it leaves at matched rate")
     fig.tight_layout()
     return fig
+
+
+def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Each condition's success (mean, 95% t-interval) at the knob's arena's points (the
+    sweep's and ``main``'s noise-free ends), joined in knob order: the parts of the two
+    contrasts, where a flat ``silence`` line shows the disclosure left unused."""
+    knob = sorted(
+        (r for r in rows if r["point"].arena in _knob_arenas()),
+        key=lambda r: _knob_value(r["point"]),
+    )
+    for cond, color in zip(CONDITIONS, ("tab:green", "tab:blue", "tab:red")):
+        have = [(r["disclosure"]["bits"], r["success"][cond]) for r in knob if r["success"][cond]]
+        if not have:
+            continue
+        xs, ms = [x for x, _ in have], [m for _, m in have]
+        yerr = [[m.mean - m.low for m in ms], [m.high - m.mean for m in ms]]
+        ax.errorbar(xs, [m.mean for m in ms], yerr=yerr, marker="o", capsize=3, lw=1,
+                    color=color, label=cond)  # fmt: skip
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success")
+    ax.set_title("success along the knob (knob order)")
+    if ax.containers:
+        ax.legend(fontsize=7, loc="lower right")
 
 
 def draw_coupling_figure(tables: Mapping[str, Any], out_dir: Path) -> Path:

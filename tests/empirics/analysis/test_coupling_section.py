@@ -232,11 +232,18 @@ def test_figure_draws_both_contrasts_over_disclosure(tmp_path):
     root = _root(tmp_path, _bits)
     _, tables = C.coupling_section(_sweep_records(lambda d: 0.4 - 0.1 * d, _bits), root)
     fig = C.coupling_figure(tables)
-    assert len(fig.axes) == 2
+    assert len(fig.axes) == 3
     for ax in fig.axes:
         assert ax.get_xlabel() == "measured disclosure (bits)"
+    for ax in fig.axes[:2]:
         (line,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("coupling sweep")]
         assert list(line.get_xdata()) == [_bits(b) for b in S.COUPLING_BACKDRIVE]
+    # the success panel: one line per condition, through every sweep point in knob order
+    lines = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
+    assert set(lines) == set(C.CONDITIONS)
+    knob_order = [_bits(b) for b in sorted(S.COUPLING_BACKDRIVE)]
+    assert list(lines["silence"].get_xdata()) == pytest.approx(knob_order)
+    assert list(lines["silence"].get_ydata()) == pytest.approx([0.3] * len(knob_order))
     path = C.draw_coupling_figure(tables, tmp_path)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -270,3 +277,69 @@ def test_evenly_spaced_knob_picks_the_nearest_interior_readings():
         C.evenly_spaced_knob(knob[1:], 2)
     with pytest.raises(ValueError, match="interior"):
         C.evenly_spaced_knob([(0.0, 0.0), (0.5, 1.0), (1.0, 2.0)], 2)
+
+
+def _silence_statement(lines: list[str]) -> str:
+    return next(x for x in lines if x.startswith("**Does the silent team read the disclosure?**"))
+
+
+def test_silence_that_rises_as_the_code_falls_reads_as_substitution(tmp_path):
+    """Planted along the sweep: silence rises with disclosure and vq_k4 stays put, so vq_k4 -
+    silence falls; the section finds silence rising, names every point above the least
+    disclosing one, and reads the two together as contact substituting for the channel."""
+    root = _root(tmp_path, _bits)
+    recs = []
+    for i, b in enumerate(S.COUPLING_BACKDRIVE):
+        means = {"silence": 0.3 + 0.2 * _bits(b), "vq_k4": 0.8, "engineered": 0.95}
+        recs += _records(S.coupling_spec_name(b), S.PARTIAL, means, seed0=i)
+    lines, tables = C.coupling_section(recs, root)
+    t = tables["trend"]["silence"]
+    assert t["slope"] == pytest.approx(0.2, abs=1e-9) and t["over"] == "the sweep's points"
+    text = _silence_statement(lines)
+    assert "`silence` success rises with disclosure over the sweep's points" in text
+    assert "the substitution of contact for channel" in text
+    assert len(t["gainers"]) == len(S.COUPLING_BACKDRIVE) - 1
+
+
+# the end's shifted copies make vq_k4 - silence differ from the partial arena's by rounding
+# alone, a t-test of near-identical data
+@pytest.mark.filterwarnings("ignore:Precision loss:RuntimeWarning")
+def test_silence_flat_but_one_end_names_where_the_disclosure_goes_unused(tmp_path):
+    """Silence equal seed by seed at two interior knob values and at main's partial arena,
+    higher only at the backdrivable end, with vq_k4 - silence the same everywhere: the seeds
+    are counted as one outcome at every sweep point, only the backdrivable end is named as
+    gaining, and the unused disclosure is the largest among the points that do not gain."""
+    root = _root(tmp_path, _bits)
+    interior = sorted(b for b in S.COUPLING_BACKDRIVE if 0.0 < b < 1.0)[:2]
+    base = _records("main", S.PARTIAL, {"silence": 0.5, "vq_k4": 0.6, "engineered": 1.0}, 1)
+    quiet = [r for r in base if r["condition"] == "silence"]
+    recs = list(base)
+    for i, b in enumerate(interior):
+        name = S.coupling_spec_name(b)
+        recs += [dict(r, spec=name) for r in quiet]  # the same outcome, seed by seed
+        recs += [dict(r, spec=name) for r in base if r["condition"] == "vq_k4"]
+        recs += _records(name, S.PARTIAL, {"engineered": 1.0}, seed0=20 + i)
+    recs += [  # the end's vq_k4 - silence is the partial arena's, seed by seed
+        dict(r, arena=S.LEGACY_PARTIAL, success=r["success"] + 0.3)
+        for r in base
+        if r["condition"] in ("silence", "vq_k4")
+    ] + _records("main", S.LEGACY_PARTIAL, {"engineered": 1.0}, 2)
+    lines, tables = C.coupling_section(recs, root)
+    t = tables["trend"]["silence"]
+    assert t["same_outcome_seeds"] == (25, 25)
+    assert t["gainers"] == ["partial, backdrivable (earlier construction) (main)"]
+    assert tables["trend"]["vq_k4 - silence"]["slope"] == pytest.approx(0.0, abs=1e-9)
+    text = _silence_statement(lines)
+    assert "25 of 25 seeds reach the same evaluated success at every point" in text
+    top = max(_bits(b) for b in interior)
+    assert f"(up to {top:.2f} bits) does not become silent success" in text
+    assert "only at backdrivable" in text
+
+
+def test_same_outcome_seeds_counts_only_seeds_every_point_holds():
+    """A seed missing at one point is not counted; a seed with one differing value is not
+    the same outcome."""
+    assert C.same_outcome_seeds(
+        [{0: 1.0, 1: 0.5, 2: 0.25}, {0: 1.0, 1: 0.5}, {0: 1.0, 1: 0.0}]
+    ) == (1, 2)
+    assert C.same_outcome_seeds([]) == (0, 0)
