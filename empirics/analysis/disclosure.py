@@ -29,6 +29,13 @@ at each gain of :data:`PROBE_GAINS` (gain 1 on the bi-humanoid is the passive fo
 probe's team success (sender informed, receiver probing) is reported beside its reading: a
 follower that succeeds reads the target through the contact by construction.
 
+One observation: the trainer's networks are memoryless, so a learned receiver acts at each
+step on that step's observation alone, and what its actions can carry about the target is
+bounded by ``max_s I(T; O_s)`` (data processing), which can be far below ``I(T; O)`` where
+the target shows only in how noisy readings drift. Each probe therefore also reports the same
+held-out bound for the single recorded observation chosen, with the L2 strength, by
+cross-validation on the training episodes (:func:`one_step_lower_bound`).
+
 Sensor noise: the history is the receiver's observation as the arena delivers it, so under the
 bimanual arena's ``proprio_noise`` (its encoder noise, fresh at every step) the predictor reads
 noisy hand positions and velocities and the followers act on them. Noise-free physics with
@@ -45,7 +52,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import jax
@@ -202,6 +209,10 @@ class ProbeReading:
     train_episodes: int
     test_episodes: int
     c: float
+    #: :func:`one_step_lower_bound` of the same episodes: ``bits``, ``ci95``, ``raw_bits``,
+    #: ``accuracy``, ``c`` and ``step`` (the control step of the chosen observation); None
+    #: where not measured
+    one_step: Mapping[str, Any] | None = None
 
 
 def fit_softmax(x: np.ndarray, t: np.ndarray, n_values: int, l2: float) -> np.ndarray:
@@ -261,6 +272,59 @@ def _folds(t: np.ndarray, k: int, rng: np.random.Generator) -> list[np.ndarray]:
     return [np.flatnonzero(fold == i) for i in range(k)]
 
 
+def _cv_losses(
+    train_x: np.ndarray, train_t: np.ndarray, n_values: int, parts: Sequence[np.ndarray]
+) -> list[float]:
+    """Cross-validated log-loss (nats, summed over the held-out folds) of the standardised
+    logistic regression at each ``C`` of :data:`C_GRID`; ``train_x`` already has its constant
+    features dropped."""
+    scores = []
+    for c in C_GRID:
+        loss = 0.0
+        for held in parts:
+            fit = np.setdiff1d(np.arange(len(train_t)), held)
+            a, b = _standardise(train_x[fit].astype(np.float64), train_x[held].astype(np.float64))
+            p = softmax_proba(b, fit_softmax(a, train_t[fit], n_values, 1.0 / c))
+            loss -= np.log(np.clip(p[np.arange(len(held)), train_t[held]], 1e-300, 1)).sum()
+        scores.append(loss)
+    return scores
+
+
+def _held_out(
+    train_x: np.ndarray,
+    train_t: np.ndarray,
+    test_x: np.ndarray,
+    test_t: np.ndarray,
+    n_values: int,
+    c: float,
+    *,
+    rng: np.random.Generator,
+    n_boot: int,
+) -> dict[str, Any]:
+    """``H(T) - CE`` on the test episodes of the predictor fitted on all training episodes at
+    ``C = c`` (NaN: the smoothed training frequencies), with its bootstrap interval."""
+    h = math.log2(n_values)
+    if math.isnan(c):
+        counts = np.bincount(train_t, minlength=n_values) + 1.0
+        proba = np.tile(counts / counts.sum(), (len(test_t), 1))
+    else:
+        xtr, xte = _standardise(train_x.astype(np.float64), test_x.astype(np.float64))
+        proba = softmax_proba(xte, fit_softmax(xtr, train_t, n_values, 1.0 / c))
+    p_true = np.clip(proba[np.arange(len(test_t)), test_t], 1e-300, 1.0)
+    loss = -np.log2(p_true)
+    raw = h - float(loss.mean())
+    idx = rng.integers(0, len(loss), size=(n_boot, len(loss)))
+    boot = h - loss[idx].mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return {
+        "bits": max(0.0, raw),
+        "raw_bits": raw,
+        "ci95": (max(0.0, float(lo)), max(0.0, float(hi))),
+        "accuracy": float(np.mean(np.argmax(proba, axis=1) == test_t)),
+        "c": c,
+    }
+
+
 def information_lower_bound(
     train_x: np.ndarray,
     train_t: np.ndarray,
@@ -282,44 +346,62 @@ def information_lower_bound(
     vary in training are dropped first; with none left the predictor is the training
     frequencies (add-one smoothed).
     """
-    h = math.log2(n_values)
     keep = np.ptp(train_x, axis=0) > 0
     if not keep.any() or len(np.unique(train_t)) < 2:
-        counts = np.bincount(train_t, minlength=n_values) + 1.0
-        proba = np.tile(counts / counts.sum(), (len(test_t), 1))
         c_best = float("nan")
     else:
-        xtr, xte = _standardise(
-            train_x[:, keep].astype(np.float64), test_x[:, keep].astype(np.float64)
-        )
-        parts = _folds(train_t, folds, rng)
-        scores = []
-        for c in C_GRID:
-            loss = 0.0
-            for held in parts:
-                fit = np.setdiff1d(np.arange(len(train_t)), held)
-                a, b = _standardise(
-                    train_x[fit][:, keep].astype(np.float64),
-                    train_x[held][:, keep].astype(np.float64),
-                )
-                p = softmax_proba(b, fit_softmax(a, train_t[fit], n_values, 1.0 / c))
-                loss -= np.log(np.clip(p[np.arange(len(held)), train_t[held]], 1e-300, 1)).sum()
-            scores.append(loss)
+        scores = _cv_losses(train_x[:, keep], train_t, n_values, _folds(train_t, folds, rng))
         c_best = C_GRID[int(np.argmin(scores))]
-        proba = softmax_proba(xte, fit_softmax(xtr, train_t, n_values, 1.0 / c_best))
-    p_true = np.clip(proba[np.arange(len(test_t)), test_t], 1e-300, 1.0)
-    loss = -np.log2(p_true)
-    raw = h - float(loss.mean())
-    idx = rng.integers(0, len(loss), size=(n_boot, len(loss)))
-    boot = h - loss[idx].mean(axis=1)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
-    return {
-        "bits": max(0.0, raw),
-        "raw_bits": raw,
-        "ci95": (max(0.0, float(lo)), max(0.0, float(hi))),
-        "accuracy": float(np.mean(np.argmax(proba, axis=1) == test_t)),
-        "c": c_best,
-    }
+    return _held_out(
+        train_x[:, keep], train_t, test_x[:, keep], test_t, n_values, c_best,
+        rng=rng, n_boot=n_boot,
+    )  # fmt: skip
+
+
+def one_step_lower_bound(
+    train_h: np.ndarray,
+    train_t: np.ndarray,
+    test_h: np.ndarray,
+    test_t: np.ndarray,
+    n_values: int,
+    width: int,
+    *,
+    rng: np.random.Generator,
+    n_boot: int = 2000,
+    folds: int = 4,
+) -> dict[str, Any]:
+    r"""A held-out lower bound on what *one* observation carries: ``max_s I(T; O_s)``.
+
+    A receiver whose policy reads only its current observation (the trainer's networks are
+    memoryless MLPs) acts at step ``s`` on ``O_s`` alone, so by data processing its action
+    carries at most ``I(T; A_s) <= I(T; O_s)``; the history bound of
+    :func:`information_lower_bound` can exceed every one-step bound where the target shows
+    only in how the readings evolve (a drift buried in per-step noise). Histories are
+    ``[N, S * width]`` as :func:`probe_histories` returns them; the recorded step ``s`` and the
+    L2 strength are chosen together by cross-validated log-loss on the training episodes (so
+    the choice spends no test episode), then the predictor of ``O_s`` alone is scored on the
+    test episodes as in :func:`information_lower_bound`. Returns its keys plus ``index``,
+    the chosen recorded step (multiply by the stride for the control step).
+    """
+    tr = train_h.reshape(len(train_h), -1, width)
+    te = test_h.reshape(len(test_h), -1, width)
+    parts = _folds(train_t, folds, rng)
+    best = (math.inf, 0, float("nan"))
+    for s in range(tr.shape[1]):
+        keep = np.ptp(tr[:, s], axis=0) > 0
+        if not keep.any() or len(np.unique(train_t)) < 2:
+            continue
+        scores = _cv_losses(tr[:, s][:, keep], train_t, n_values, parts)
+        i = int(np.argmin(scores))
+        if scores[i] < best[0]:
+            best = (scores[i], s, C_GRID[i])
+    _, s, c = best
+    keep = np.ptp(tr[:, s], axis=0) > 0
+    out = _held_out(
+        tr[:, s][:, keep], train_t, te[:, s][:, keep], test_t, n_values, c,
+        rng=rng, n_boot=n_boot,
+    )  # fmt: skip
+    return {**out, "index": int(s)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -338,9 +420,15 @@ class Disclosure:
     def best_success(self) -> float:
         return max(r.success for r in self.readings)
 
+    @property
+    def one_step_headline(self) -> ProbeReading | None:
+        """The probe whose one-observation reading is largest (None if none was measured)."""
+        have = [r for r in self.readings if r.one_step is not None]
+        return max(have, key=lambda r: r.one_step["bits"]) if have else None
+
     def to_dict(self) -> dict[str, Any]:
         head = self.headline
-        return {
+        out = {
             "arena": self.arena,
             "overrides": dict(self.overrides),
             "bits": head.bits,
@@ -349,12 +437,24 @@ class Disclosure:
             "best_probe_success": self.best_success,
             "probes": {r.probe: _reading_dict(r) for r in self.readings},
         }
+        one = self.one_step_headline
+        if one is not None:
+            out["one_step"] = {"probe": one.probe, **_one_step_dict(one.one_step)}
+        return out
+
+
+def _one_step_dict(one: Mapping[str, Any]) -> dict[str, Any]:
+    return {**one, "ci95": list(one["ci95"])}
 
 
 def _reading_dict(r: ProbeReading) -> dict[str, Any]:
     d = dataclasses.asdict(r)
     d.pop("probe")
     d["ci95"] = list(r.ci95)
+    if r.one_step is None:
+        d.pop("one_step")
+    else:
+        d["one_step"] = _one_step_dict(r.one_step)
     return d
 
 
@@ -367,9 +467,11 @@ def measure(
     stride: int = 2,
     probes: Sequence[Probe] | None = None,
     progress: Callable[[str], None] | None = None,
+    one_step: bool = True,
 ) -> Disclosure:
     """Run the meter on ``arena``: half the episodes train each probe's predictor, the other
-    half score it; probe episodes share keys across probes (the same targets)."""
+    half score it; probe episodes share keys across probes (the same targets). With
+    ``one_step`` each probe also gets :func:`one_step_lower_bound` of the same episodes."""
     if episodes < 16:
         raise ValueError(f"the meter needs at least 16 episodes, got {episodes}")
     n_values = int(arena.config.n_targets)
@@ -377,6 +479,7 @@ def measure(
     n_train = episodes // 2
     probes = tuple(probes or probe_family(arena))
     program = probe_program(arena, probes, stride)  # both halves share one compilation
+    width = arena.observation_size[arena.receiver] - MESSAGE_SLOTS
     trains = probe_histories(arena, probes, k_train, n_train, stride=stride, program=program)
     tests = probe_histories(
         arena, probes, k_test, episodes - n_train, stride=stride, program=program
@@ -392,6 +495,14 @@ def measure(
             rng=np.random.default_rng(seed),
         )
         success = float(np.mean(np.concatenate([train["success"], test["success"]])))
+        one = None
+        if one_step:
+            got = one_step_lower_bound(
+                train["history"], train["target"], test["history"], test["target"],
+                n_values, width, rng=np.random.default_rng(seed),
+            )  # fmt: skip
+            index = got.pop("index")
+            one = {**got, "step": index * stride}
         reading = ProbeReading(
             probe=probe.name,
             bits=bound["bits"],
@@ -403,12 +514,18 @@ def measure(
             train_episodes=n_train,
             test_episodes=episodes - n_train,
             c=bound["c"],
+            one_step=one,
         )
         readings.append(reading)
         if progress is not None:
             lo, hi = reading.ci95
+            step = (
+                ""
+                if one is None
+                else f"; one observation {one['bits']:.3f} bits (step {one['step']})"
+            )
             progress(
                 f"{arena.registry_name} {probe.name}: {reading.bits:.3f} bits [{lo:.3f}, {hi:.3f}]"
-                f", accuracy {reading.accuracy:.3f}, team success {reading.success:.3f}"
+                f", accuracy {reading.accuracy:.3f}, team success {reading.success:.3f}{step}"
             )
     return Disclosure(arena.registry_name, tuple(overrides), tuple(readings))

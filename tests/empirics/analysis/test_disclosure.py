@@ -133,3 +133,60 @@ def test_a_measurement_compiles_one_program_for_both_halves(monkeypatch):
     monkeypatch.setattr(D, "probe_program", counting)
     reading = D.measure(arena, episodes=16)
     assert len(built) == 1 and reading.readings[0].train_episodes == 8
+
+
+def _histories(rng, n, steps, width, informative=None, eps=0.0):
+    """``[n, steps * width]`` noise histories; at step ``informative`` (if any) the first four
+    features are the symmetric channel's one-hot of the target."""
+    t = rng.integers(0, 4, n)
+    h = rng.normal(size=(n, steps, width))
+    if informative is not None:
+        x, t = _symmetric_channel(rng, n, eps)
+        h[:, informative, :4] = x
+    return h.reshape(n, -1).astype(np.float32), t
+
+
+def test_one_step_bound_finds_the_one_informative_observation():
+    """Where a single recorded step names the target (through a channel of known information)
+    and every other is noise, the one-observation bound picks that step and reads what
+    information_lower_bound reads on that step's features alone (same seeds), within the
+    truth's interval."""
+    rng = np.random.default_rng(5)
+    xtr, ttr = _histories(rng, 400, 6, 5, informative=3, eps=0.1)
+    xte, tte = _histories(rng, 400, 6, 5, informative=3, eps=0.1)
+    out = D.one_step_lower_bound(xtr, ttr, xte, tte, 4, 5, rng=np.random.default_rng(0))
+    assert out["index"] == 3
+    alone = D.information_lower_bound(
+        xtr.reshape(400, 6, 5)[:, 3], ttr, xte.reshape(400, 6, 5)[:, 3], tte, 4,
+        rng=np.random.default_rng(0),
+    )  # fmt: skip
+    assert out["bits"] == pytest.approx(alone["bits"], abs=1e-9) and out["c"] == alone["c"]
+    lo, hi = out["ci95"]
+    assert lo - 0.02 <= _symmetric_mi(0.1) <= hi + 0.02
+
+
+def test_one_step_bound_of_noise_reads_zero():
+    """Histories independent of the target read about 0 bits one observation at a time, even
+    though the step is chosen among many (the choice spends no test episode)."""
+    rng = np.random.default_rng(6)
+    xtr, ttr = _histories(rng, 300, 10, 6)
+    xte, tte = _histories(rng, 300, 10, 6)
+    out = D.one_step_lower_bound(xtr, ttr, xte, tte, 4, 6, rng=rng)
+    assert out["bits"] < 0.03 and out["ci95"][1] <= 0.06
+
+
+def test_a_measurement_reports_the_one_observation_reading_beside_the_history():
+    """Each probe's reading carries its one-observation bound, at a control step that is a
+    multiple of the stride, and the entry names the probe whose bound is largest."""
+    from empirics import arenas
+
+    arena = arenas.load("uav_ugv")
+    d = D.measure(arena, episodes=16, stride=3)
+    for r in d.readings:
+        assert r.one_step is not None and r.one_step["step"] % 3 == 0
+        assert 0.0 <= r.one_step["bits"] <= 2.0
+    entry = d.to_dict()
+    best = max(d.readings, key=lambda r: r.one_step["bits"])
+    assert entry["one_step"]["probe"] == best.probe
+    assert entry["probes"][best.probe]["one_step"]["bits"] == best.one_step["bits"]
+    assert "one_step" not in D.measure(arena, episodes=16, one_step=False).to_dict()
