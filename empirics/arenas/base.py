@@ -199,11 +199,17 @@ def _select(pred: jax.Array, on_true: jax.Array, on_false: jax.Array) -> jax.Arr
 
 
 def replace_config(config: Any, overrides: dict[str, Any]) -> Any:
-    """``dataclasses.replace`` that names an unknown field instead of a bare TypeError."""
+    """``dataclasses.replace`` that names an unknown field instead of a bare TypeError, and a
+    value of the wrong kind (:func:`empirics.overrides.type_problem`) instead of storing it."""
     known = {f.name for f in dataclasses.fields(config)}
     unknown = sorted(set(overrides) - known)
     if unknown:
         raise ValueError(
             f"unknown config field(s) {unknown} for {type(config).__name__}; known: {sorted(known)}"
         )
+    from empirics.overrides import type_problem
+
+    problem = type_problem(config, overrides)
+    if problem:
+        raise ValueError(f"{type(config).__name__}: {problem}")
     return dataclasses.replace(config, **overrides)

@@ -56,6 +56,11 @@ def load(name: str, **overrides: Any) -> Channel:
         if unknown or "name" in overrides:
             bad = unknown or ["name"]
             raise ValueError(f"cannot override {bad} of channel {name!r}; fields: {sorted(known)}")
+        from empirics.overrides import type_problem
+
+        problem = type_problem(channel, overrides)
+        if problem:
+            raise ValueError(f"channel {name!r}: {problem}")
         channel = dataclasses.replace(channel, **overrides)
     return channel
 

@@ -187,6 +187,9 @@ def test_item1_report_keeps_a_report_of_more_records_unless_forced(capsys):
         (["--condition", "nosuch"], "unknown channel condition 'nosuch'"),
         (["--arena-set", "nofield=1"], "unknown config field(s) ['nofield']"),
         (["--channel-set", "nofield=1"], "cannot override ['nofield']"),
+        (["--arena-set", "horizon=ten"], "field 'horizon' takes an integer, got the string 'ten'"),
+        (["--arena-set", "radius=true"], "field 'radius' takes a number, got True"),
+        (["--channel-set", "codes=4.5"], "field 'codes' takes an integer, got 4.5"),
         (["--warm-start", "missing"], "--warm-start missing: no such folder"),
         (["--spec", ""], "the ledger would refuse this run's records: field 'spec'"),
     ],
@@ -445,3 +448,19 @@ def test_item8_report_names_the_ledger_by_its_repository_path(capsys):
     text = Path("other.md").read_text()
     assert "Generated from `l.jsonl` (outside the repository): 1 records" in text
     assert str(Path.cwd()) not in text
+
+
+def test_item2_a_string_for_a_bool_field_is_refused_not_read_as_true(capsys):
+    """`--set partner_blind=yes` once stored the string, which reads as true, so an
+    "open channel" measurement ran blind; now it is one line on stderr and exit 2, while
+    Python's spelling `False` is the bool."""
+    from empirics import arenas
+
+    rc, out, err = _run(
+        ["arena", "disclosure", "--arena", "bimanual_pc", "--set", "partner_blind=yes"], capsys
+    )
+    assert rc == 2 and out == ""
+    assert "field 'partner_blind' takes a bool (true or false), got the string 'yes'" in (
+        _one_line_error(err, "arena")
+    )
+    assert arenas.load("bimanual_pc", partner_blind=False).config.partner_blind is False
