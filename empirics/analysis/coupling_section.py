@@ -260,6 +260,20 @@ def _read_measurements(root: Path) -> dict[str, Mapping[str, Any]]:
     return meas
 
 
+def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
+    """An entry's one-observation reading (``bits``, ``ci95``, ``step``, ``probe``), None for
+    a measurement made before the meter had it."""
+    one = entry.get("one_step")
+    if not one:
+        return None
+    return {
+        "bits": float(one["bits"]),
+        "ci95": tuple(float(v) for v in one["ci95"]),
+        "step": int(one["step"]),
+        "probe": str(one["probe"]),
+    }
+
+
 def _point_table(point: Point, records, measurements) -> dict[str, Any]:
     found = matching_measurement(measurements, point.arena, dict(point.overrides))
     disclosure = None
@@ -271,6 +285,7 @@ def _point_table(point: Point, records, measurements) -> dict[str, Any]:
             "ci95": tuple(float(v) for v in e["ci95"]),
             "episodes": int(e.get("episodes", 0)),
             "device": str(e.get("device", "")),
+            "one_step": _one_step(e),
         }
     values = {c: seed_values(records, point.spec, point.arena, c) for c in CONDITIONS}
     contrasts = {name: contrast(values[a], values[b]) for name, a, b in CONTRASTS}
@@ -485,14 +500,35 @@ def _silence_text(
                 + ", ".join(f"{r['point'].short}" for r in gainers)
                 + ")"
             )
+            ones = [r["disclosure"]["one_step"] for r in unused if r["disclosure"]["one_step"]]
+            single = ""
+            if ones:
+                one = max(ones, key=lambda o: o["bits"])
+                single = (
+                    " Nor is the networks' lack of memory what stops it: there a single "
+                    f"observation under the meter's probes already carries up to "
+                    f"{interval(one['bits'], *one['ci95'])} bits (step {one['step']}, probe "
+                    f"{one['probe']}), what a memoryless receiver could act on."
+                    if one["ci95"][0] > 0
+                    else " A single observation there carries no bits distinguishable from "
+                    "zero, so a memoryless receiver could not act on the disclosure."
+                )
             lines.append(
                 "Read together: at the points where the silent team does not gain, the "
                 f"disclosure the meter decodes (up to {number(top, 2)} bits) does not become "
                 f"silent success at this budget{where}, and the channel's value does not "
                 "fall with disclosure. Measured disclosure is what a probe decodes from the "
-                "contact, an upper bound on what coupling can replace, not what a learner takes."
+                "contact, an upper bound on what coupling can replace, not what a learner "
+                f"takes.{single}"
             )
     return lines, t
+
+
+def _one_step_cell(d: Mapping[str, Any] | None) -> str:
+    one = None if d is None else d["one_step"]
+    if one is None:
+        return "not measured"
+    return f"{interval(one['bits'], *one['ci95'])} (step {one['step']}, {one['probe']})"
 
 
 def coupling_section(
@@ -580,15 +616,18 @@ def coupling_section(
     lines += ["**What the committed points show.** " + " ".join(text), ""]
     lines += [
         "Success by condition at each point (mean over seeds, 95% t-interval), the parts of "
-        "the contrasts above:",
+        "the contrasts above. *One observation* is the meter's bound for the single best "
+        "observation of its probe (the trainer's networks are memoryless, so it bounds what "
+        "a learned receiver's action at one step can carry), beside the history's:",
         "",
     ]
     lines += markdown_table(
-        ["point", "disclosure (bits)", *[f"`{c}`" for c in CONDITIONS]],
+        ["point", "disclosure (bits)", "one observation (bits)", *[f"`{c}`" for c in CONDITIONS]],
         [
             [
                 r["point"].label,
                 "—" if r["disclosure"] is None else number(r["disclosure"]["bits"]),
+                _one_step_cell(r["disclosure"]),
                 *(
                     "no records"
                     if r["success"][c] is None

@@ -311,6 +311,14 @@ def test_silence_flat_but_one_end_names_where_the_disclosure_goes_unused(tmp_pat
     gaining, and the unused disclosure is the largest among the points that do not gain."""
     root = _root(tmp_path, _bits)
     interior = sorted(b for b in S.COUPLING_BACKDRIVE if 0.0 < b < 1.0)[:2]
+    doc = json.loads((root / "disclosure.json").read_text())
+    for i, b in enumerate(interior):  # one observation carries 0.5 and 0.9 bits there
+        (entry,) = [
+            e for e in doc["measurements"].values() if e["overrides"] == _sweep_overrides(b)
+        ]
+        entry["one_step"] = {"bits": 0.5 + 0.4 * i, "ci95": [0.3 + 0.4 * i, 0.7 + 0.4 * i],
+                             "step": 6, "probe": "still"}  # fmt: skip
+    (root / "disclosure.json").write_text(json.dumps(doc))
     base = _records("main", S.PARTIAL, {"silence": 0.5, "vq_k4": 0.6, "engineered": 1.0}, 1)
     quiet = [r for r in base if r["condition"] == "silence"]
     recs = list(base)
@@ -334,6 +342,9 @@ def test_silence_flat_but_one_end_names_where_the_disclosure_goes_unused(tmp_pat
     top = max(_bits(b) for b in interior)
     assert f"(up to {top:.2f} bits) does not become silent success" in text
     assert "only at backdrivable" in text
+    assert "a single observation under the meter's probes already carries up to 0.900" in text
+    table = "\n".join(lines)
+    assert "| 0.900 [0.700, 1.100] (step 6, still) |" in table and "not measured" in table
 
 
 def test_same_outcome_seeds_counts_only_seeds_every_point_holds():
