@@ -4,7 +4,6 @@ existing file is never replaced."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -13,34 +12,27 @@ import pytest
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "checkpoint_sizes.py"
 
 
-def _bench():
-    spec = importlib.util.spec_from_file_location("checkpoint_sizes_benchmark", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.mark.parametrize(
     "extra, message",
     [(["--arenas", "nowhere"], "unknown arena"), (["--updates", "-1"], "--updates must be")],
 )
-def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message):
+def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message, bench):
     with pytest.raises(SystemExit) as exit_:
-        _bench().main([*extra, "--out", str(tmp_path / "s.json")])
+        bench.main([*extra, "--out", str(tmp_path / "s.json")])
     assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "s.json").exists()
 
 
-def test_toy_sizes_are_written_once(tmp_path, capsys):
+def test_toy_sizes_are_written_once(tmp_path, capsys, bench):
     """The toy arena's stored state (no update: the initial state) has positive raw and
     packed sizes per seed; a second run to the same file is refused, the file unchanged."""
     out = tmp_path / "s.json"
     argv = ["--arenas", "toy", "--conditions", "silence", "--updates", "0", "--out", str(out)]
-    assert _bench().main(argv) == 0
+    assert bench.main(argv) == 0
     row = json.loads(out.read_text())["arenas"]["toy"]["silence"]
     assert row["num_envs"] == 512 and 0 < row["gzip_bytes_per_seed"] < row["bytes_per_seed"]
     assert row["bytes_per_env"] > 0 and set(row["measured"]) == {"32", "64"}
     before = out.read_bytes()
     with pytest.raises(SystemExit):
-        _bench().main(argv)
+        bench.main(argv)
     assert out.read_bytes() == before and "never overwritten" in capsys.readouterr().err

@@ -4,20 +4,12 @@ replaces an earlier one."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "packing.py"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location("packing_benchmark", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 TOY = ["--arena", "toy", "--field", "speed", "--values", "0.15,0.2,0.25,0.3", "--seeds", "2",
@@ -33,17 +25,16 @@ TOY = ["--arena", "toy", "--field", "speed", "--values", "0.15,0.2,0.25,0.3", "-
         (["--values", "a,b"], "comma-separated numbers"),
     ],
 )
-def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message):
+def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message, bench):
     """Each is a usage error naming the problem; nothing is written."""
     with pytest.raises(SystemExit) as stop:
-        _bench().main([*TOY, "--out", str(tmp_path), *extra])
+        bench.main([*TOY, "--out", str(tmp_path), *extra])
     assert stop.value.code == 2 and message in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
 
 
-def test_a_record_never_replaces_an_earlier_one(tmp_path):
+def test_a_record_never_replaces_an_earlier_one(tmp_path, bench):
     """Two records of one name go to two files, the first kept as written."""
-    bench = _bench()
     rec = {"arena": "toy", "condition": "vq_k4", "seeds_per_job": 2, "device": "cpu:cpu x1"}
     first = bench.write_record({**rec, "n": 1}, tmp_path)
     second = bench.write_record({**rec, "n": 2}, tmp_path)
@@ -51,12 +42,12 @@ def test_a_record_never_replaces_an_earlier_one(tmp_path):
 
 
 @pytest.mark.slow  # two toy programs compiled: about 90 s on 2 shared cores
-def test_cpu_smoke_run_writes_one_row_per_job_count(tmp_path):
+def test_cpu_smoke_run_writes_one_row_per_job_count(tmp_path, bench):
     """1 and 2 packed toy jobs: each row has positive rates, the packed size (2 and 4 seeds of
     8 environments), its ratio to physics, the packed field, and the speed-up over one job
     (1 for one job itself); with --phases, the update's time splits into physics, policy and
     PPO parts that add up to it, the rollout timed on its own."""
-    assert _bench().main([*TOY, "--jobs", "1,2", "--phases", "--out", str(tmp_path)]) == 0
+    assert bench.main([*TOY, "--jobs", "1,2", "--phases", "--out", str(tmp_path)]) == 0
     (path,) = tmp_path.glob("packing_toy_vq_k4_2seeds_*.json")
     rec = json.loads(path.read_text())
     one, two = rec["rows"]

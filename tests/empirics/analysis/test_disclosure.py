@@ -177,7 +177,10 @@ def test_one_step_bound_of_noise_reads_zero():
 
 def test_a_measurement_reports_the_one_observation_reading_beside_the_history():
     """Each probe's reading carries its one-observation bound, at a control step that is a
-    multiple of the stride, and the entry names the probe whose bound is largest."""
+    multiple of the stride, and the entry names the probe whose bound is largest; readings
+    without one (made with ``one_step=False``) write none."""
+    from dataclasses import replace
+
     from empirics import arenas
 
     arena = arenas.load("uav_ugv")
@@ -189,4 +192,6 @@ def test_a_measurement_reports_the_one_observation_reading_beside_the_history():
     best = max(d.readings, key=lambda r: r.one_step["bits"])
     assert entry["one_step"]["probe"] == best.probe
     assert entry["probes"][best.probe]["one_step"]["bits"] == best.one_step["bits"]
-    assert "one_step" not in D.measure(arena, episodes=16, one_step=False).to_dict()
+    plain = D.Disclosure(d.arena, d.overrides, tuple(replace(r, one_step=None) for r in d.readings))
+    assert "one_step" not in plain.to_dict()
+    assert all("one_step" not in p for p in plain.to_dict()["probes"].values())
