@@ -21,6 +21,14 @@ __all__ = ["field_value", "field_value_argument", "type_problem"]
 #: Python's spellings of the bools, read as JSON's
 _PYTHON_BOOLS = {"True": True, "False": False}
 
+#: a field's kind (the type of its current value): the test a new value must pass, in words
+_KINDS: dict[type, tuple[Any, str]] = {
+    bool: (lambda v: isinstance(v, bool), "a bool (true or false)"),
+    int: (lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
+    float: (lambda v: isinstance(v, int | float) and not isinstance(v, bool), "a number"),
+    str: (lambda v: isinstance(v, str), "a string"),
+}
+
 
 def field_value(text: str) -> tuple[str, Any]:
     """``FIELD=VALUE`` as ``(field, value)``, the value read as JSON where it parses, else
@@ -52,20 +60,11 @@ def type_problem(config: Any, overrides: Mapping[str, Any]) -> str | None:
     >>> type_problem(C(), {"rate": 1}) is None
     True
     """
-    kinds = (
-        (bool, lambda v: isinstance(v, bool), "a bool (true or false)"),
-        (int, lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer"),
-        (float, lambda v: isinstance(v, int | float) and not isinstance(v, bool), "a number"),
-        (str, lambda v: isinstance(v, str), "a string"),
-    )
     for name, value in overrides.items():
-        current = getattr(config, name, None)
-        for kind, fits, words in kinds:
-            if type(current) is kind:
-                if not fits(value):
-                    got = f"the string {value!r}" if isinstance(value, str) else repr(value)
-                    return f"field {name!r} takes {words}, got {got}"
-                break
+        rule = _KINDS.get(type(getattr(config, name, None)))
+        if rule is not None and not rule[0](value):
+            got = f"the string {value!r}" if isinstance(value, str) else repr(value)
+            return f"field {name!r} takes {rule[1]}, got {got}"
     return None
 
 

@@ -241,8 +241,8 @@ def trend(xs: Sequence[float], means: Sequence[float], ses: Sequence[float]) -> 
     }
 
 
-def _se(c: stats.PairedContrast) -> float:
-    """The contrast's standard error, from its t half-width."""
+def _se(c: stats.PairedContrast | stats.MeanCI) -> float:
+    """The standard error of a contrast or a mean, from its t half-width."""
     from scipy import stats as sps
 
     q = float(sps.t.ppf(0.975, c.n - 1))
@@ -423,18 +423,13 @@ def _silence_text(
     points as the contrasts (:func:`_trend_rows`), each with its t standard error; the sweep's
     points are also compared seed by seed (:func:`same_outcome_seeds`).
     """
-    from scipy import stats as sps
-
-    def se(m: stats.MeanCI) -> float:
-        return m.half_width / float(sps.t.ppf(0.975, m.n - 1)) if m.n >= 2 else math.nan
-
     have = [r for r in rows if r["disclosure"] is not None and r["success"]["silence"]]
     use, over = _trend_rows(have)
     use = sorted(
-        (r for r in use if se(r["success"]["silence"]) > 0), key=lambda r: r["disclosure"]["bits"]
+        (r for r in use if _se(r["success"]["silence"]) > 0), key=lambda r: r["disclosure"]["bits"]
     )
     ms = [r["success"]["silence"] for r in use]
-    t = trend([r["disclosure"]["bits"] for r in use], [m.mean for m in ms], [se(m) for m in ms])
+    t = trend([r["disclosure"]["bits"] for r in use], [m.mean for m in ms], [_se(m) for m in ms])
     t.update(points=[r["point"].label for r in use], over=over)
     sweep = [r["values"]["silence"] for r in rows if r["point"].sweep and r["values"]["silence"]]
     same = same_outcome_seeds(sweep) if len(sweep) >= 2 else None

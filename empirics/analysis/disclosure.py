@@ -387,9 +387,10 @@ def one_step_lower_bound(
     te = test_h.reshape(len(test_h), -1, width)
     parts = _folds(train_t, folds, rng)
     best = (math.inf, 0, float("nan"))
-    for s in range(tr.shape[1]):
+    steps = range(tr.shape[1]) if len(np.unique(train_t)) >= 2 else range(0)
+    for s in steps:
         keep = np.ptp(tr[:, s], axis=0) > 0
-        if not keep.any() or len(np.unique(train_t)) < 2:
+        if not keep.any():
             continue
         scores = _cv_losses(tr[:, s][:, keep], train_t, n_values, parts)
         i = int(np.argmin(scores))
