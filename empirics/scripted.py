@@ -15,6 +15,8 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
 * :func:`follower_policy` -- per contact-rich arena, a team with no channel: the informed
   sender and a receiver that follows its own measured velocity (proprioception only), which
   measures how much of the target the coupling itself carries.
+* :func:`listening_policy` -- on the bimanual arenas, a team with no channel whose receiver
+  decodes the target from one observation of the contact and then acts as if informed.
 * :func:`evaluate` -- success of a scripted team over a batch of first episodes.
 
 Policies and compiled programs are built once per static structure and reused: an arena is
@@ -447,6 +449,53 @@ def follower_policy(arena: MultiAgentArena, gain: float | None = None) -> Policy
         raise ValueError(f"follower gain must be finite and >= 0, got {gain}")
     # abs: -0.0 and 0.0 share a cache entry, so both act as 0.0 (+0 commands)
     return _built(builders[name], _ArenaKey(arena), abs(gain))
+
+
+def listening_policy(
+    arena: MultiAgentArena,
+    probe: Policy,
+    guess: Callable[[jax.Array, jax.Array], jax.Array],
+    step: int,
+) -> Policy:
+    """A team without a channel that reads the target off the contact once, then acts on it.
+
+    For control steps ``t < step`` the team is ``probe`` (an informed sender beside a receiver
+    that ignores the symbol, e.g. a follower). At ``t = step`` the receiver turns its own
+    observation into a guess ``k = guess(o, symbol)`` (a decoder of the non-message
+    coordinates; the symbol is passed only so that a diagnostic oracle can return it) and from
+    then on moves as the informed receiver does on ``k``. The receiver then trails the sender
+    by ``step`` control steps of saturated motion, so the sender holds still (zero commands)
+    for the ``step`` control steps ``step <= t < 2 step`` and the two hands move in lockstep
+    again, as the informed team's do. The guess is kept in the policy's memory (a memoryless
+    network would have to keep it in its own posture). Defined on the bimanual arenas, whose
+    informed team :func:`_informed_bimanual` this extends.
+    """
+    name = _arena_name(arena)
+    if name not in ("bimanual", "bimanual_pc"):
+        raise ValueError(f"no listening team for arena {name!r}: defined for bimanual arenas")
+    if step < 0:
+        raise ValueError(f"the listening step must be >= 0, got {step}")
+    init_p, act_p = probe
+    init_i, act_i = informed_policy(arena)
+    sender, receiver = arena.sender, arena.receiver
+
+    def init(key):
+        k_p, k_i = jax.random.split(key)
+        return {"probe": init_p(k_p), "informed": init_i(k_i), "t": jnp.int32(0),
+                "guess": jnp.int32(0)}  # fmt: skip
+
+    def act(obs, symbol, memory):
+        t = memory["t"]
+        k = jnp.where(t == step, guess(obs[receiver], symbol), memory["guess"])
+        a_p, m_p = act_p(obs, symbol, memory["probe"])
+        a_i, m_i = act_i(obs, k, memory["informed"])
+        listened = t >= step
+        actions = jax.tree_util.tree_map(lambda p, i: jnp.where(listened, i, p), a_p, a_i)
+        wait = listened & (t < 2 * step)
+        actions = {**actions, sender: jnp.where(wait, 0.0, actions[sender])}
+        return actions, {"probe": m_p, "informed": m_i, "t": t + 1, "guess": k}
+
+    return init, act
 
 
 # ----------------------------------------------------------------------------- registry

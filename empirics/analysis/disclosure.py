@@ -71,6 +71,9 @@ __all__ = [
     "probe_program",
     "probe_histories",
     "information_lower_bound",
+    "one_step_lower_bound",
+    "OneStepDecoder",
+    "fit_one_step_decoder",
     "measure",
 ]
 
@@ -290,6 +293,20 @@ def _cv_losses(
     return scores
 
 
+def _cv_accuracy(
+    train_x: np.ndarray, train_t: np.ndarray, n_values: int, parts: Sequence[np.ndarray], c: float
+) -> float:
+    """Share of training episodes whose target the predictor at ``C = c`` fitted without their
+    fold puts first (the folds of :func:`_cv_losses`)."""
+    hits = 0
+    for held in parts:
+        fit = np.setdiff1d(np.arange(len(train_t)), held)
+        a, b = _standardise(train_x[fit].astype(np.float64), train_x[held].astype(np.float64))
+        p = softmax_proba(b, fit_softmax(a, train_t[fit], n_values, 1.0 / c))
+        hits += int(np.sum(np.argmax(p, axis=1) == train_t[held]))
+    return hits / len(train_t)
+
+
 def _held_out(
     train_x: np.ndarray,
     train_t: np.ndarray,
@@ -358,6 +375,25 @@ def information_lower_bound(
     )  # fmt: skip
 
 
+def _choose_step(
+    tr: np.ndarray, train_t: np.ndarray, n_values: int, parts: Sequence[np.ndarray]
+) -> tuple[float, int, float]:
+    """``(cv loss, recorded step, C)`` minimising the cross-validated log-loss over every
+    recorded step of ``tr`` (``[N, S, width]``) and every ``C`` of :data:`C_GRID` together;
+    ``(inf, 0, nan)`` where no step varies or the targets take one value."""
+    best = (math.inf, 0, float("nan"))
+    steps = range(tr.shape[1]) if len(np.unique(train_t)) >= 2 else range(0)
+    for s in steps:
+        keep = np.ptp(tr[:, s], axis=0) > 0
+        if not keep.any():
+            continue
+        scores = _cv_losses(tr[:, s][:, keep], train_t, n_values, parts)
+        i = int(np.argmin(scores))
+        if scores[i] < best[0]:
+            best = (scores[i], s, C_GRID[i])
+    return best
+
+
 def one_step_lower_bound(
     train_h: np.ndarray,
     train_t: np.ndarray,
@@ -385,24 +421,71 @@ def one_step_lower_bound(
     """
     tr = train_h.reshape(len(train_h), -1, width)
     te = test_h.reshape(len(test_h), -1, width)
-    parts = _folds(train_t, folds, rng)
-    best = (math.inf, 0, float("nan"))
-    steps = range(tr.shape[1]) if len(np.unique(train_t)) >= 2 else range(0)
-    for s in steps:
-        keep = np.ptp(tr[:, s], axis=0) > 0
-        if not keep.any():
-            continue
-        scores = _cv_losses(tr[:, s][:, keep], train_t, n_values, parts)
-        i = int(np.argmin(scores))
-        if scores[i] < best[0]:
-            best = (scores[i], s, C_GRID[i])
-    _, s, c = best
+    _, s, c = _choose_step(tr, train_t, n_values, _folds(train_t, folds, rng))
     keep = np.ptp(tr[:, s], axis=0) > 0
     out = _held_out(
         tr[:, s][:, keep], train_t, te[:, s][:, keep], test_t, n_values, c,
         rng=rng, n_boot=n_boot,
     )  # fmt: skip
     return {**out, "index": int(s)}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class OneStepDecoder:
+    """The one-observation predictor of :func:`one_step_lower_bound`, kept to act on.
+
+    ``p(t | O_s) = softmax(((O_s[keep] - mean) / std) W[:-1] + W[-1])`` for the recorded step
+    ``index`` (control step ``index * stride``), fitted on all training episodes at the
+    cross-validated ``C``; ``cv_loss`` (nats, summed over the folds) is the score the step and
+    ``C`` were chosen by and ``cv_accuracy`` the share of training episodes the same folds
+    decode right, so that decoders of several probes compare on training data alone.
+    """
+
+    index: int
+    c: float
+    cv_loss: float
+    cv_accuracy: float
+    keep: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    weights: np.ndarray
+
+    def predict(self, obs: np.ndarray) -> np.ndarray:
+        """The most probable target of each row of ``obs`` (``[N, width]``), as numpy."""
+        x = (obs[:, self.keep].astype(np.float64) - self.mean) / self.std
+        return np.argmax(softmax_proba(x, self.weights), axis=1)
+
+    def guess(self, obs: jax.Array) -> jax.Array:
+        """:meth:`predict` of one observation (``[width]``) in JAX, for a jitted policy."""
+        w = jnp.asarray(self.weights, jnp.float32)
+        x = obs[jnp.asarray(np.flatnonzero(self.keep))] - jnp.asarray(self.mean, jnp.float32)
+        z = (x / jnp.asarray(self.std, jnp.float32)) @ w[:-1] + w[-1]
+        return jnp.argmax(z).astype(jnp.int32)
+
+
+def fit_one_step_decoder(
+    train_h: np.ndarray,
+    train_t: np.ndarray,
+    n_values: int,
+    width: int,
+    *,
+    rng: np.random.Generator,
+    folds: int = 4,
+) -> OneStepDecoder:
+    """The :class:`OneStepDecoder` of the step and ``C`` that :func:`one_step_lower_bound`
+    chooses from the same training episodes (and the same ``rng`` state)."""
+    tr = train_h.reshape(len(train_h), -1, width)
+    parts = _folds(train_t, folds, rng)
+    loss, s, c = _choose_step(tr, train_t, n_values, parts)
+    if math.isnan(c):
+        raise ValueError("no recorded step varies across the training episodes: nothing to fit")
+    keep = np.ptp(tr[:, s], axis=0) > 0
+    x = tr[:, s][:, keep].astype(np.float64)
+    mean, std = x.mean(axis=0), x.std(axis=0)
+    std = np.where(std > 0, std, 1.0)
+    w = fit_softmax((x - mean) / std, train_t, n_values, 1.0 / c)
+    accuracy = _cv_accuracy(x, train_t, n_values, parts, c)
+    return OneStepDecoder(int(s), c, float(loss), accuracy, keep, mean, std, w)
 
 
 @dataclasses.dataclass(frozen=True)

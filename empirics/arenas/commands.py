@@ -8,6 +8,8 @@ Subcommands::
     ratebound arena follower [--gain G ...] [--json]  silent following receiver, contact arenas
     ratebound arena disclosure --arena A [--set F=V ...] [--episodes 512] [--json] [--out F]
                                                    bits about the target the physics discloses
+    ratebound arena listening [--arena A] [--set F=V ...] [--json] [--out F]
+                                                   silent team: decode one contact reading, act
     ratebound arena ceiling [--arena bimanual_pc] [--json]  a silent team's geometric ceiling
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
@@ -204,6 +206,55 @@ def _disclosure(args) -> int:
     return 0
 
 
+def _listening(args) -> int:
+    import jax
+
+    from empirics import arenas
+    from empirics.analysis import listening
+    from empirics.provenance import code_version
+
+    overrides = sorted(dict(args.set).items())
+    key = _disclosure_key(args.arena, overrides)
+    existing = _read_json_object(args.out) if args.out else {}
+    if key in existing.get("measurements", {}) and not args.replace:
+        raise ValueError(f"{args.out} already holds {key!r}; pass --replace to measure it anew")
+    env = arenas.load(args.arena, **dict(overrides))
+    stream = sys.stderr if args.json else sys.stdout  # a --json stdout stays JSON
+
+    def say(line: str) -> None:
+        print(line, file=stream, flush=True)
+
+    result = listening.measure(
+        env,
+        overrides=overrides,
+        train_episodes=args.train_episodes,
+        episodes=args.episodes,
+        seed=args.seed,
+        stride=args.stride,
+        progress=say,
+    )
+    dev = jax.devices()[0]
+    record = {
+        **result.to_dict(),
+        "seed": args.seed,
+        "stride": args.stride,
+        "code_version": code_version(),
+        "device": f"{dev.platform}:{dev.device_kind}",
+    }
+    if args.json:
+        print(json.dumps(record, indent=2))
+    if args.out:
+        existing.setdefault("measurements", {})[key] = record
+        existing["what"] = (
+            "success of a team without a channel whose receiver decodes the target from one "
+            "observation of the contact, then acts as if informed (ratebound arena listening)"
+        )
+        from empirics.atomic import write_text_atomic
+
+        write_text_atomic(args.out, json.dumps(existing, indent=2, sort_keys=True) + "\n")
+    return 0
+
+
 def _read_json_object(path: str) -> dict:
     from pathlib import Path
 
@@ -346,6 +397,26 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_disclosure)
+    p = sub.add_parser(
+        "listening", help="silent team that decodes the target from one contact observation"
+    )
+    p.add_argument("--arena", default="bimanual_pc", choices=("bimanual", "bimanual_pc"))
+    p.add_argument(
+        "--set",
+        type=field_value_argument,
+        action="append",
+        default=[],
+        metavar="F=V",
+        help="arena configuration field (repeatable)",
+    )
+    p.add_argument("--train-episodes", type=int, default=256, help="episodes the decoders fit")
+    p.add_argument("--episodes", type=int, default=256, help="held-out episodes of the team")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--stride", type=int, default=2, help="steps between candidate reads")
+    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
+    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_listening)
     p = sub.add_parser("ceiling", help="geometric ceiling of a silent team on a bimanual arena")
     p.add_argument("--arena", default="bimanual_pc")
     p.add_argument("--json", action="store_true")

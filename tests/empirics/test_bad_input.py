@@ -464,3 +464,17 @@ def test_item2_a_string_for_a_bool_field_is_refused_not_read_as_true(capsys):
         _one_line_error(err, "arena")
     )
     assert arenas.load("bimanual_pc", partner_blind=False).config.partner_blind is False
+
+
+def test_listening_refuses_a_measurement_already_stored_and_too_few_episodes(tmp_path, capsys):
+    """`arena listening --out F` never overwrites an entry of F without --replace, and too few
+    training episodes are one line on stderr (exit 2), both before any rollout."""
+    out = tmp_path / "listening.json"
+    out.write_text(json.dumps({"measurements": {"bimanual_pc[backdrive=0.3]": {"success": 1}}}))
+    rc, _, err = _run(["arena", "listening", "--set", "backdrive=0.3", "--out", str(out)], capsys)
+    assert rc == 2 and "already holds 'bimanual_pc[backdrive=0.3]'" in _one_line_error(err, "arena")
+    assert json.loads(out.read_text())["measurements"]["bimanual_pc[backdrive=0.3]"] == {
+        "success": 1
+    }
+    rc, _, err = _run(["arena", "listening", "--train-episodes", "4"], capsys)
+    assert rc == 2 and ">= 16 training episodes" in _one_line_error(err, "arena")

@@ -267,3 +267,51 @@ def test_follower_solves_bihumanoid():
     out = scripted.evaluate(env, scripted.follower_policy(env), jax.random.key(2), 16)
     assert np.mean(np.asarray(out["success"])) >= 0.9
     assert not np.any(np.asarray(out["drop"]))
+
+
+def test_listening_at_step_zero_with_the_true_target_is_the_informed_team():
+    """Read at control step 0 with the oracle guess, the listening team never probes and never
+    pauses: it is the informed team, episode for episode (returns and successes identical)."""
+    from empirics.analysis.listening import oracle_guess
+
+    env = arenas.load(PARTIAL)
+    probe = scripted.follower_policy(env, 3.0)
+    team = scripted.listening_policy(env, probe, oracle_guess, 0)
+    got = scripted.evaluate(env, team, jax.random.key(3), 8)
+    want = scripted.evaluate(env, scripted.informed_policy(env), jax.random.key(3), 8)
+    for k in ("success", "return", "length", "drop"):
+        np.testing.assert_array_equal(np.asarray(got[k]), np.asarray(want[k]))
+
+
+def test_listening_team_probes_then_pauses_the_sender_then_acts_on_its_guess():
+    """Before the read step the team is the probe; at the read the receiver's guess is fixed
+    from its own observation and kept; for as many steps as it listened the sender holds still;
+    the receiver then moves as the informed receiver on the guess, not on the symbol."""
+    env = arenas.load(PARTIAL)
+    probe = scripted.follower_policy(env, 3.0)
+    init_i, informed = scripted.informed_policy(env)
+    team_init, team = scripted.listening_policy(env, probe, lambda o, s: jnp.int32(2), 3)
+    obs = _random_obs(env, jax.random.key(4))
+    memory = team_init(jax.random.key(0))
+    sym = jnp.int32(1)
+    for t in range(8):
+        actions, memory = team(obs, sym, memory)
+        if t < 3:
+            want, _ = probe[1](obs, sym, {})
+        else:
+            want, _ = informed(obs, jnp.int32(2), init_i(jax.random.key(0)))
+        np.testing.assert_array_equal(actions[env.receiver], want[env.receiver])
+        if 3 <= t < 6:
+            assert not np.any(np.asarray(actions[env.sender]))
+        else:
+            np.testing.assert_array_equal(actions[env.sender], want[env.sender])
+        assert int(memory["t"]) == t + 1 and int(memory["guess"]) == (2 if t >= 3 else 0)
+
+
+def test_listening_rejects_other_arenas_and_negative_steps(uav):
+    """Only the bimanual arenas have a listening team, and its read step is >= 0."""
+    probe = scripted.follower_policy(arenas.load(PARTIAL))
+    with pytest.raises(ValueError, match="no listening team for arena 'uav_ugv'"):
+        scripted.listening_policy(uav, probe, lambda o, s: s, 2)
+    with pytest.raises(ValueError, match="step must be >= 0"):
+        scripted.listening_policy(arenas.load(PARTIAL), probe, lambda o, s: s, -1)

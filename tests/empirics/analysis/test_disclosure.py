@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -195,3 +196,28 @@ def test_a_measurement_reports_the_one_observation_reading_beside_the_history():
     plain = D.Disclosure(d.arena, d.overrides, tuple(replace(r, one_step=None) for r in d.readings))
     assert "one_step" not in plain.to_dict()
     assert all("one_step" not in p for p in plain.to_dict()["probes"].values())
+
+
+def test_the_decoder_acts_on_the_step_and_model_the_one_step_bound_scores():
+    """fit_one_step_decoder keeps the step and C that one_step_lower_bound chooses from the
+    same training episodes, its cross-validated accuracy is a share of them, and the JAX guess
+    a policy acts on names the same target as the numpy predictor, row by row."""
+    rng = np.random.default_rng(7)
+    xtr, ttr = _histories(rng, 300, 6, 5, informative=2, eps=0.2)
+    xte, tte = _histories(rng, 300, 6, 5, informative=2, eps=0.2)
+    bound = D.one_step_lower_bound(xtr, ttr, xte, tte, 4, 5, rng=np.random.default_rng(0))
+    dec = D.fit_one_step_decoder(xtr, ttr, 4, 5, rng=np.random.default_rng(0))
+    assert (dec.index, dec.c) == (bound["index"], bound["c"]) == (2, dec.c)
+    assert 0.5 < dec.cv_accuracy <= 1.0
+    obs = xte.reshape(300, 6, 5)[:, dec.index]
+    got = dec.predict(obs)
+    assert np.mean(got == tte) == pytest.approx(bound["accuracy"], abs=1e-12)
+    guesses = [int(dec.guess(jnp.asarray(o))) for o in obs[:40]]
+    assert guesses == list(got[:40])
+
+
+def test_a_decoder_needs_an_observation_that_varies():
+    """Constant histories leave nothing to decode: one clear error, not a constant guess."""
+    t = np.arange(40) % 4
+    with pytest.raises(ValueError, match="no recorded step varies"):
+        D.fit_one_step_decoder(np.ones((40, 12), np.float32), t, 4, 4, rng=np.random.default_rng(0))

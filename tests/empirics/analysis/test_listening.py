@@ -1,0 +1,51 @@
+"""Tests of the listening team (empirics/analysis/listening.py)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from empirics import arenas
+from empirics.analysis import disclosure, listening
+
+
+def _follower3():
+    return (disclosure.Probe("follower_3", lambda a: disclosure.scripted.follower_policy(a, 3.0)),)
+
+
+@pytest.mark.slow
+def test_a_contact_that_discloses_lets_a_silent_team_beat_one_that_does_not():
+    """With backdrive 0.3 under 1e-4 m encoder noise (about 1.3 bits disclosed) the listening
+    team decodes well above chance and solves more episodes than on the same arena with the
+    arms non-backdrivable (nothing disclosed), where its guess is near chance; every rate is a
+    share of its episodes, and the record names the probe and step it chose."""
+    probes = _follower3()
+    got = {}
+    for b in (0.3, 0.0):
+        env = arenas.load("bimanual_pc", backdrive=b, proprio_noise=1e-4)
+        got[b] = listening.measure(env, train_episodes=48, episodes=32, probes=probes)
+    open_, shut = got[0.3], got[0.0]
+    assert open_.accuracy > 0.5 and shut.accuracy < 0.5
+    assert open_.success > shut.success + 0.2
+    for r in got.values():
+        assert r.probe == "follower_3" and r.step % 2 == 0
+        for v in (r.success, r.accuracy, r.schedule_success):
+            assert (v * 32) == pytest.approx(round(v * 32))
+        d = r.to_dict()
+        assert set(d["candidates"]) == {"follower_3"} and json.dumps(d)
+
+
+def test_measure_refuses_too_few_episodes_before_any_rollout():
+    """Fewer than 16 training episodes cannot fit the decoder's four folds: refused at once."""
+    env = arenas.load("bimanual_pc")
+    with pytest.raises(ValueError, match=">= 16 training episodes"):
+        listening.measure(env, train_episodes=8)
+    with pytest.raises(ValueError, match=">= 1 episode"):
+        listening.measure(env, episodes=0)
+
+
+def test_the_oracle_guess_is_the_symbol():
+    """The diagnostic schedule's guess is the engineered symbol, whatever the observation."""
+    assert int(listening.oracle_guess(np.zeros(3), np.int32(2))) == 2
