@@ -43,7 +43,11 @@ with disclosure, the paper's thesis, only where a learned silent receiver turns 
 bits into success. It fits silence's success on disclosure the same way, compares each
 point's silence with the least disclosing point's, paired by seed (every spec trains and
 evaluates seed ``s`` from the same key), and counts the seeds whose evaluated success is one
-value at every sweep point.
+value at every sweep point. Where ``results/listening.json`` measures a point
+(:mod:`empirics.analysis.listening`: a scripted team without a channel whose receiver acts on
+one decoded observation of the contact), its held-out success is set beside learned
+silence's (:func:`_listening_text`): an achieved silent success above PPO's says the disclosure
+is usable and the flat silence is the learner's.
 """
 
 from __future__ import annotations
@@ -249,15 +253,31 @@ def _se(c: stats.PairedContrast | stats.MeanCI) -> float:
     return c.half_width / q if q > 0 else math.nan
 
 
-def _read_measurements(root: Path) -> dict[str, Mapping[str, Any]]:
-    path = root / "disclosure.json"
+def _read_measurements(root: Path, name: str = "disclosure") -> dict[str, Mapping[str, Any]]:
+    """The ``measurements`` of ``results/<name>.json`` (``ratebound arena <name> --out``);
+    empty where the file does not exist."""
+    path = root / f"{name}.json"
     if not path.exists():
         return {}
     doc = json.loads(path.read_text(encoding="utf-8"))
     meas = doc.get("measurements") if isinstance(doc, dict) else None
     if not isinstance(meas, dict):
-        raise ValueError(f"{path}: expected the output of `ratebound arena disclosure --out`")
+        raise ValueError(f"{path}: expected the output of `ratebound arena {name} --out`")
     return meas
+
+
+def _listening(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``listening.json`` entry's team success and what explains it."""
+    return {
+        "success": float(entry["success"]),
+        "ci95": tuple(float(v) for v in entry["ci95"]),
+        "accuracy": float(entry["accuracy"]),
+        "schedule_success": float(entry["schedule_success"]),
+        "probe": str(entry["probe"]),
+        "step": int(entry["step"]),
+        "episodes": int(entry["episodes"]),
+        "device": str(entry.get("device", "")),
+    }
 
 
 def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
@@ -274,7 +294,8 @@ def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
     }
 
 
-def _point_table(point: Point, records, measurements) -> dict[str, Any]:
+def _point_table(point: Point, records, measurements, heard=None) -> dict[str, Any]:
+    heard_at = matching_measurement(heard or {}, point.arena, dict(point.overrides))
     found = matching_measurement(measurements, point.arena, dict(point.overrides))
     disclosure = None
     if found is not None:
@@ -292,6 +313,7 @@ def _point_table(point: Point, records, measurements) -> dict[str, Any]:
     return {
         "point": point,
         "disclosure": disclosure,
+        "listening": None if heard_at is None else _listening(heard_at[1]),
         "n": {c: len(v) for c, v in values.items()},
         "values": values,
         "success": {
@@ -519,6 +541,58 @@ def _silence_text(
     return lines, t
 
 
+def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """What a silent scripted team that reads the contact reaches, against learned silence.
+
+    A point's listening team (:mod:`empirics.analysis.listening`) is an achieved success
+    without a channel, so where its Wilson interval lies wholly above learned silence's
+    t-interval the arena lets a silent team do better than PPO's does: the shortfall there is
+    the learner's, as the scripted follower shows on the rigid arena."""
+    both = [r for r in rows if r["listening"] is not None and r["success"]["silence"]]
+    if not both:
+        return []
+    both = sorted(both, key=lambda r: (r["disclosure"] or {"bits": math.nan})["bits"])
+    cells = []
+    short = []
+    for r in both:
+        h, m = r["listening"], r["success"]["silence"]
+        cells.append(
+            f"{r['point'].short}: {interval(h['success'], *h['ci95'])} against "
+            f"{interval(m.mean, m.low, m.high)} (decoding {number(h['accuracy'])}, schedule "
+            f"{number(h['schedule_success'])})"
+        )
+        if h["ci95"][0] > m.high:
+            short.append(r["point"].short)
+    lines = [
+        "A team without a channel that reads the target off the contact once and then acts "
+        "on its guess (`ratebound arena listening`, `results/listening.json`: the receiver "
+        "decodes one observation with the meter's one-observation decoder, the sender pauses "
+        "as long as it listened; a held-out success, Wilson 95%), against learned `silence`: "
+        + "; ".join(cells)
+        + "."
+    ]
+    if short:
+        lines.append(
+            "Where the scripted team's interval lies above learned silence's ("
+            + ", ".join(short)
+            + "), the contact carries target information a silent team can act on and PPO's "
+            "silent team does not: there the flat silence is a learning shortfall, not a "
+            "property of the arena."
+        )
+    else:
+        lines.append(
+            "Nowhere does the scripted team's interval lie above learned silence's, so the "
+            "committed points do not show a silent team reaching more than PPO's does."
+        )
+    return lines
+
+
+def _listening_cell(h: Mapping[str, Any] | None) -> str:
+    if h is None:
+        return "not measured"
+    return f"{interval(h['success'], *h['ci95'])} ({h['probe']}, step {h['step']})"
+
+
 def _one_step_cell(d: Mapping[str, Any] | None) -> str:
     one = None if d is None else d["one_step"]
     if one is None:
@@ -539,7 +613,8 @@ def coupling_section(
 
     root = Path(results_root) if results_root is not None else _REPO / "results"
     measurements = _read_measurements(root)
-    rows = [_point_table(p, records, measurements) for p in coupling_points()]
+    heard = _read_measurements(root, "listening")
+    rows = [_point_table(p, records, measurements, heard) for p in coupling_points()]
     lines = [
         "## Communication value along the coupling axis (issue 47; not a paper experiment)",
         "",
@@ -613,16 +688,25 @@ def coupling_section(
         "Success by condition at each point (mean over seeds, 95% t-interval), the parts of "
         "the contrasts above. *One observation* is the meter's bound for the single best "
         "observation of its probe (the trainer's networks are memoryless, so it bounds what "
-        "a learned receiver's action at one step can carry), beside the history's:",
+        "a learned receiver's action at one step can carry), beside the history's. *Listening "
+        "team* is a scripted team without a channel that acts on one decoded observation "
+        "(below):",
         "",
     ]
     lines += markdown_table(
-        ["point", "disclosure (bits)", "one observation (bits)", *[f"`{c}`" for c in CONDITIONS]],
+        [
+            "point",
+            "disclosure (bits)",
+            "one observation (bits)",
+            "listening team (no channel)",
+            *[f"`{c}`" for c in CONDITIONS],
+        ],
         [
             [
                 r["point"].label,
                 "—" if r["disclosure"] is None else number(r["disclosure"]["bits"]),
                 _one_step_cell(r["disclosure"]),
+                _listening_cell(r["listening"]),
                 *(
                     "no records"
                     if r["success"][c] is None
@@ -635,6 +719,7 @@ def coupling_section(
         ],
     )
     quiet, trends["silence"] = _silence_text(rows, trends)
+    quiet += _listening_text(rows)
     lines += ["**Does the silent team read the disclosure?** " + " ".join(quiet), ""]
     return lines, {"points": rows, "trend": trends}
 

@@ -354,3 +354,35 @@ def test_same_outcome_seeds_counts_only_seeds_every_point_holds():
         [{0: 1.0, 1: 0.5, 2: 0.25}, {0: 1.0, 1: 0.5}, {0: 1.0, 1: 0.0}]
     ) == (1, 2)
     assert C.same_outcome_seeds([]) == (0, 0)
+
+
+def _listening_entry(arena: str, overrides: dict, success: float, half: float = 0.05) -> dict:
+    return {
+        "arena": arena, "overrides": overrides, "success": success,
+        "ci95": [success - half, success + half], "accuracy": 0.8, "schedule_success": 0.97,
+        "probe": "follower_3", "step": 2, "episodes": 256, "device": "cpu:cpu",
+    }  # fmt: skip
+
+
+def test_a_listening_team_above_learned_silence_names_a_learning_shortfall(tmp_path):
+    """With results/listening.json, each measured point's listening team appears in the success
+    table, and the points where its interval lies above learned silence's (and only those) are
+    named as a learning shortfall; without the file the section says nothing of it."""
+    root = _root(tmp_path, _bits)
+    recs = _sweep_records(lambda d: 0.2, _bits)  # silence 0.3 at every sweep point
+    lines, tables = C.coupling_section(recs, root)
+    assert "listening" not in _silence_statement(lines)
+    assert all(r["listening"] is None for r in tables["points"])
+    lo_b, hi_b = sorted(S.COUPLING_BACKDRIVE)[0], sorted(S.COUPLING_BACKDRIVE)[-1]
+    heard = {
+        "lo": _listening_entry("bimanual_pc", _sweep_overrides(lo_b), 0.28),  # overlaps 0.3
+        "hi": _listening_entry("bimanual_pc", _sweep_overrides(hi_b), 0.80),  # above it
+    }
+    (root / "listening.json").write_text(json.dumps({"measurements": heard}))
+    lines, tables = C.coupling_section(recs, root)
+    got = {r["point"].short: r["listening"] for r in tables["points"] if r["listening"]}
+    assert {k: v["success"] for k, v in got.items()} == {f"b {lo_b}": 0.28, f"b {hi_b}": 0.8}
+    text = _silence_statement(lines)
+    assert f"Where the scripted team's interval lies above learned silence's (b {hi_b})" in text
+    assert "0.800 [0.750, 0.850] against 0.300" in text
+    assert "| 0.800 [0.750, 0.850] (follower_3, step 2) |" in "\n".join(lines)
