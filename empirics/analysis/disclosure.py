@@ -463,6 +463,29 @@ class OneStepDecoder:
         return jnp.argmax(z).astype(jnp.int32)
 
 
+def _frequency_decoder(
+    width: int, train_t: np.ndarray, n_values: int, parts: Sequence[np.ndarray]
+) -> OneStepDecoder:
+    """The decoder of histories that carry nothing: step 0, no feature, bias ``log`` of the
+    add-one smoothed training frequencies (so it always guesses the most frequent target);
+    its cross-validated loss and accuracy come from the same folds."""
+
+    def freq(t):
+        counts = np.bincount(t, minlength=n_values) + 1.0
+        return counts / counts.sum()
+
+    loss = hits = 0.0
+    for held in parts:
+        p = freq(np.delete(train_t, held))
+        loss -= float(np.log(p[train_t[held]]).sum())
+        hits += float(np.sum(train_t[held] == np.argmax(p)))
+    bias = np.log(freq(train_t))[None, :]
+    empty = np.zeros(0)
+    return OneStepDecoder(
+        0, float("nan"), loss, hits / len(train_t), np.zeros(width, bool), empty, empty, bias
+    )
+
+
 def fit_one_step_decoder(
     train_h: np.ndarray,
     train_t: np.ndarray,
@@ -473,12 +496,14 @@ def fit_one_step_decoder(
     folds: int = 4,
 ) -> OneStepDecoder:
     """The :class:`OneStepDecoder` of the step and ``C`` that :func:`one_step_lower_bound`
-    chooses from the same training episodes (and the same ``rng`` state)."""
+    chooses from the same training episodes (and the same ``rng`` state). Where no recorded
+    step varies, the predictor is the training frequencies, as in
+    :func:`information_lower_bound` (:func:`_frequency_decoder`)."""
     tr = train_h.reshape(len(train_h), -1, width)
     parts = _folds(train_t, folds, rng)
     loss, s, c = _choose_step(tr, train_t, n_values, parts)
     if math.isnan(c):
-        raise ValueError("no recorded step varies across the training episodes: nothing to fit")
+        return _frequency_decoder(tr.shape[2], train_t, n_values, parts)
     keep = np.ptp(tr[:, s], axis=0) > 0
     x = tr[:, s][:, keep].astype(np.float64)
     mean, std = x.mean(axis=0), x.std(axis=0)

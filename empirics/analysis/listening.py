@@ -24,6 +24,10 @@ place of the guess, which is what the pause and the probing cost by themselves. 
 ``success ~ accuracy x schedule_success``: a guess that is wrong sends the two hands to
 different places.
 
+Where nothing the receiver sees varies with the target under a probe, that probe's decoder is
+the training frequencies (a fixed guess, read at step 0), so on an arena that discloses nothing
+the team solves about the share of episodes of one target.
+
 The team is a lower bound on what a silent team can reach on the arena (one read, one
 linear decoder, one fixed schedule), and it keeps its guess in memory; the trainer's
 memoryless networks would have to hold it in the receiver's own posture.
@@ -113,13 +117,9 @@ def measure(
     trains = disclosure.probe_histories(arena, probes, k_train, train_episodes, stride=stride)
     fitted = []
     for probe, train in zip(probes, trains):
-        try:
-            dec = disclosure.fit_one_step_decoder(
-                train["history"], train["target"], n_values, width,
-                rng=np.random.default_rng(seed),
-            )  # fmt: skip
-        except ValueError:  # nothing varies under this probe: it cannot be listened through
-            continue
+        dec = disclosure.fit_one_step_decoder(
+            train["history"], train["target"], n_values, width, rng=np.random.default_rng(seed)
+        )
         schedule = scripted.listening_policy(
             arena, probe.make(arena), oracle_guess, dec.index * stride
         )
@@ -131,8 +131,6 @@ def measure(
             f"{probe.name}: step {dec.index * stride}, cv accuracy {dec.cv_accuracy:.3f}, "
             f"schedule on training episodes {sched:.3f}"
         )
-    if not fitted:
-        raise ValueError("no probe's observations vary across episodes: nothing to listen to")
     probe, dec, _ = max(fitted, key=lambda f: f[1].cv_accuracy * f[2])
     step = dec.index * stride
 

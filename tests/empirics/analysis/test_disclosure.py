@@ -216,8 +216,16 @@ def test_the_decoder_acts_on_the_step_and_model_the_one_step_bound_scores():
     assert guesses == list(got[:40])
 
 
-def test_a_decoder_needs_an_observation_that_varies():
-    """Constant histories leave nothing to decode: one clear error, not a constant guess."""
-    t = np.arange(40) % 4
-    with pytest.raises(ValueError, match="no recorded step varies"):
-        D.fit_one_step_decoder(np.ones((40, 12), np.float32), t, 4, 4, rng=np.random.default_rng(0))
+def test_histories_that_carry_nothing_decode_to_the_most_frequent_training_target():
+    """Constant histories leave nothing to decode: the decoder is the training frequencies, so
+    numpy and JAX alike guess the most frequent target whatever the observation, and its
+    cross-validated accuracy is that target's share of the held-out folds."""
+    t = np.array([2] * 16 + [0, 1, 3] * 8)
+    dec = D.fit_one_step_decoder(
+        np.ones((40, 12), np.float32), t, 4, 4, rng=np.random.default_rng(0)
+    )
+    assert dec.index == 0 and math.isnan(dec.c) and not dec.keep.any()
+    obs = np.random.default_rng(1).normal(size=(5, 4))
+    assert list(dec.predict(obs)) == [2] * 5
+    assert int(dec.guess(jnp.asarray(obs[0], jnp.float32))) == 2
+    assert dec.cv_accuracy == pytest.approx(16 / 40)

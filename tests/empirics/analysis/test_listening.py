@@ -49,3 +49,14 @@ def test_measure_refuses_too_few_episodes_before_any_rollout():
 def test_the_oracle_guess_is_the_symbol():
     """The diagnostic schedule's guess is the engineered symbol, whatever the observation."""
     assert int(listening.oracle_guess(np.zeros(3), np.int32(2))) == 2
+
+
+@pytest.mark.slow
+def test_on_the_papers_arena_the_team_can_only_guess_one_target():
+    """The noise-free paper arena shows the receiver nothing that varies with the target, so
+    the decoder is the training frequencies read at step 0: the team is the informed team on
+    one fixed guess, and it succeeds exactly on the episodes whose target that guess is."""
+    env = arenas.load("bimanual_pc")
+    r = listening.measure(env, train_episodes=32, episodes=32, probes=_follower3())
+    assert r.step == 0 and np.isnan(r.c) and r.schedule_success == 1.0
+    assert r.success == r.accuracy < 0.5
