@@ -240,7 +240,7 @@ def test_figure_draws_both_contrasts_over_disclosure(tmp_path):
         assert list(line.get_xdata()) == [_bits(b) for b in S.COUPLING_BACKDRIVE]
     # the success panel: one line per condition, through every sweep point in knob order
     lines = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
-    assert set(lines) == set(C.CONDITIONS)
+    assert set(lines) == set(C.CONDITIONS)  # no listening.json: no listening line
     knob_order = [_bits(b) for b in sorted(S.COUPLING_BACKDRIVE)]
     assert list(lines["silence"].get_xdata()) == pytest.approx(knob_order)
     assert list(lines["silence"].get_ydata()) == pytest.approx([0.3] * len(knob_order))
@@ -386,3 +386,8 @@ def test_a_listening_team_above_learned_silence_names_a_learning_shortfall(tmp_p
     assert f"Where the scripted team's interval lies above learned silence's (b {hi_b})" in text
     assert "0.800 [0.750, 0.850] against 0.300" in text
     assert "| 0.800 [0.750, 0.850] (follower_3, step 2) |" in "\n".join(lines)
+    fig = C.coupling_figure(tables)  # the success panel draws both measured points, dashed
+    lines = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
+    heard_line = lines["listening team (scripted)"]
+    assert list(heard_line.get_ydata()) == pytest.approx([0.28, 0.8])
+    assert list(heard_line.get_xdata()) == pytest.approx([_bits(lo_b), _bits(hi_b)])
