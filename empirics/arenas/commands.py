@@ -22,8 +22,10 @@ Rendering needs an OpenGL backend. On a GPU machine: ``MUJOCO_GL=egl``. On a CPU
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -151,11 +153,26 @@ def _disclosure_key(arena: str, overrides) -> str:
     return arena + (f"[{','.join(f'{k}={v}' for k, v in items)}]" if items else "")
 
 
-def _disclosure(args) -> int:
-    import jax
+@dataclasses.dataclass(frozen=True)
+class _Measurement:
+    """What a measurement stored by key in a JSON file (``--out``) starts from: its arena, its
+    entry name, the file as read, the code version and where progress goes."""
 
+    env: Any
+    overrides: list
+    key: str
+    existing: dict
+    version: str
+    stream: Any
+
+    def say(self, line: str) -> None:
+        print(line, file=self.stream, flush=True)
+
+
+def _begin_measurement(args) -> _Measurement:
+    """Refuse an entry already in ``--out`` (unless ``--replace``) and load the arena, before
+    any work; read the code version now, before the tree can change under a long run."""
     from empirics import arenas
-    from empirics.analysis import disclosure
     from empirics.provenance import code_version
 
     overrides = sorted(dict(args.set).items())
@@ -165,93 +182,78 @@ def _disclosure(args) -> int:
         raise ValueError(f"{args.out} already holds {key!r}; pass --replace to measure it anew")
     env = arenas.load(args.arena, **dict(overrides))
     stream = sys.stderr if args.json else sys.stdout  # a --json stdout stays JSON
+    return _Measurement(env, overrides, key, existing, code_version(), stream)
 
-    def say(line: str) -> None:
-        print(line, file=stream, flush=True)
 
+def _finish_measurement(args, m: _Measurement, record: dict, what: str) -> dict:
+    """Add the version and device to ``record``, print it under ``--json`` and store it under
+    its key in ``--out`` (atomically, every other entry kept)."""
+    import jax
+
+    dev = jax.devices()[0]
+    record = {**record, "code_version": m.version, "device": f"{dev.platform}:{dev.device_kind}"}
+    if args.json:
+        print(json.dumps(record, indent=2))
+    if args.out:
+        from empirics.atomic import write_text_atomic
+
+        m.existing.setdefault("measurements", {})[m.key] = record
+        m.existing["what"] = what
+        write_text_atomic(args.out, json.dumps(m.existing, indent=2, sort_keys=True) + "\n")
+    return record
+
+
+def _disclosure(args) -> int:
+    from empirics.analysis import disclosure
+
+    m = _begin_measurement(args)
     result = disclosure.measure(
-        env,
-        overrides=overrides,
+        m.env,
+        overrides=m.overrides,
         episodes=args.episodes,
         seed=args.seed,
         stride=args.stride,
-        progress=say,
+        progress=m.say,
     )
-    dev = jax.devices()[0]
     record = {
         **result.to_dict(),
         "episodes": args.episodes,
         "seed": args.seed,
         "stride": args.stride,
-        "code_version": code_version(),
-        "device": f"{dev.platform}:{dev.device_kind}",
     }
-    if args.json:
-        print(json.dumps(record, indent=2))
-    else:
+    what = (
+        "bits about the hidden variable reaching the blind agent through the physics: "
+        "max over probes of H(T) - held-out cross-entropy (ratebound arena disclosure)"
+    )
+    record = _finish_measurement(args, m, record, what)
+    if not args.json:
         lo, hi = record["ci95"]
         print(
-            f"{key}: disclosure {record['bits']:.3f} bits [{lo:.3f}, {hi:.3f}] "
+            f"{m.key}: disclosure {record['bits']:.3f} bits [{lo:.3f}, {hi:.3f}] "
             f"(probe {record['probe']}); best probe team success {record['best_probe_success']:.3f}"
         )
-    if args.out:
-        existing.setdefault("measurements", {})[key] = record
-        existing["what"] = (
-            "bits about the hidden variable reaching the blind agent through the physics: "
-            "max over probes of H(T) - held-out cross-entropy (ratebound arena disclosure)"
-        )
-        from empirics.atomic import write_text_atomic
-
-        write_text_atomic(args.out, json.dumps(existing, indent=2, sort_keys=True) + "\n")
     return 0
 
 
 def _listening(args) -> int:
-    import jax
-
-    from empirics import arenas
     from empirics.analysis import listening
-    from empirics.provenance import code_version
 
-    overrides = sorted(dict(args.set).items())
-    key = _disclosure_key(args.arena, overrides)
-    existing = _read_json_object(args.out) if args.out else {}
-    if key in existing.get("measurements", {}) and not args.replace:
-        raise ValueError(f"{args.out} already holds {key!r}; pass --replace to measure it anew")
-    env = arenas.load(args.arena, **dict(overrides))
-    stream = sys.stderr if args.json else sys.stdout  # a --json stdout stays JSON
-
-    def say(line: str) -> None:
-        print(line, file=stream, flush=True)
-
+    m = _begin_measurement(args)
     result = listening.measure(
-        env,
-        overrides=overrides,
+        m.env,
+        overrides=m.overrides,
         train_episodes=args.train_episodes,
         episodes=args.episodes,
         seed=args.seed,
         stride=args.stride,
-        progress=say,
+        progress=m.say,
     )
-    dev = jax.devices()[0]
-    record = {
-        **result.to_dict(),
-        "seed": args.seed,
-        "stride": args.stride,
-        "code_version": code_version(),
-        "device": f"{dev.platform}:{dev.device_kind}",
-    }
-    if args.json:
-        print(json.dumps(record, indent=2))
-    if args.out:
-        existing.setdefault("measurements", {})[key] = record
-        existing["what"] = (
-            "success of a team without a channel whose receiver decodes the target from one "
-            "observation of the contact, then acts as if informed (ratebound arena listening)"
-        )
-        from empirics.atomic import write_text_atomic
-
-        write_text_atomic(args.out, json.dumps(existing, indent=2, sort_keys=True) + "\n")
+    record = {**result.to_dict(), "seed": args.seed, "stride": args.stride}
+    what = (
+        "success of a team without a channel whose receiver decodes the target from one "
+        "observation of the contact, then acts as if informed (ratebound arena listening)"
+    )
+    _finish_measurement(args, m, record, what)
     return 0
 
 

@@ -60,3 +60,30 @@ def test_on_the_papers_arena_the_team_can_only_guess_one_target():
     r = listening.measure(env, train_episodes=32, episodes=32, probes=_follower3())
     assert r.step == 0 and np.isnan(r.c) and r.schedule_success == 1.0
     assert r.success == r.accuracy < 0.5
+
+
+def test_the_record_names_the_code_version_read_before_the_measurement(
+    tmp_path, monkeypatch, capsys
+):
+    """The tree may change while a measurement runs (a commit, an edit): the record names the
+    code version read when the command started, not one read after the work."""
+    from empirics import provenance
+    from empirics.cli import main
+
+    versions = iter(["abc1234", "def5678+dirty"])
+    monkeypatch.setattr(provenance, "code_version", lambda *a, **k: next(versions))
+    canned = listening.Listening(
+        "bimanual_pc", (), "follower_3", 2, 10.0, 0.5, (0.4, 0.6), 0.6, (0.5, 0.7), 0.9,
+        (0.8, 0.95), 16, 8, (("follower_3", 2, 1.0, 0.6, 0.9),),
+    )  # fmt: skip
+
+    def fake_measure(*a, **k):
+        next(versions)  # the tree moves on while the work runs
+        return canned
+
+    monkeypatch.setattr(listening, "measure", fake_measure)
+    out = tmp_path / "l.json"
+    assert main(["arena", "listening", "--out", str(out)]) == 0
+    (entry,) = json.loads(out.read_text())["measurements"].values()
+    assert entry["code_version"] == "abc1234" and entry["success"] == 0.5
+    capsys.readouterr()
