@@ -552,8 +552,7 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     if not both:
         return []
     both = sorted(both, key=lambda r: (r["disclosure"] or {"bits": math.nan})["bits"])
-    cells = []
-    short = []
+    cells, short, below = [], [], []
     for r in both:
         h, m = r["listening"], r["success"]["silence"]
         cells.append(
@@ -563,6 +562,8 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
         )
         if h["ci95"][0] > m.high:
             short.append(r["point"].short)
+        elif h["ci95"][1] < m.low:
+            below.append((r["point"].short, h))
     lines = [
         "A team without a channel that reads the target off the contact once and then acts "
         "on its guess (`ratebound arena listening`, `results/listening.json`: the receiver "
@@ -584,6 +585,15 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
             "Nowhere does the scripted team's interval lie above learned silence's, so the "
             "committed points do not show a silent team reaching more than PPO's does."
         )
+    if below:
+        lines.append(
+            "Where it lies below ("
+            + "; ".join(f"{p}: schedule {number(h['schedule_success'])} with the true target, "
+                        f"decoding {number(h['accuracy'])}" for p, h in below)
+            + "), one read and a fixed schedule do worse than PPO's silent team; the scripted "
+            "team is a lower bound on what a silent team reaches, so those points bound "
+            "nothing."
+        )  # fmt: skip
     return lines
 
 

@@ -385,9 +385,16 @@ def test_a_listening_team_above_learned_silence_names_a_learning_shortfall(tmp_p
     text = _silence_statement(lines)
     assert f"Where the scripted team's interval lies above learned silence's (b {hi_b})" in text
     assert "0.800 [0.750, 0.850] against 0.300" in text
+    assert "Where it lies below" not in text  # 0.28 +- 0.05 overlaps silence's 0.3
     assert "| 0.800 [0.750, 0.850] (follower_3, step 2) |" in "\n".join(lines)
+    heard["lo"] = _listening_entry("bimanual_pc", _sweep_overrides(lo_b), 0.10)  # below it
+    (root / "listening.json").write_text(json.dumps({"measurements": heard}))
+    lines, tables = C.coupling_section(recs, root)
+    text = _silence_statement(lines)
+    assert f"Where it lies below (b {lo_b}: schedule 0.970 with the true target" in text
+    assert "those points bound nothing" in text
     fig = C.coupling_figure(tables)  # the success panel draws both measured points, dashed
     lines = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     heard_line = lines["listening team (scripted)"]
-    assert list(heard_line.get_ydata()) == pytest.approx([0.28, 0.8])
+    assert list(heard_line.get_ydata()) == pytest.approx([0.10, 0.8])
     assert list(heard_line.get_xdata()) == pytest.approx([_bits(lo_b), _bits(hi_b)])
