@@ -275,6 +275,7 @@ def _listening(entry: Mapping[str, Any]) -> dict[str, Any]:
         "schedule_success": float(entry["schedule_success"]),
         "probe": str(entry["probe"]),
         "step": int(entry["step"]),
+        "fixed_guess": bool(entry.get("fixed_guess", False)),
         "episodes": int(entry["episodes"]),
         "device": str(entry.get("device", "")),
     }
@@ -557,8 +558,7 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
         h, m = r["listening"], r["success"]["silence"]
         cells.append(
             f"{r['point'].short}: {interval(h['success'], *h['ci95'])} against "
-            f"{interval(m.mean, m.low, m.high)} (decoding {number(h['accuracy'])}, schedule "
-            f"{number(h['schedule_success'])})"
+            f"{interval(m.mean, m.low, m.high)} ({_why(h)})"
         )
         if h["ci95"][0] > m.high:
             short.append(r["point"].short)
@@ -568,9 +568,9 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
         "A team without a channel that reads the target off the contact once and then acts "
         "on its guess (`ratebound arena listening`, `results/listening.json`: the receiver "
         "decodes one observation with the meter's one-observation decoder, the sender pauses "
-        "as long as it listened; a held-out success, Wilson 95%), against learned `silence`: "
-        + "; ".join(cells)
-        + "."
+        "as long as it listened, and where no read's predicted success on the training "
+        "episodes beats one fixed guess the team guesses; a held-out success, Wilson 95%), "
+        "against learned `silence`: " + "; ".join(cells) + "."
     ]
     if short:
         lines.append(
@@ -588,19 +588,31 @@ def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     if below:
         lines.append(
             "Where it lies below ("
-            + "; ".join(f"{p}: schedule {number(h['schedule_success'])} with the true target, "
-                        f"decoding {number(h['accuracy'])}" for p, h in below)
+            + "; ".join(f"{p}: {_why(h, True)}" for p, h in below)
             + "), one read and a fixed schedule do worse than PPO's silent team; the scripted "
             "team is a lower bound on what a silent team reaches, so those points bound "
             "nothing."
-        )  # fmt: skip
+        )
     return lines
+
+
+def _why(h: Mapping[str, Any], long: bool = False) -> str:
+    """What explains a listening team's success: the fixed guess's share of episodes, or the
+    decoding accuracy and the schedule's own success with the true target."""
+    if h["fixed_guess"]:
+        return f"one fixed guess, right on {number(h['accuracy'])} of episodes: no read paid"
+    decoding = f"decoding {number(h['accuracy'])}"
+    schedule = f"schedule {number(h['schedule_success'])}"
+    if long:
+        return f"{schedule} with the true target, {decoding}"
+    return f"{decoding}, {schedule}"
 
 
 def _listening_cell(h: Mapping[str, Any] | None) -> str:
     if h is None:
         return "not measured"
-    return f"{interval(h['success'], *h['ci95'])} ({h['probe']}, step {h['step']})"
+    how = "fixed guess" if h["fixed_guess"] else f"{h['probe']}, step {h['step']}"
+    return f"{interval(h['success'], *h['ci95'])} ({how})"
 
 
 def _one_step_cell(d: Mapping[str, Any] | None) -> str:

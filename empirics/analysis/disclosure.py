@@ -73,6 +73,7 @@ __all__ = [
     "information_lower_bound",
     "one_step_lower_bound",
     "OneStepDecoder",
+    "fit_frequency_decoder",
     "fit_one_step_decoder",
     "measure",
 ]
@@ -484,6 +485,20 @@ def _frequency_decoder(
     return OneStepDecoder(
         0, float("nan"), loss, hits / len(train_t), np.zeros(width, bool), empty, empty, bias
     )
+
+
+def fit_frequency_decoder(
+    train_t: np.ndarray,
+    n_values: int,
+    width: int,
+    *,
+    rng: np.random.Generator,
+    folds: int = 4,
+) -> OneStepDecoder:
+    """The decoder that reads nothing (:func:`_frequency_decoder`: the most frequent training
+    target, at step 0), scored on the folds :func:`fit_one_step_decoder` draws from the same
+    ``rng`` state, so its cross-validated accuracy compares with a probe's decoder's."""
+    return _frequency_decoder(width, train_t, n_values, _folds(train_t, folds, rng))
 
 
 def fit_one_step_decoder(

@@ -12,7 +12,10 @@ team can be read against what its arena lets a silent team reach:
    episodes with the true target in place of the guess. The probe kept is the one whose
    cross-validated decoding accuracy times that schedule success (the success it predicts)
    is largest: the whole choice spends training episodes only. (Decoding well is not enough:
-   a late read or a probe that drags the bar costs the schedule more than it gains.)
+   a late read or a probe that drags the bar costs the schedule more than it gains.) One more
+   candidate, :data:`NO_PROBE`, listens to nothing: the informed team on the most frequent
+   training target from step 0 (the frequency decoder, the schedule at step 0), so a probe is
+   kept only where its predicted success beats the guess that needs no contact at all.
 2. On fresh episodes run :func:`empirics.scripted.listening_policy`: the probe until the
    chosen control step ``s``, then the decoder's guess, the sender pausing ``s`` control steps
    so that the hands move in lockstep, then the informed team on the guess.
@@ -46,7 +49,10 @@ from empirics import scripted
 from empirics.analysis import disclosure
 from empirics.arenas.base import MESSAGE_SLOTS, MultiAgentArena
 
-__all__ = ["Listening", "oracle_guess", "measure"]
+__all__ = ["NO_PROBE", "Listening", "oracle_guess", "measure"]
+
+#: the candidate that reads nothing: one fixed guess (the most frequent training target)
+NO_PROBE = "none"
 
 
 def oracle_guess(obs: jax.Array, symbol: jax.Array) -> jax.Array:
@@ -78,6 +84,7 @@ class Listening:
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["overrides"] = dict(self.overrides)
+        d["fixed_guess"] = self.probe == NO_PROBE
         for k in ("ci95", "accuracy_ci95", "schedule_ci95"):
             d[k] = list(d[k])
         d["candidates"] = {
@@ -126,12 +133,21 @@ def measure(
         sched = float(np.mean(np.asarray(
             scripted.evaluate(arena, schedule, k_train, train_episodes)["success"]
         )))  # fmt: skip
-        fitted.append((probe, dec, sched))
+        fitted.append((probe.name, probe, dec, sched))
         say(
             f"{probe.name}: step {dec.index * stride}, cv accuracy {dec.cv_accuracy:.3f}, "
             f"schedule on training episodes {sched:.3f}"
         )
-    probe, dec, _ = max(fitted, key=lambda f: f[1].cv_accuracy * f[2])
+    fixed = disclosure.fit_frequency_decoder(
+        trains[0]["target"], n_values, width, rng=np.random.default_rng(seed)
+    )
+    informed = scripted.listening_policy(arena, probes[0].make(arena), oracle_guess, 0)
+    sched = float(np.mean(np.asarray(
+        scripted.evaluate(arena, informed, k_train, train_episodes)["success"]
+    )))  # fmt: skip
+    fitted.append((NO_PROBE, probes[0], fixed, sched))
+    say(f"{NO_PROBE}: fixed guess, cv accuracy {fixed.cv_accuracy:.3f}, informed team {sched:.3f}")
+    name, probe, dec, _ = max(fitted, key=lambda f: f[2].cv_accuracy * f[3])
     step = dec.index * stride
 
     def guess(obs, symbol):
@@ -147,13 +163,13 @@ def measure(
     accuracy, acc_ci = _rate(dec.predict(obs) == held["target"])
     sched, sched_ci = _rate(np.asarray(out_sched["success"]))
     say(
-        f"{arena.registry_name} listening through {probe.name} at step {step}: success "
+        f"{arena.registry_name} listening through {name} at step {step}: success "
         f"{success:.3f} [{ci[0]:.3f}, {ci[1]:.3f}], accuracy {accuracy:.3f}, schedule {sched:.3f}"
     )
     return Listening(
         arena=arena.registry_name,
         overrides=tuple(overrides),
-        probe=probe.name,
+        probe=name,
         step=step,
         c=dec.c,
         success=success,
@@ -165,6 +181,6 @@ def measure(
         train_episodes=train_episodes,
         episodes=episodes,
         candidates=tuple(
-            (p.name, d.index * stride, d.cv_loss, d.cv_accuracy, sch) for p, d, sch in fitted
+            (n, d.index * stride, d.cv_loss, d.cv_accuracy, sch) for n, _, d, sch in fitted
         ),
     )

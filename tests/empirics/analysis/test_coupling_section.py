@@ -393,6 +393,12 @@ def test_a_listening_team_above_learned_silence_names_a_learning_shortfall(tmp_p
     text = _silence_statement(lines)
     assert f"Where it lies below (b {lo_b}: schedule 0.970 with the true target" in text
     assert "those points bound nothing" in text
+    heard["lo"] = {**heard["lo"], "probe": "none", "step": 0, "fixed_guess": True}
+    (root / "listening.json").write_text(json.dumps({"measurements": heard}))
+    lines, tables = C.coupling_section(recs, root)  # no read beat the fixed guess there
+    text = _silence_statement(lines)
+    assert f"Where it lies below (b {lo_b}: one fixed guess, right on 0.800 of episodes" in text
+    assert "| 0.100 [0.050, 0.150] (fixed guess) |" in "\n".join(lines)
     fig = C.coupling_figure(tables)  # the success panel draws both measured points, dashed
     lines = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     heard_line = lines["listening team (scripted)"]

@@ -18,23 +18,44 @@ def _follower3():
 @pytest.mark.slow
 def test_a_contact_that_discloses_lets_a_silent_team_beat_one_that_does_not():
     """With backdrive 0.3 under 1e-4 m encoder noise (about 1.3 bits disclosed) the listening
-    team decodes well above chance and solves more episodes than on the same arena with the
-    arms non-backdrivable (nothing disclosed), where its guess is near chance; every rate is a
-    share of its episodes, and the record names the probe and step it chose."""
+    team reads the contact, decodes well above chance and solves more episodes than on the
+    same arena with the arms non-backdrivable (nothing disclosed), where no read decodes
+    better than chance; every rate is a share of its episodes, and the record names the
+    candidate and step it kept, beside the fixed guess it was weighed against."""
     probes = _follower3()
     got = {}
     for b in (0.3, 0.0):
         env = arenas.load("bimanual_pc", backdrive=b, proprio_noise=1e-4)
         got[b] = listening.measure(env, train_episodes=48, episodes=32, probes=probes)
     open_, shut = got[0.3], got[0.0]
+    assert open_.probe == "follower_3" and open_.step > 0 and not open_.to_dict()["fixed_guess"]
     assert open_.accuracy > 0.5 and shut.accuracy < 0.5
     assert open_.success > shut.success + 0.2
     for r in got.values():
-        assert r.probe == "follower_3" and r.step % 2 == 0
+        assert r.step % 2 == 0
         for v in (r.success, r.accuracy, r.schedule_success):
             assert (v * 32) == pytest.approx(round(v * 32))
         d = r.to_dict()
-        assert set(d["candidates"]) == {"follower_3"} and json.dumps(d)
+        assert set(d["candidates"]) == {"follower_3", listening.NO_PROBE} and json.dumps(d)
+        fixed = d["candidates"][listening.NO_PROBE]
+        assert fixed["step"] == 0 and fixed["train_schedule_success"] == 1.0
+
+
+@pytest.mark.slow
+def test_a_read_whose_schedule_breaks_the_grip_loses_to_the_fixed_guess():
+    """On the stiff arm (backdrive 0.003, under noise) the follower's read decodes the target
+    better than a guess does, but probing long enough to read it costs the schedule most of
+    its episodes even with the true target: its predicted success is below the fixed guess's,
+    so the team keeps the candidate that reads nothing (the informed team on the most frequent
+    training target from step 0) and is right exactly where that guess is."""
+    env = arenas.load("bimanual_pc", backdrive=0.003, proprio_noise=1e-4)
+    r = listening.measure(env, train_episodes=32, episodes=32, probes=_follower3())
+    c = r.to_dict()["candidates"]
+    read, fixed = c["follower_3"], c[listening.NO_PROBE]
+    assert read["cv_accuracy"] > fixed["cv_accuracy"]
+    assert read["cv_accuracy"] * read["train_schedule_success"] < fixed["cv_accuracy"]
+    assert r.probe == listening.NO_PROBE and r.step == 0 and r.to_dict()["fixed_guess"]
+    assert r.schedule_success == 1.0 and r.success == r.accuracy
 
 
 def test_measure_refuses_too_few_episodes_before_any_rollout():
