@@ -17,6 +17,9 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
   measures how much of the target the coupling itself carries.
 * :func:`listening_policy` -- on the bimanual arenas, a team with no channel whose receiver
   decodes the target from one observation of the contact and then acts as if informed.
+* :func:`pivot_policy` -- on the bimanual arenas, a team with no channel that reads nothing:
+  the receiver heads for one fixed point in every episode and the informed sender swings the
+  bar about it (the strategy :mod:`empirics.analysis.silent_ceiling` bounds by geometry).
 * :func:`evaluate` -- success of a scripted team over a batch of first episodes.
 
 Policies and compiled programs are built once per static structure and reused: an arena is
@@ -498,6 +501,73 @@ def listening_policy(
     return init, act
 
 
+#: default swing rate of :func:`pivot_policy`, in units of ``step_len / span`` radians per
+#: control step (the sender hand's arc speed over a hand step; per-axis saturation lets a
+#: diagonal step go up to sqrt 2 further)
+PIVOT_SWING = 1.4
+
+
+def pivot_policy(
+    arena: MultiAgentArena, receiver_xy: tuple[float, float], swing: float = PIVOT_SWING
+) -> Policy:
+    """A team without a channel whose receiver does the same thing in every episode.
+
+    The receiver heads for the fixed point ``R = receiver_xy`` (world ``xy``) raised by the
+    informed team's rise, reading only its own hand position, so its commands carry nothing
+    of the target. The informed sender, which sees the partner's hand, keeps its own hand one
+    grip span ``L`` (the settled start separation) from the receiver's next position, at an
+    angle that turns each control step by at most ``swing * step_len / L`` radians toward
+    ``theta_k = atan2(c_k - R)``, the direction from ``R`` to target ``k``'s bar centre
+    ``c_k``; with the bar centred between the hands its centre then lies on the ray from
+    ``R`` to ``c_k``, at ``L / 2`` from ``R``. Target ``k`` is in reach when
+    ``| |c_k - R| - L / 2 | <= tolerance`` (the level bar of
+    :func:`empirics.analysis.silent_ceiling.reachable`) and the physics keeps the grip
+    through the swing, which is what evaluating this team measures.
+    """
+    name = _arena_name(arena)
+    if name not in ("bimanual", "bimanual_pc"):
+        raise ValueError(f"no pivot team for arena {name!r}: defined for bimanual arenas")
+    point = tuple(float(v) for v in receiver_xy)
+    if len(point) != 2 or not all(math.isfinite(v) for v in point):
+        raise ValueError(f"the receiver point must be two finite numbers, got {receiver_xy!r}")
+    if not math.isfinite(swing) or swing <= 0:
+        raise ValueError(f"the swing rate must be finite and > 0, got {swing}")
+    return _built(_pivot_bimanual, _ArenaKey(arena), point, float(swing))
+
+
+def _pivot_bimanual(arena, receiver_xy, swing: float, lift_margin: float = 0.03) -> Policy:
+    sl_s = _mjx.layout_slices(arena.sender_layout)
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    step_len, rise = _bimanual_motion(arena, lift_margin)
+    start = arena.hand_start
+    span = jnp.linalg.norm(start[0] - start[1])
+    here = jnp.asarray(receiver_xy, jnp.float32)
+    park = jnp.concatenate([here, start[1][2:] + rise])
+    centre = arena.targets + arena.bar_start[:2] - here
+    heading = jnp.arctan2(centre[:, 1], centre[:, 0])
+    turn = swing * step_len / span
+
+    def init(key):
+        return {}
+
+    def act(obs, symbol, memory):
+        o = obs["left"]
+        k = jnp.argmax(o[sl_s["target"]])
+        me, other = o[sl_s["hand_pos"]], o[sl_s["partner_hand"]]
+        nxt = other + jnp.clip((park - other) / step_len, -1.0, 1.0) * step_len
+        d = me[:2] - other[:2]
+        now = jnp.arctan2(d[1], d[0])
+        gap = jnp.mod(heading[k] - now + jnp.pi, 2 * jnp.pi) - jnp.pi
+        angle = now + jnp.clip(gap, -turn, turn)
+        arm = span * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
+        want = jnp.concatenate([nxt[:2] + arm, nxt[2:]])
+        a_l = (want - me) / step_len
+        a_r = (park - obs["right"][sl_r["hand_pos"]]) / step_len
+        return {"left": jnp.clip(a_l, -1.0, 1.0), "right": jnp.clip(a_r, -1.0, 1.0)}, memory
+
+    return init, act
+
+
 # ----------------------------------------------------------------------------- registry
 
 
@@ -543,8 +613,9 @@ def evaluate(
     padded to the same shape, so the tick compiles once); each keeps its own key, so the
     outcomes do not depend on ``chunk``. Returns ``success``
     (bool[episodes]), ``return`` (float32[episodes]), ``length`` (int32[episodes]), ``drop``
-    (bool[episodes]) and ``reached`` (int32[episodes], from the policy memory where it keeps
-    that count, else 0).
+    (bool[episodes]), ``reached`` (int32[episodes], from the policy memory where it keeps
+    that count, else 0) and ``target`` (int32[episodes], the episode's hidden target index,
+    so that outcomes can be split by target).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -585,6 +656,7 @@ def _programs(key: _ArenaKey, policy: Policy) -> tuple[Callable, Callable]:
             "return": jnp.zeros((), jnp.float32),
             "length": jnp.zeros((), jnp.int32),
             "reached": jnp.zeros((), jnp.int32),
+            "target": jnp.asarray(state.info["hidden"], jnp.int32),
         }
         return state, init(k_pol), engineered_symbol(arena, state.obs[arena.sender]), out
 
@@ -599,6 +671,7 @@ def _programs(key: _ArenaKey, policy: Policy) -> tuple[Callable, Callable]:
             "return": out["return"] + jnp.where(live, nxt.reward[arena.receiver], 0.0),
             "length": out["length"] + live.astype(jnp.int32),
             "reached": jnp.where(live, memory.get("reached", jnp.int32(0)), out["reached"]),
+            "target": out["target"],
         }
         return nxt, memory, symbol, out
 

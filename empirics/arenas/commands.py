@@ -11,6 +11,8 @@ Subcommands::
     ratebound arena listening [--arena A] [--set F=V ...] [--json] [--out F]
                                                    silent team: decode one contact reading, act
     ratebound arena ceiling [--arena bimanual_pc] [--json]  a silent team's geometric ceiling
+    ratebound arena pivot [--arena A] [--set F=V ...] [--json] [--out F]
+                                                   the ceiling's silent strategy, in physics
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
 
@@ -257,6 +259,29 @@ def _listening(args) -> int:
     return 0
 
 
+def _pivot(args) -> int:
+    from empirics import scripted
+    from empirics.analysis import pivot
+
+    m = _begin_measurement(args)
+    result = pivot.measure(
+        m.env,
+        overrides=m.overrides,
+        train_episodes=args.train_episodes,
+        episodes=args.episodes,
+        seed=args.seed,
+        swing_rate=scripted.PIVOT_SWING if args.swing is None else args.swing,
+        progress=m.say,
+    )
+    record = {**result.to_dict(), "seed": args.seed}
+    what = (
+        "success of a team without a channel whose receiver parks at one point in every "
+        "episode while the informed sender swings the bar about it (ratebound arena pivot)"
+    )
+    _finish_measurement(args, m, record, what)
+    return 0
+
+
 def _read_json_object(path: str) -> dict:
     from pathlib import Path
 
@@ -419,6 +444,28 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_listening)
+    p = sub.add_parser(
+        "pivot", help="silent team: receiver parked at one point, the sender swings the bar"
+    )
+    p.add_argument("--arena", default="bimanual_pc", choices=("bimanual", "bimanual_pc"))
+    p.add_argument(
+        "--set",
+        type=field_value_argument,
+        action="append",
+        default=[],
+        metavar="F=V",
+        help="arena configuration field (repeatable)",
+    )
+    p.add_argument("--train-episodes", type=int, default=64, help="episodes that pick the point")
+    p.add_argument("--episodes", type=int, default=256, help="held-out episodes of the team")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--swing", type=float, default=None, help="turn per step, in step_len / span (1.4)"
+    )
+    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
+    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_pivot)
     p = sub.add_parser("ceiling", help="geometric ceiling of a silent team on a bimanual arena")
     p.add_argument("--arena", default="bimanual_pc")
     p.add_argument("--json", action="store_true")

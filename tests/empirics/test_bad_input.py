@@ -478,3 +478,20 @@ def test_listening_refuses_a_measurement_already_stored_and_too_few_episodes(tmp
     }
     rc, _, err = _run(["arena", "listening", "--train-episodes", "4"], capsys)
     assert rc == 2 and ">= 16 training episodes" in _one_line_error(err, "arena")
+
+
+def test_pivot_refuses_a_stored_measurement_a_bad_swing_and_no_episodes(tmp_path, capsys):
+    """`arena pivot --out F` never overwrites an entry of F without --replace; a swing rate
+    that is not a positive number and zero episodes are one line on stderr (exit 2), all
+    before any rollout."""
+    out = tmp_path / "pivot.json"
+    out.write_text(json.dumps({"measurements": {"bimanual_pc": {"success": 1}}}))
+    rc, _, err = _run(["arena", "pivot", "--out", str(out)], capsys)
+    assert rc == 2 and "already holds 'bimanual_pc'" in _one_line_error(err, "arena")
+    assert json.loads(out.read_text())["measurements"]["bimanual_pc"] == {"success": 1}
+    rc, _, err = _run(["arena", "pivot", "--swing", "-1"], capsys)
+    assert rc == 2 and "swing rate must be finite and > 0, got -1.0" in _one_line_error(
+        err, "arena"
+    )
+    rc, _, err = _run(["arena", "pivot", "--episodes", "0"], capsys)
+    assert rc == 2 and ">= 1 episode" in _one_line_error(err, "arena")

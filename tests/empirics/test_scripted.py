@@ -71,7 +71,9 @@ def test_evaluate_outcomes_depend_on_the_key_alone(uav):
     fresh_a = scripted.evaluate(uav, scripted.floor_policy(uav), k_a, 96)
     reused_b = scripted.evaluate(uav, scripted.floor_policy(uav), k_b, 96)
     assert scripted.program_cache_info().misses == 1
-    assert set(fresh_a) == set(fresh_b) == {"success", "return", "length", "drop", "reached"}
+    assert (
+        set(fresh_a) == set(fresh_b) == {"success", "return", "length", "drop", "reached", "target"}
+    )
     for name in fresh_a:
         want_a, want_b = np.asarray(fresh_a[name]), np.asarray(fresh_b[name])
         np.testing.assert_array_equal(np.asarray(reused_a[name]), want_a)
@@ -315,3 +317,69 @@ def test_listening_rejects_other_arenas_and_negative_steps(uav):
         scripted.listening_policy(uav, probe, lambda o, s: s, 2)
     with pytest.raises(ValueError, match="step must be >= 0"):
         scripted.listening_policy(arenas.load(PARTIAL), probe, lambda o, s: s, -1)
+
+
+def test_the_pivot_receiver_acts_on_its_own_hand_alone():
+    """The pivot team is silent: whatever the symbol and whatever the sender sees, the
+    receiver's command is a function of its own observation; the sender's turns with the
+    target it reads from its one-hot."""
+    env = arenas.load(PARTIAL)
+    _, act = scripted.pivot_policy(env, (0.0, 0.175))
+    sl_s = _mjx.layout_slices(env.sender_layout)
+    obs = _random_obs(env, jax.random.key(5))
+    start = env.hand_start  # the sender at its start grip, so its turn does not saturate
+    mine = obs[env.sender].at[sl_s["hand_pos"]].set(start[0])
+    mine = mine.at[sl_s["partner_hand"]].set(start[1])
+    got = []
+    for k in range(4):
+        o = {**obs, env.sender: mine.at[sl_s["target"]].set(jnp.eye(4)[k])}
+        actions, _ = act(o, jnp.int32((k + 1) % 4), {})
+        got.append(actions)
+    for a in got[1:]:
+        np.testing.assert_array_equal(a[env.receiver], got[0][env.receiver])
+    assert len({tuple(np.asarray(a[env.sender]).round(6)) for a in got}) > 1
+
+
+def test_pivot_rejects_other_arenas_bad_points_and_bad_swings(uav):
+    """Only the bimanual arenas have a pivot team; its point is two finite numbers and its
+    swing rate a positive number."""
+    env = arenas.load(PARTIAL)
+    with pytest.raises(ValueError, match="no pivot team for arena 'uav_ugv'"):
+        scripted.pivot_policy(uav, (0.0, 0.0))
+    with pytest.raises(ValueError, match="two finite numbers"):
+        scripted.pivot_policy(env, (0.0, float("nan")))
+    with pytest.raises(ValueError, match="swing rate must be finite and > 0"):
+        scripted.pivot_policy(env, (0.0, 0.0), 0.0)
+
+
+@pytest.mark.slow
+def test_a_short_swing_keeps_the_grip_and_a_long_one_drops_the_bar():
+    """On the paper's arena, with the receiver parked at (0, 0.175), the two targets whose bar
+    centres lie about 25 degrees of swing from the start are reached in every episode; the two
+    the geometry does not reach there are not. Parked at (0.1, 0.1), where the geometry reaches
+    target 1 too after about 100 degrees of swing, the friction grip gives way first: target 1
+    ends in a drop. ``evaluate``'s ``target`` is what splits the outcomes."""
+    env = arenas.load(PARTIAL)
+    for point, won in (((0.0, 0.175), {2, 3}), ((0.1, 0.1), {2, 3})):
+        out = scripted.evaluate(env, scripted.pivot_policy(env, point), jax.random.key(6), 24)
+        hit, tgt = np.asarray(out["success"]), np.asarray(out["target"])
+        assert set(np.unique(tgt)) == {0, 1, 2, 3}
+        assert {int(t) for t in np.unique(tgt) if hit[tgt == t].all()} == won
+        assert not hit[~np.isin(tgt, list(won))].any()
+    assert np.asarray(out["drop"])[tgt == 1].all()
+
+
+def test_evaluate_names_each_episodes_target():
+    """``evaluate``'s ``target`` is the episode's hidden index: on the bimanual arena it is the
+    engineered symbol, which a policy keeping the symbol in its memory's ``reached`` reports."""
+    env = arenas.load(PARTIAL)
+    _, informed = scripted.informed_policy(env)
+
+    def act(obs, symbol, memory):
+        actions, _ = informed(obs, symbol, {})
+        return actions, {"reached": symbol}
+
+    pol = (lambda key: {"reached": jnp.int32(0)}, act)
+    out = scripted.evaluate(env, pol, jax.random.key(7), 12)
+    np.testing.assert_array_equal(np.asarray(out["target"]), np.asarray(out["reached"]))
+    assert out["target"].dtype == jnp.int32
