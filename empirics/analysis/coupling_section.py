@@ -47,7 +47,10 @@ value at every sweep point. Where ``results/listening.json`` measures a point
 (:mod:`empirics.analysis.listening`: a scripted team without a channel whose receiver acts on
 one decoded observation of the contact), its held-out success is set beside learned
 silence's (:func:`_listening_text`): an achieved silent success above PPO's says the disclosure
-is usable and the flat silence is the learner's.
+is usable and the flat silence is the learner's. Where ``results/pivot.json`` measures it
+(:mod:`empirics.analysis.pivot`: the receiver parked at one point, the informed sender swinging
+the bar), the success that needs no information at all is set beside it too
+(:func:`_pivot_text`).
 """
 
 from __future__ import annotations
@@ -253,7 +256,7 @@ def _se(c: stats.PairedContrast | stats.MeanCI) -> float:
     return c.half_width / q if q > 0 else math.nan
 
 
-def _read_measurements(root: Path, name: str = "disclosure") -> dict[str, Mapping[str, Any]]:
+def read_measurements(root: Path, name: str = "disclosure") -> dict[str, Mapping[str, Any]]:
     """The ``measurements`` of ``results/<name>.json`` (``ratebound arena <name> --out``);
     empty where the file does not exist."""
     path = root / f"{name}.json"
@@ -281,6 +284,19 @@ def _listening(entry: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def _pivot(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``pivot.json`` entry's team success and the targets it reaches (success >= 1/2)."""
+    per = {int(t): float(v["success"]) for t, v in entry["per_target"].items()}
+    return {
+        "success": float(entry["success"]),
+        "ci95": tuple(float(v) for v in entry["ci95"]),
+        "reached": tuple(t for t, v in sorted(per.items()) if v >= 0.5),
+        "per_target": per,
+        "episodes": int(entry["episodes"]),
+        "device": str(entry.get("device", "")),
+    }
+
+
 def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
     """An entry's one-observation reading (``bits``, ``ci95``, ``step``, ``probe``), None for
     a measurement made before the meter had it."""
@@ -295,8 +311,9 @@ def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
     }
 
 
-def _point_table(point: Point, records, measurements, heard=None) -> dict[str, Any]:
+def _point_table(point: Point, records, measurements, heard=None, parked=None) -> dict[str, Any]:
     heard_at = matching_measurement(heard or {}, point.arena, dict(point.overrides))
+    parked_at = matching_measurement(parked or {}, point.arena, dict(point.overrides))
     found = matching_measurement(measurements, point.arena, dict(point.overrides))
     disclosure = None
     if found is not None:
@@ -315,6 +332,7 @@ def _point_table(point: Point, records, measurements, heard=None) -> dict[str, A
         "point": point,
         "disclosure": disclosure,
         "listening": None if heard_at is None else _listening(heard_at[1]),
+        "pivot": None if parked_at is None else _pivot(parked_at[1]),
         "n": {c: len(v) for c, v in values.items()},
         "values": values,
         "success": {
@@ -608,6 +626,55 @@ def _why(h: Mapping[str, Any], long: bool = False) -> str:
     return f"{decoding}, {schedule}"
 
 
+def _pivot_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """What a silent scripted team that reads nothing reaches, against learned silence.
+
+    The pivot team (:mod:`empirics.analysis.pivot`) parks the receiver at one point in every
+    episode, so its success takes no information at all: where learned silence's t-interval
+    lies wholly above the pivot team's Wilson interval, the learned team does more than that
+    (it reads the disclosure, or swings better); where it lies wholly below, it misses a
+    strategy the arena allows without any information; where they overlap, learned silence's
+    level is what parking the receiver reaches."""
+    both = [r for r in rows if r.get("pivot") is not None and r["success"]["silence"]]
+    if not both:
+        return []
+    both = sorted(both, key=lambda r: (r["disclosure"] or {"bits": math.nan})["bits"])
+    cells, groups = [], {"above": [], "below": [], "level": []}
+    for r in both:
+        v, m = r["pivot"], r["success"]["silence"]
+        reached = ", ".join(str(t) for t in v["reached"]) or "none"
+        cells.append(
+            f"{r['point'].short}: {interval(v['success'], *v['ci95'])} (targets {reached}) "
+            f"against {interval(m.mean, m.low, m.high)}"
+        )
+        side = "above" if m.low > v["ci95"][1] else "below" if m.high < v["ci95"][0] else "level"
+        groups[side].append(r["point"].short)
+    lines = [
+        "A team without a channel that reads nothing (`ratebound arena pivot`, "
+        "`results/pivot.json`: the receiver parks at one point in every episode and the "
+        "informed sender swings the bar about it, the strategy the geometric ceiling bounds, "
+        "run in the physics), against learned `silence`: " + "; ".join(cells) + "."
+    ]
+    said = {
+        "level": "learned silence is what parking the receiver reaches, which takes no information",
+        "above": "learned silence does more than parking the receiver: it acts on what the "
+        "contact discloses or swings further",
+        "below": "learned silence falls short of a strategy that needs no information: a "
+        "learning shortfall",
+    }
+    for side in ("level", "above", "below"):
+        if groups[side]:
+            lines.append(f"At {', '.join(groups[side])}, {said[side]}.")
+    return lines
+
+
+def _pivot_cell(v: Mapping[str, Any] | None) -> str:
+    if v is None:
+        return "not measured"
+    reached = ", ".join(str(t) for t in v["reached"]) or "none"
+    return f"{interval(v['success'], *v['ci95'])} (targets {reached})"
+
+
 def _listening_cell(h: Mapping[str, Any] | None) -> str:
     if h is None:
         return "not measured"
@@ -634,9 +701,10 @@ def coupling_section(
     from empirics.experiments.specs import COUPLING_NOISE, SWEEPS
 
     root = Path(results_root) if results_root is not None else _REPO / "results"
-    measurements = _read_measurements(root)
-    heard = _read_measurements(root, "listening")
-    rows = [_point_table(p, records, measurements, heard) for p in coupling_points()]
+    measurements = read_measurements(root)
+    heard = read_measurements(root, "listening")
+    parked = read_measurements(root, "pivot")
+    rows = [_point_table(p, records, measurements, heard, parked) for p in coupling_points()]
     lines = [
         "## Communication value along the coupling axis (issue 47; not a paper experiment)",
         "",
@@ -711,8 +779,8 @@ def coupling_section(
         "the contrasts above. *One observation* is the meter's bound for the single best "
         "observation of its probe (the trainer's networks are memoryless, so it bounds what "
         "a learned receiver's action at one step can carry), beside the history's. *Listening "
-        "team* is a scripted team without a channel that acts on one decoded observation "
-        "(below):",
+        "team* is a scripted team without a channel that acts on one decoded observation, "
+        "*pivot team* one that reads nothing (both below):",
         "",
     ]
     lines += markdown_table(
@@ -721,6 +789,7 @@ def coupling_section(
             "disclosure (bits)",
             "one observation (bits)",
             "listening team (no channel)",
+            "pivot team (no channel)",
             *[f"`{c}`" for c in CONDITIONS],
         ],
         [
@@ -729,6 +798,7 @@ def coupling_section(
                 "—" if r["disclosure"] is None else number(r["disclosure"]["bits"]),
                 _one_step_cell(r["disclosure"]),
                 _listening_cell(r["listening"]),
+                _pivot_cell(r["pivot"]),
                 *(
                     "no records"
                     if r["success"][c] is None
@@ -742,6 +812,7 @@ def coupling_section(
     )
     quiet, trends["silence"] = _silence_text(rows, trends)
     quiet += _listening_text(rows)
+    quiet += _pivot_text(rows)
     lines += ["**Does the silent team read the disclosure?** " + " ".join(quiet), ""]
     return lines, {"points": rows, "trend": trends}
 

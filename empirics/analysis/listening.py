@@ -147,7 +147,8 @@ def measure(
     )))  # fmt: skip
     fitted.append((NO_PROBE, probes[0], fixed, sched))
     say(f"{NO_PROBE}: fixed guess, cv accuracy {fixed.cv_accuracy:.3f}, informed team {sched:.3f}")
-    name, probe, dec, _ = max(fitted, key=lambda f: f[2].cv_accuracy * f[3])
+    # on a tie (a probe whose decoder is the frequencies too) the fixed guess is kept
+    name, probe, dec, _ = max(fitted, key=lambda f: (f[2].cv_accuracy * f[3], f[0] == NO_PROBE))
     step = dec.index * stride
 
     def guess(obs, symbol):

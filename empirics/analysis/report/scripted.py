@@ -2,7 +2,8 @@ r"""What scripted teams and the physics alone reach, from committed measurement 
 scripted floor on the uncoupled arena (``results/floor.json``), silent scripted followers on
 the contact-rich arenas (``results/follower.json``), the disclosure of each arena
 (``results/disclosure.json``) with the requirements issue 42 sets the paper's partial arena,
-and the silent team's geometric ceiling there.
+and the silent team's geometric ceiling there, beside what its strategy reaches in the physics
+(``results/pivot.json``).
 """
 
 from __future__ import annotations
@@ -324,4 +325,44 @@ def silent_ceiling_blocks(root: Path | None) -> list[Block]:
             "without information; read the silence row against it."
         ),
         Table.of(("bar", "fraction of targets", "targets reached"), rows),
+        *pivot_blocks(root),
+    ]
+
+
+def pivot_blocks(root: Path | None) -> list[Block]:
+    """The level strategy run in the physics on the paper's partial arena (``ratebound arena
+    pivot``, the entry of ``results/pivot.json`` without overrides): its held-out success
+    and each target's, beside the level ceiling's targets."""
+    from empirics.analysis.coupling_section import matching_measurement, read_measurements
+
+    found = None
+    if root is not None:
+        found = matching_measurement(read_measurements(Path(root), "pivot"), PARTIAL, {})
+    if found is None:
+        return [Paragraph(f"No pivot-team measurement of `{PARTIAL}` (`results/pivot.json`).")]
+    e = found[1]
+    per = sorted((int(t), float(v["success"])) for t, v in e["per_target"].items())
+    lo, hi = e["ci95"]
+    reached = [t for t, v in per if v >= 0.5]
+    geometric = round(float(e["geometric_ceiling"]) * len(per))
+    lost = 1.0 - float(e["success"])
+    why = ""
+    if len(reached) < geometric and lost > 0:
+        why = (
+            f"; {number(float(e['drop']) / lost)} of the episodes it loses end in a drop, the "
+            "friction grip giving way during the swing"
+        )
+    return [
+        Paragraph(
+            f"The level strategy run in the physics (`ratebound arena pivot`: receiver parked "
+            f"at ({e['receiver_xy'][0]:.3f}, {e['receiver_xy'][1]:.3f}), chosen among "
+            f"{len(e['candidates'])} candidate points on {e['train_episodes']} training "
+            f"episodes; {e['episodes']} held-out episodes, {e['device']}): success "
+            f"{interval(float(e['success']), lo, hi)}, drops {number(float(e['drop']))}; "
+            "per target "
+            + ", ".join(f"{t}: {number(v)}" for t, v in per)
+            + f". It reaches {len(reached)} of the {len(per)} targets (success >= 0.5) where "
+            f"the level geometry reaches {geometric}{why}. This success takes no information, "
+            "so the silence rows are read against it as well as against the ceiling."
+        )
     ]

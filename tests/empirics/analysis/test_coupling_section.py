@@ -404,3 +404,41 @@ def test_a_listening_team_above_learned_silence_names_a_learning_shortfall(tmp_p
     heard_line = lines["listening team (scripted)"]
     assert list(heard_line.get_ydata()) == pytest.approx([0.10, 0.8])
     assert list(heard_line.get_xdata()) == pytest.approx([_bits(lo_b), _bits(hi_b)])
+
+
+def _pivot_entry(arena: str, overrides: dict, success: float, half: float = 0.05) -> dict:
+    return {
+        "arena": arena, "overrides": overrides, "success": success,
+        "ci95": [success - half, success + half], "episodes": 256, "device": "cpu:cpu",
+        "per_target": {"0": {"success": 0.0, "episodes": 64}, "2": {"success": 1.0, "episodes": 64},
+                       "3": {"success": 0.98, "episodes": 64}},
+    }  # fmt: skip
+
+
+def test_a_pivot_team_sorts_the_points_by_what_learned_silence_does_beyond_parking(tmp_path):
+    """With results/pivot.json, each measured point's pivot team (reads nothing) appears in the
+    success table with the targets it reaches, and the silence paragraph sorts the points:
+    overlapping intervals say learned silence is what parking reaches, silence wholly above
+    says it does more, wholly below names a learning shortfall."""
+    root = _root(tmp_path, _bits)
+    recs = _sweep_records(lambda d: 0.2, _bits)  # silence 0.3 at every sweep point
+    lines, tables = C.coupling_section(recs, root)
+    assert all(r["pivot"] is None for r in tables["points"])
+    assert "pivot" not in _silence_statement(lines)
+    betas = sorted(S.COUPLING_BACKDRIVE)
+    parked = {
+        "a": _pivot_entry("bimanual_pc", _sweep_overrides(betas[0]), 0.32),  # overlaps 0.3
+        "b": _pivot_entry("bimanual_pc", _sweep_overrides(betas[1]), 0.10),  # silence above
+        "c": _pivot_entry("bimanual_pc", _sweep_overrides(betas[-1]), 0.60),  # silence below
+    }
+    (root / "pivot.json").write_text(json.dumps({"measurements": parked}))
+    lines, tables = C.coupling_section(recs, root)
+    got = {r["point"].short: r["pivot"] for r in tables["points"] if r["pivot"]}
+    assert {k: v["reached"] for k, v in got.items()} == {
+        f"b {b}": (2, 3) for b in (betas[0], betas[1], betas[-1])
+    }
+    text = _silence_statement(lines)
+    assert f"At b {betas[0]}, learned silence is what parking the receiver reaches" in text
+    assert f"At b {betas[1]}, learned silence does more than parking the receiver" in text
+    assert f"At b {betas[-1]}, learned silence falls short of a strategy that needs" in text
+    assert "| 0.600 [0.550, 0.650] (targets 2, 3) |" in "\n".join(lines)

@@ -25,6 +25,7 @@ MODULES = [
     "empirics.overrides",
     "empirics.arenas.toy",
     "empirics.analysis.silent_ceiling",
+    "empirics.analysis.pivot",
     "empirics.arenas.commands",
 ]
 

@@ -75,10 +75,12 @@ def test_the_oracle_guess_is_the_symbol():
 @pytest.mark.slow
 def test_on_the_papers_arena_the_team_can_only_guess_one_target():
     """The noise-free paper arena shows the receiver nothing that varies with the target, so
-    the decoder is the training frequencies read at step 0: the team is the informed team on
-    one fixed guess, and it succeeds exactly on the episodes whose target that guess is."""
+    every decoder is the training frequencies read at step 0, tied with the candidate that
+    reads nothing, which is kept: the team is the informed team on one fixed guess, and it
+    succeeds exactly on the episodes whose target that guess is."""
     env = arenas.load("bimanual_pc")
     r = listening.measure(env, train_episodes=32, episodes=32, probes=_follower3())
+    assert r.probe == listening.NO_PROBE and r.to_dict()["fixed_guess"]
     assert r.step == 0 and np.isnan(r.c) and r.schedule_success == 1.0
     assert r.success == r.accuracy < 0.5
 

@@ -309,6 +309,34 @@ def test_follower_section_reads_follower_json(tmp_path):
     assert section.index("| 0 |") < section.index("| 3 |") and "`abc1234`" in section
 
 
+def test_the_pivot_team_is_reported_beside_the_geometric_ceiling(tmp_path):
+    """With the ceiling's file and results/pivot.json, the report sets the strategy's held-out
+    success in the physics, per target, beside the level ceiling, and says what share of the
+    lost episodes dropped the bar; without pivot.json it says the measurement is missing."""
+    import json
+
+    ceiling = {"level": {"fraction": 0.75, "reached": [0, 1, 3]},
+               "tilted": {"fraction": 1.0, "reached": [0, 1, 2, 3]}}  # fmt: skip
+    (tmp_path / f"{PC}_silent_ceiling.json").write_text(json.dumps(ceiling))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    assert f"No pivot-team measurement of `{PC}`" in rep.markdown
+    entry = {
+        "arena": PC, "overrides": {}, "receiver_xy": [-0.1, 0.1], "success": 0.5,
+        "ci95": [0.44, 0.56], "drop": 0.4, "episodes": 256, "train_episodes": 64,
+        "geometric_ceiling": 0.75, "device": "cpu:cpu", "candidates": [{}, {}],
+        "per_target": {str(t): {"success": v, "episodes": 64}
+                       for t, v in enumerate((0.0, 0.0, 1.0, 1.0))},
+    }  # fmt: skip
+    (tmp_path / "pivot.json").write_text(json.dumps({"measurements": {PC: entry}}))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    text = rep.markdown[rep.markdown.index("The level strategy run in the physics") :]
+    text = text.split("\n")[0]
+    assert "receiver parked at (-0.100, 0.100), chosen among 2 candidate points" in text
+    assert "success 0.500 [0.440, 0.560], drops 0.400; per target 0: 0.000" in text
+    assert "It reaches 2 of the 4 targets (success >= 0.5) where the level geometry " in text
+    assert "reaches 3; 0.800 of the episodes it loses end in a drop" in text
+
+
 def test_records_outside_the_tables_are_listed(report):
     """Below-budget readings (and unknown specs) are listed, not silently dropped."""
     md = report.markdown
