@@ -902,7 +902,8 @@ def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
     """Each condition's success (mean, 95% t-interval) at the knob's arena's points (the
     sweep's and ``main``'s noise-free ends), joined in knob order: the parts of the two
     contrasts, where a flat ``silence`` line shows the disclosure left unused; beside them,
-    dashed, the listening team's held-out success where ``listening.json`` measures it."""
+    dashed, the listening team's held-out success where ``listening.json`` measures it, and
+    dotted the pivot team's (reads nothing) where ``pivot.json`` does."""
     knob = sorted(
         (r for r in rows if r["point"].arena in _knob_arenas()),
         key=lambda r: _knob_value(r["point"]),
@@ -915,15 +916,21 @@ def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
         yerr = [[m.mean - m.low for m in ms], [m.high - m.mean for m in ms]]
         ax.errorbar(xs, [m.mean for m in ms], yerr=yerr, marker="o", capsize=3, lw=1,
                     color=color, label=cond)  # fmt: skip
-    heard = [(r["disclosure"]["bits"], r["listening"]) for r in knob if r["listening"]]
-    if heard:  # the scripted silent team that acts on one decoded observation (no channel)
-        xs, hs = [x for x, _ in heard], [h for _, h in heard]
+    scripted = (  # the silent scripted teams: one decoded observation; nothing read at all
+        ("listening", "s", "--", "tab:gray", "listening team (scripted)"),
+        ("pivot", "^", ":", "tab:brown", "pivot team (scripted)"),
+    )
+    for key, marker, ls, color, label in scripted:
+        got = [(r["disclosure"]["bits"], r[key]) for r in knob if r.get(key)]
+        if not got:
+            continue
+        xs, hs = [x for x, _ in got], [h for _, h in got]
         yerr = [
             [h["success"] - h["ci95"][0] for h in hs],
             [h["ci95"][1] - h["success"] for h in hs],
         ]
-        ax.errorbar(xs, [h["success"] for h in hs], yerr=yerr, marker="s", capsize=3, lw=1,
-                    ls="--", color="tab:gray", label="listening team (scripted)")  # fmt: skip
+        ax.errorbar(xs, [h["success"] for h in hs], yerr=yerr, marker=marker, capsize=3, lw=1,
+                    ls=ls, color=color, label=label)  # fmt: skip
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success")
     ax.set_title("success along the knob (knob order)")

@@ -442,3 +442,6 @@ def test_a_pivot_team_sorts_the_points_by_what_learned_silence_does_beyond_parki
     assert f"At b {betas[1]}, learned silence does more than parking the receiver" in text
     assert f"At b {betas[-1]}, learned silence falls short of a strategy that needs" in text
     assert "| 0.600 [0.550, 0.650] (targets 2, 3) |" in "\n".join(lines)
+    fig = C.coupling_figure(tables)  # the success panel draws the pivot team, dotted
+    drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
+    assert list(drawn["pivot team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.10, 0.60])
