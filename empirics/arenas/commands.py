@@ -282,6 +282,26 @@ def _pivot(args) -> int:
     return 0
 
 
+def _configuration_argument(p: argparse.ArgumentParser) -> None:
+    """``--set F=V`` (repeatable): the arena configuration a measurement is made on."""
+    p.add_argument(
+        "--set",
+        type=field_value_argument,
+        action="append",
+        default=[],
+        metavar="F=V",
+        help="arena configuration field (repeatable)",
+    )
+
+
+def _stored_arguments(p: argparse.ArgumentParser) -> None:
+    """``--out F``, ``--replace`` and ``--json`` of a measurement stored by key
+    (:func:`_begin_measurement`, :func:`_finish_measurement`)."""
+    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
+    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
+    p.add_argument("--json", action="store_true")
+
+
 def _read_json_object(path: str) -> dict:
     from pathlib import Path
 
@@ -409,62 +429,35 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         "disclosure", help="bits about the hidden variable that reach the blind agent physically"
     )
     p.add_argument("--arena", required=True, help="registry name")
-    p.add_argument(
-        "--set",
-        type=field_value_argument,
-        action="append",
-        default=[],
-        metavar="F=V",
-        help="arena configuration field (repeatable)",
-    )
+    _configuration_argument(p)
     p.add_argument("--episodes", type=int, default=512, help="half train the predictor, half score")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--stride", type=int, default=2, help="keep every stride-th observation")
-    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
-    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
-    p.add_argument("--json", action="store_true")
+    _stored_arguments(p)
     p.set_defaults(func=_disclosure)
     p = sub.add_parser(
         "listening", help="silent team that decodes the target from one contact observation"
     )
     p.add_argument("--arena", default="bimanual_pc", choices=("bimanual", "bimanual_pc"))
-    p.add_argument(
-        "--set",
-        type=field_value_argument,
-        action="append",
-        default=[],
-        metavar="F=V",
-        help="arena configuration field (repeatable)",
-    )
+    _configuration_argument(p)
     p.add_argument("--train-episodes", type=int, default=256, help="episodes the decoders fit")
     p.add_argument("--episodes", type=int, default=256, help="held-out episodes of the team")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--stride", type=int, default=2, help="steps between candidate reads")
-    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
-    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
-    p.add_argument("--json", action="store_true")
+    _stored_arguments(p)
     p.set_defaults(func=_listening)
     p = sub.add_parser(
         "pivot", help="silent team: receiver parked at one point, the sender swings the bar"
     )
     p.add_argument("--arena", default="bimanual_pc", choices=("bimanual", "bimanual_pc"))
-    p.add_argument(
-        "--set",
-        type=field_value_argument,
-        action="append",
-        default=[],
-        metavar="F=V",
-        help="arena configuration field (repeatable)",
-    )
+    _configuration_argument(p)
     p.add_argument("--train-episodes", type=int, default=64, help="episodes that pick the point")
     p.add_argument("--episodes", type=int, default=256, help="held-out episodes of the team")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--swing", type=float, default=None, help="turn per step, in step_len / span (1.4)"
     )
-    p.add_argument("--out", default=None, help="JSON file to add this measurement to")
-    p.add_argument("--replace", action="store_true", help="replace an entry already in --out")
-    p.add_argument("--json", action="store_true")
+    _stored_arguments(p)
     p.set_defaults(func=_pivot)
     p = sub.add_parser("ceiling", help="geometric ceiling of a silent team on a bimanual arena")
     p.add_argument("--arena", default="bimanual_pc")
