@@ -1,4 +1,4 @@
-"""Hypothesis profiles and the shared-data fixture.
+"""Hypothesis profiles, the shared-data fixture, and the release of compiled programs.
 
 Profiles: ``ci`` (the default: no deadline, the budget set per test by ``max_examples`` caps)
 and ``derandomized`` (the same, reproducible run to run). Select with HYPOTHESIS_PROFILE.
@@ -6,7 +6,9 @@ and ``derandomized`` (the same, reproducible run to run). Select with HYPOTHESIS
 
 from __future__ import annotations
 
+import gc
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -35,3 +37,35 @@ def shared_dpomdp_dir() -> Path:
     if not path.is_dir():
         pytest.skip(f"reference data not present at {path} (the ../shared checkout is absent)")
     return path
+
+
+#: module-level caches that keep compiled programs alive: ``(module, attribute)``
+_PROGRAM_CACHES = (
+    ("empirics.scripted", "clear_caches"),
+    ("empirics.ppo.train", "_cached_trainer.cache_clear"),
+    ("empirics.es.train", "_cached_trainer.cache_clear"),
+    ("empirics.analysis.producer", "_program.cache_clear"),
+)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_programs():
+    """Release every compiled program when a test module ends.
+
+    One pytest process compiles thousands of XLA CPU executables over the slow suite, each
+    holding its own code mappings; kept alive by JAX's caches and ours, they pile up until a
+    compile deep into the run segfaults (measured: the 59th slow test, every time, while the
+    same test passes in a process of its own). A module's programs are not shared with the
+    next module's, so dropping them costs little."""
+    yield
+    for module, attr in _PROGRAM_CACHES:
+        owner = sys.modules.get(module)
+        if owner is None:
+            continue
+        target = owner
+        for part in attr.split("."):
+            target = getattr(target, part)
+        target()
+    if "jax" in sys.modules:
+        sys.modules["jax"].clear_caches()
+    gc.collect()
