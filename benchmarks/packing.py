@@ -168,16 +168,17 @@ def bench_phases(args, trainer, state, update_s: float, phys: float, n_envs: int
         times.append((time.perf_counter() - t0) / args.chunk)
     rollout_s = min(times)
     physics_s = n_envs * args.rollout_len / phys
+    parts = {
+        "physics_in_rollout_s": physics_s,
+        "policy_and_channel_s": rollout_s - physics_s,
+        "ppo_update_s": update_s - rollout_s,
+    }
     out = {
         "update_s": round(update_s, 5),
         "rollout_s": round(rollout_s, 5),
-        "physics_in_rollout_s": round(physics_s, 5),
-        "policy_and_channel_s": round(rollout_s - physics_s, 5),
-        "ppo_update_s": round(update_s - rollout_s, 5),
-    }
-    out["shares"] = {
-        k: round(out[k] / update_s, 4)
-        for k in ("physics_in_rollout_s", "policy_and_channel_s", "ppo_update_s")
+        **{k: round(v, 5) for k, v in parts.items()},
+        # from the unrounded parts: a short update's 5-place parts would not sum to it
+        "shares": {k: round(v / update_s, 4) for k, v in parts.items()},
     }
     say(f"phases per update: {out}")
     return out

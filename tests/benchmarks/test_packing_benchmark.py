@@ -60,7 +60,7 @@ def test_cpu_smoke_run_writes_one_row_per_job_count(tmp_path, bench):
         ratio = row["train_steps_per_s"] / row["physics_steps_per_s"]
         assert row["ratio_train_over_physics"] == pytest.approx(ratio, abs=1e-4)  # 4 places
         ph = row["phases"]
-        assert 0 < ph["rollout_s"] and ph["physics_in_rollout_s"] > 0
+        assert 0 < ph["rollout_s"] and ph["shares"]["physics_in_rollout_s"] > 0
         parts = ph["physics_in_rollout_s"] + ph["policy_and_channel_s"] + ph["ppo_update_s"]
         assert parts == pytest.approx(ph["update_s"], abs=3e-5)
         assert sum(ph["shares"].values()) == pytest.approx(1.0, abs=1e-3)
