@@ -52,11 +52,11 @@ _PROGRAM_CACHES = (
 def _release_compiled_programs():
     """Release every compiled program when a test module ends.
 
-    One pytest process compiles thousands of XLA CPU executables over the slow suite, each
-    holding its own code mappings; kept alive by JAX's caches and ours, they pile up until a
-    compile deep into the run segfaults (measured: the 59th slow test, every time, while the
-    same test passes in a process of its own). A module's programs are not shared with the
-    next module's, so dropping them costs little."""
+    One pytest process compiles thousands of XLA CPU executables over the slow suite, kept
+    alive by JAX's caches and ours. Without this release, XLA's compiler segfaulted at the
+    59th slow test in two full runs out of two, a test that passes in a process of its own;
+    with it the suite runs through. A module's programs are not shared with the next
+    module's, so dropping them costs little."""
     yield
     for module, attr in _PROGRAM_CACHES:
         owner = sys.modules.get(module)
