@@ -39,12 +39,12 @@ def shared_dpomdp_dir() -> Path:
     return path
 
 
-#: module-level caches that keep compiled programs alive: ``(module, attribute)``
+#: module-level caches that keep compiled programs alive: ``(module, function to clear)``
 _PROGRAM_CACHES = (
     ("empirics.scripted", "clear_caches"),
-    ("empirics.ppo.train", "_cached_trainer.cache_clear"),
-    ("empirics.es.train", "_cached_trainer.cache_clear"),
-    ("empirics.analysis.producer", "_program.cache_clear"),
+    ("empirics.ppo.train", "_cached_trainer"),
+    ("empirics.es.train", "_cached_trainer"),
+    ("empirics.analysis.producer", "_program"),
 )
 
 
@@ -58,14 +58,10 @@ def _release_compiled_programs():
     with it the suite runs through. A module's programs are not shared with the next
     module's, so dropping them costs little."""
     yield
-    for module, attr in _PROGRAM_CACHES:
-        owner = sys.modules.get(module)
-        if owner is None:
-            continue
-        target = owner
-        for part in attr.split("."):
-            target = getattr(target, part)
-        target()
+    for module, name in _PROGRAM_CACHES:
+        if module in sys.modules:
+            fn = getattr(sys.modules[module], name)
+            getattr(fn, "cache_clear", fn)()
     if "jax" in sys.modules:
         sys.modules["jax"].clear_caches()
     gc.collect()

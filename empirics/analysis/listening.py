@@ -94,6 +94,11 @@ class Listening:
         return d
 
 
+def _success(arena: MultiAgentArena, policy: scripted.Policy, key: jax.Array, n: int) -> float:
+    """The share of ``n`` first episodes of ``key`` that ``policy`` solves."""
+    return float(np.mean(np.asarray(scripted.evaluate(arena, policy, key, n)["success"])))
+
+
 def _rate(hits: np.ndarray) -> tuple[float, tuple[float, float]]:
     n = int(hits.size)
     return float(hits.mean()), scripted.wilson_interval(int(hits.sum()), n)
@@ -130,9 +135,7 @@ def measure(
         schedule = scripted.listening_policy(
             arena, probe.make(arena), oracle_guess, dec.index * stride
         )
-        sched = float(np.mean(np.asarray(
-            scripted.evaluate(arena, schedule, k_train, train_episodes)["success"]
-        )))  # fmt: skip
+        sched = _success(arena, schedule, k_train, train_episodes)
         fitted.append((probe.name, probe, dec, sched))
         say(
             f"{probe.name}: step {dec.index * stride}, cv accuracy {dec.cv_accuracy:.3f}, "
@@ -141,10 +144,8 @@ def measure(
     fixed = disclosure.fit_frequency_decoder(
         trains[0]["target"], n_values, width, rng=np.random.default_rng(seed)
     )
-    informed = scripted.listening_policy(arena, probes[0].make(arena), oracle_guess, 0)
-    sched = float(np.mean(np.asarray(
-        scripted.evaluate(arena, informed, k_train, train_episodes)["success"]
-    )))  # fmt: skip
+    # read at step 0 the schedule is the informed team itself
+    sched = _success(arena, scripted.informed_policy(arena), k_train, train_episodes)
     fitted.append((NO_PROBE, probes[0], fixed, sched))
     say(f"{NO_PROBE}: fixed guess, cv accuracy {fixed.cv_accuracy:.3f}, informed team {sched:.3f}")
     # on a tie (a probe whose decoder is the frequencies too) the fixed guess is kept
