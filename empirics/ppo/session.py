@@ -3,13 +3,14 @@
 ``TrainSession(config, seeds, ...)`` owns one run directory under ``checkpoint_dir``, named
 by spec, arena, label, seeds, steps and the configuration hash. ``train()`` runs the
 updates in chunks of ``chunk`` updates (one compiled program, reused), writing after each
-chunk the training state (``state.npz``: parameters, optimiser state, environment state,
-keys, update counter) and the metric history (``history.npz``). A new session on the same
-directory resumes from ``state.npz``; since a chunk is a pure function of the state, the
-resumed run is bit-for-bit the uninterrupted one. The state is stored without the leaves of
-the environment state that the next update recomputes before reading them
-(:meth:`Trainer.resume_leaves`: most of MJX's ``Data``; a fifth to a quarter of its bytes stay);
-a resume takes those from the fresh state, and reads a full ``state.npz`` as well.
+chunk the metric history (``history.npz``) and then the training state (``state.npz``:
+parameters, optimiser state, environment state, keys, update counter). A new session on the
+same directory resumes from ``state.npz``, with the history as it was at that update;
+since a chunk is a pure function of the state, the resumed run is bit-for-bit the
+uninterrupted one. The state is stored without the leaves of the environment state that
+the next update recomputes before reading them (:meth:`Trainer.resume_leaves`: most of
+MJX's ``Data``; a fifth to a quarter of its bytes stay); a resume takes those from the
+fresh state, and reads a full ``state.npz`` as well.
 ``finish()`` evaluates every seed, writes its final parameters and returns the ledger
 records.
 
@@ -177,6 +178,31 @@ def pack_jobs_problem(jobs: Sequence[JobRun]) -> str | None:
                 )
             seen.add(key)
     return None
+
+
+def _history_at(path: Path, updates: int) -> dict[str, np.ndarray]:
+    """The metric history of ``path`` (arrays of shape ``(seeds, updates, ...)``) as it was
+    after ``updates`` updates: a history written ahead of its state (:meth:`TrainSession.save`
+    was stopped between the two files) is cut back to the state's update count.
+
+    Raises
+    ------
+    ValueError
+        The history holds fewer updates than the state: the checkpoint cannot be resumed.
+    """
+    if not path.exists():
+        if updates:
+            raise ValueError(f"{path} is missing: the checkpoint holds {updates} update(s)")
+        return {}
+    with np.load(path, allow_pickle=False) as h:
+        history = {k: h[k] for k in h.files}
+    short = {k: v.shape[1] for k, v in history.items() if v.shape[1] < updates}
+    if short:
+        raise ValueError(
+            f"{path} holds {min(short.values())} update(s) of metrics, the state beside it "
+            f"{updates}: delete the run directory to start the job again"
+        )
+    return {k: v[:, :updates] for k, v in history.items()}
 
 
 class TrainSession:
@@ -365,23 +391,25 @@ class TrainSession:
             self.train_wall_s = float(meta.get("train_wall_s", 0.0))
             self.compute_s = float(meta.get("compute_s", 0.0))
             self.compute_updates = int(meta.get("compute_updates", 0))
-            hist = self.run_dir / "history.npz"
-            if hist.exists():
-                with np.load(hist, allow_pickle=False) as h:
-                    self.history = {k: h[k] for k in h.files}
+            self.history = _history_at(self.run_dir / "history.npz", self.updates_done)
         else:
             self.state = self._fresh_state()
 
     def save(self) -> None:
-        """Write the state and history (process 0 of a distributed run; every process
-        takes part in gathering the state)."""
+        """Write the history, then the state (process 0 of a distributed run; every process
+        takes part in gathering the state).
+
+        Each file is replaced atomically, but the pair is not: a process killed between the
+        two leaves a history one chunk ahead of the state, which :func:`_history_at` cuts
+        back on resume. The other order would leave a history behind the state, metrics no
+        resume can recover."""
         state = distributed.fetch(self.state)
         if not distributed.is_writer():
             return
         keep = self._resume_leaves(state)
-        checkpoint.save(self.run_dir / "state.npz", state, self._meta(), keep=keep)
         with replacing(self.run_dir / "history.npz", "wb") as fh:
             np.savez(fh, **self.history)
+        checkpoint.save(self.run_dir / "state.npz", state, self._meta(), keep=keep)
 
     def _resume_leaves(self, state: Any) -> tuple[bool, ...] | None:
         """Per leaf of ``state``, whether the checkpoint stores it

@@ -276,8 +276,9 @@ def test_a_worker_killed_mid_job_leaves_a_valid_ledger_and_the_rerun_finishes(
     assert list(Path(settings.checkpoint_dir).glob("wk_toy_vq_k4_seeds0_*/state.npz"))
     pending = [c for c in chunks if not all(ledger.has(j.key) for j in c)]
     assert pending == chunks[:1]
-    status, outcomes = run_workers(pending, ["0", "1"], settings, progress=None)
-    assert status == 0 and len(outcomes) == 1
+    said: list[str] = []
+    status, outcomes = run_workers(pending, ["0", "1"], settings, progress=said.append)
+    assert status == 0 and len(outcomes) == 1, "\n".join(said)  # a failure shows the log's tail
     _one_record_per_job(Path(settings.ledger), chunks)
 
 

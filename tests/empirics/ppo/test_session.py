@@ -171,6 +171,61 @@ def test_a_full_checkpoint_of_before_still_resumes(tmp_path):
         np.testing.assert_array_equal(straight.history[k], resumed.history[k])
 
 
+class _Killed(BaseException):
+    """What a SIGKILL between two writes looks like to the test: nothing after it runs."""
+
+
+@pytest.mark.parametrize("dies_in", ["history", "state"])
+def test_a_run_killed_while_writing_its_checkpoint_resumes_to_the_uninterrupted_run(
+    tmp_path, monkeypatch, dies_in
+):
+    """A process killed in the second checkpoint's history write or its state write (each
+    file is atomic, the pair is not) leaves a directory that resumes to the uninterrupted
+    run's state and history, bit for bit."""
+    import empirics.ppo.session as session_module
+
+    cfg = tiny("toy")
+    straight = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "a", chunk=1)
+    assert straight.train()
+    name = {"history": "replacing", "state": "save"}[dies_in]
+    owner = session_module if dies_in == "history" else session_module.checkpoint
+    real, calls = getattr(owner, name), []
+
+    def dying(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise _Killed
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(owner, name, dying)
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    with pytest.raises(_Killed):
+        first.train()
+    monkeypatch.setattr(owner, name, real)
+    resumed = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=1)
+    resumed.load_or_init()
+    assert resumed.updates_done == 1
+    assert resumed.train()
+    assert leaves_equal(straight.state, resumed.state)
+    assert set(straight.history) == set(resumed.history)
+    for k in straight.history:
+        np.testing.assert_array_equal(straight.history[k], resumed.history[k])
+
+
+def test_a_history_behind_its_state_is_refused(tmp_path):
+    """A ``history.npz`` holding fewer updates than the ``state.npz`` beside it (metrics no
+    resume can recover) is refused at resume, naming both counts."""
+    cfg = tiny("toy")
+    first = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1)
+    assert first.train(max_updates=2) is False
+    hist = first.run_dir / "history.npz"
+    with np.load(hist) as h:
+        one = {k: h[k][:, :1] for k in h.files}
+    np.savez(hist, **one)
+    with pytest.raises(ValueError, match="holds 1 update.*the state beside it 2"):
+        TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1).load_or_init()
+
+
 def test_a_state_missing_a_leaf_the_update_reads_is_refused(tmp_path):
     """A ``state.npz`` that leaves out a leaf the update reads (here the parameters) is
     refused at resume, naming the leaf, instead of training on a fresh one."""
