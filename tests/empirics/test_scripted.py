@@ -271,6 +271,7 @@ def test_follower_solves_bihumanoid():
     assert not np.any(np.asarray(out["drop"]))
 
 
+@pytest.mark.slow  # two bimanual evaluation programs compiled
 def test_listening_at_step_zero_with_the_true_target_is_the_informed_team():
     """Read at control step 0 with the oracle guess, the listening team never probes and never
     pauses: it is the informed team, episode for episode (returns and successes identical)."""
@@ -369,6 +370,7 @@ def test_a_short_swing_keeps_the_grip_and_a_long_one_drops_the_bar():
     assert np.asarray(out["drop"])[tgt == 1].all()
 
 
+@pytest.mark.slow  # a bimanual evaluation program compiled
 def test_evaluate_names_each_episodes_target():
     """``evaluate``'s ``target`` is the episode's hidden index: on the bimanual arena it is the
     engineered symbol, which a policy keeping the symbol in its memory's ``reached`` reports."""
