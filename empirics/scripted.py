@@ -20,6 +20,10 @@ and, where informed, the 2-bit symbol the engineered sender put on the channel.
 * :func:`pivot_policy` -- on the bimanual arenas, a team with no channel that reads nothing:
   the receiver heads for one fixed point in every episode and the informed sender swings the
   bar about it (the strategy :mod:`empirics.analysis.silent_ceiling` bounds by geometry).
+* :func:`tour_policy` -- on the bimanual arenas, a team that knows nothing of the target:
+  both hands carry the bar along one fixed loop that passes every target in turn
+  (:func:`tour_path`), which the success rule (first attainment ends the episode, passing
+  another target costs nothing) rewards as soon as the right target comes by.
 * :func:`evaluate` -- success of a scripted team over a batch of first episodes.
 
 Policies and compiled programs are built once per static structure and reused: an arena is
@@ -46,6 +50,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from empirics.arenas import _mjx
 from empirics.arenas.base import MultiAgentArena
@@ -564,6 +569,116 @@ def _pivot_bimanual(arena, receiver_xy, swing: float, lift_margin: float = 0.03)
         a_l = (want - me) / step_len
         a_r = (park - obs["right"][sl_r["hand_pos"]]) / step_len
         return {"left": jnp.clip(a_l, -1.0, 1.0), "right": jnp.clip(a_r, -1.0, 1.0)}, memory
+
+    return init, act
+
+
+#: default rise of :func:`tour_policy`'s hands: control steps of the half-cosine ramp, and
+#: the margin (m) above the lift height (the friction grip sags by about 2 cm while carried)
+TOUR_RISE_STEPS, TOUR_LIFT_MARGIN = 20, 0.06
+
+
+def tour_path(
+    arena: MultiAgentArena,
+    radius: float,
+    rise_steps: int = TOUR_RISE_STEPS,
+    lift_margin: float = TOUR_LIFT_MARGIN,
+) -> np.ndarray:
+    """``float64[horizon + 1, 3]``: the shift of the start grip that :func:`tour_policy`'s
+    hands track at each control step (the bar centre's planned displacement).
+
+    In ``xy`` the path leaves the start along a half circle of radius ``r / 2`` that meets
+    the circle of radius ``r = radius`` about the start tangentially at the first target's
+    bearing ``phi_0`` (so the heading never jumps), then runs counter-clockwise along that
+    circle past every target's bearing and half a radian on. A target at distance ``rho``
+    from the start is passed at ``|rho - r|``, within the tolerance when ``r`` is chosen so.
+    Along the path each step advances ``step_len / max(|h_x|, |h_y|)`` for the local heading
+    ``h``: the farthest per-axis-clipped commands move a hand, so the commands can follow it.
+    The heading turns smoothly because a jump in velocity along the bar's axis sheds the
+    friction grip (a polygon through the targets drops the bar at its first corner). In
+    ``z`` the hands rise by ``lift - bar start + lift_margin`` along a half-cosine ramp of
+    ``rise_steps`` steps, which keeps the initial sag of the grip small.
+
+    >>> from empirics import arenas
+    >>> env = arenas.load("bimanual_pc")
+    >>> p = tour_path(env, 0.17)
+    >>> p.shape, bool(np.all(np.abs(np.diff(p, axis=0)) <= 0.01 + 1e-12))
+    ((121, 3), True)
+    """
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"the tour radius must be finite and > 0, got {radius}")
+    if rise_steps < 1:
+        raise ValueError(f"rise_steps must be >= 1, got {rise_steps}")
+    step_len, rise = _bimanual_motion(arena, lift_margin)
+    step_len, rise = float(step_len), float(rise)
+    targets = np.asarray(arena.targets, np.float64)
+    bearing = np.unwrap(np.arctan2(targets[:, 1], targets[:, 0]))
+    first = float(bearing[0])
+    span = float(np.max(np.mod(bearing - first, 2 * np.pi)))  # counter-clockwise to the last
+
+    def ring(a):
+        return np.stack([np.cos(a), np.sin(a)], -1)
+
+    entry = (
+        0.5
+        * radius
+        * (ring(np.array(first)) + ring(np.linspace(first + np.pi, first + 2 * np.pi, 2001)))
+    )
+    loop = radius * ring(np.linspace(first, first + span + 0.5, 8001))
+    curve = np.concatenate([entry, loop[1:]])
+    seg = np.linalg.norm(np.diff(curve, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    out, s = [np.zeros(3)], 0.0
+    for t in range(1, arena.horizon + 1):
+        i = min(int(np.searchsorted(arc, s, side="right")) - 1, len(seg) - 1)
+        h = (curve[i + 1] - curve[i]) / seg[i]
+        s = min(s + step_len / max(abs(h[0]), abs(h[1])), float(arc[-1]))
+        z = rise * (0.5 - 0.5 * math.cos(math.pi * min(t, rise_steps) / rise_steps))
+        out.append(np.array([np.interp(s, arc, curve[:, 0]), np.interp(s, arc, curve[:, 1]), z]))
+    path = np.array(out)
+    # the path's steps are exact per-axis limits; rounding must not push one past step_len
+    step = np.clip(np.diff(path, axis=0), -step_len, step_len)
+    return np.concatenate([path[:1], np.cumsum(step, axis=0)])
+
+
+def tour_policy(
+    arena: MultiAgentArena,
+    radius: float,
+    rise_steps: int = TOUR_RISE_STEPS,
+    lift_margin: float = TOUR_LIFT_MARGIN,
+) -> Policy:
+    """A team that reads nothing of the target: each hand tracks its start position shifted
+    by :func:`tour_path` at the next step, from its own hand position and the step count it
+    keeps in its memory, so the sender ignores its one-hot and the receiver the symbol. Both
+    hands command the same shift, so they move in lockstep and keep the squeeze. The team
+    succeeds on a target where the carried bar passes it above the lift height before the
+    grip gives way or the horizon ends (what evaluating the team measures)."""
+    name = _arena_name(arena)
+    if name not in ("bimanual", "bimanual_pc"):
+        raise ValueError(f"no tour team for arena {name!r}: defined for bimanual arenas")
+    tour_path(arena, radius, rise_steps, lift_margin)  # bad arguments refused here
+    return _built(
+        _tour_bimanual, _ArenaKey(arena), float(radius), int(rise_steps), float(lift_margin)
+    )
+
+
+def _tour_bimanual(arena, radius: float, rise_steps: int, lift_margin: float) -> Policy:
+    sl_s = _mjx.layout_slices(arena.sender_layout)
+    sl_r = _mjx.layout_slices(arena.receiver_layout)
+    step_len, _ = _bimanual_motion(arena, lift_margin)
+    path = jnp.asarray(tour_path(arena, radius, rise_steps, lift_margin), jnp.float32)
+    start = arena.hand_start
+    last = path.shape[0] - 1
+
+    def init(key):
+        return {"step": jnp.int32(0)}
+
+    def act(obs, symbol, memory):
+        shift = path[jnp.minimum(memory["step"] + 1, last)]
+        a_l = (start[0] + shift - obs["left"][sl_s["hand_pos"]]) / step_len
+        a_r = (start[1] + shift - obs["right"][sl_r["hand_pos"]]) / step_len
+        actions = {"left": jnp.clip(a_l, -1.0, 1.0), "right": jnp.clip(a_r, -1.0, 1.0)}
+        return actions, {"step": memory["step"] + 1}
 
     return init, act
 

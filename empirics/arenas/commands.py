@@ -13,6 +13,8 @@ Subcommands::
     ratebound arena ceiling [--arena bimanual_pc] [--json]  a silent team's geometric ceiling
     ratebound arena pivot [--arena A] [--set F=V ...] [--json] [--out F]
                                                    the ceiling's silent strategy, in physics
+    ratebound arena tour [--arena A] [--set F=V ...] [--json] [--out F]
+                                                   a team that knows nothing passes every target
     ratebound arena bench --envs N [--arena NAME]  physics-only and full-step control steps/s
     ratebound arena render [--out DIR]             PNG frames of every arena
 
@@ -282,6 +284,27 @@ def _pivot(args) -> int:
     return 0
 
 
+def _tour(args) -> int:
+    from empirics.analysis import tour
+
+    m = _begin_measurement(args)
+    result = tour.measure(
+        m.env,
+        overrides=m.overrides,
+        train_episodes=args.train_episodes,
+        episodes=args.episodes,
+        seed=args.seed,
+        progress=m.say,
+    )
+    record = {**result.to_dict(), "seed": args.seed}
+    what = (
+        "success of a team that reads nothing of the target: both hands carry the bar along "
+        "one fixed loop past every target in turn (ratebound arena tour)"
+    )
+    _finish_measurement(args, m, record, what)
+    return 0
+
+
 def _configuration_argument(p: argparse.ArgumentParser) -> None:
     """``--set F=V`` (repeatable): the arena configuration a measurement is made on."""
     p.add_argument(
@@ -459,6 +482,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     _stored_arguments(p)
     p.set_defaults(func=_pivot)
+    p = sub.add_parser("tour", help="team that knows nothing: the bar carried past every target")
+    p.add_argument("--arena", default="bimanual_pc", choices=("bimanual", "bimanual_pc"))
+    _configuration_argument(p)
+    p.add_argument("--train-episodes", type=int, default=64, help="episodes that pick the radius")
+    p.add_argument("--episodes", type=int, default=256, help="held-out episodes of the team")
+    p.add_argument("--seed", type=int, default=0)
+    _stored_arguments(p)
+    p.set_defaults(func=_tour)
     p = sub.add_parser("ceiling", help="geometric ceiling of a silent team on a bimanual arena")
     p.add_argument("--arena", default="bimanual_pc")
     p.add_argument("--json", action="store_true")
