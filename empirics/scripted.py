@@ -573,8 +573,8 @@ def _pivot_bimanual(arena, receiver_xy, swing: float, lift_margin: float = 0.03)
     return init, act
 
 
-#: default rise of :func:`tour_policy`'s hands: control steps of the half-cosine ramp, and
-#: the margin (m) above the lift height (the friction grip sags by about 2 cm while carried)
+#: default rise of :func:`tour_policy`'s hands: the fewest control steps of its half-cosine ramp,
+#: and the margin (m) above the lift height (the friction grip sags by about 2 cm while carried)
 TOUR_RISE_STEPS, TOUR_LIFT_MARGIN = 20, 0.06
 
 
@@ -597,7 +597,9 @@ def tour_path(
     The heading turns smoothly because a jump in velocity along the bar's axis sheds the
     friction grip (a polygon through the targets drops the bar at its first corner). In
     ``z`` the hands rise by ``lift - bar start + lift_margin`` along a half-cosine ramp of
-    ``rise_steps`` steps, which keeps the initial sag of the grip small.
+    ``rise_steps`` steps, or as many more as keep its steepest step within ``step_len``; the
+    gentle start keeps the initial sag of the grip small. Steps are clipped to ``step_len``
+    per axis against rounding.
 
     >>> from empirics import arenas
     >>> env = arenas.load("bimanual_pc")
@@ -628,15 +630,16 @@ def tour_path(
     curve = np.concatenate([entry, loop[1:]])
     seg = np.linalg.norm(np.diff(curve, axis=0), axis=1)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
+    # the ramp's steepest step, rise * pi / (2 n), is at most one full command
+    n_rise = max(rise_steps, math.ceil(math.pi * rise / (2 * step_len)))
     out, s = [np.zeros(3)], 0.0
     for t in range(1, arena.horizon + 1):
         i = min(int(np.searchsorted(arc, s, side="right")) - 1, len(seg) - 1)
         h = (curve[i + 1] - curve[i]) / seg[i]
         s = min(s + step_len / max(abs(h[0]), abs(h[1])), float(arc[-1]))
-        z = rise * (0.5 - 0.5 * math.cos(math.pi * min(t, rise_steps) / rise_steps))
+        z = rise * (0.5 - 0.5 * math.cos(math.pi * min(t, n_rise) / n_rise))
         out.append(np.array([np.interp(s, arc, curve[:, 0]), np.interp(s, arc, curve[:, 1]), z]))
     path = np.array(out)
-    # the path's steps are exact per-axis limits; rounding must not push one past step_len
     step = np.clip(np.diff(path, axis=0), -step_len, step_len)
     return np.concatenate([path[:1], np.cumsum(step, axis=0)])
 

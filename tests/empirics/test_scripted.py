@@ -385,3 +385,92 @@ def test_evaluate_names_each_episodes_target():
     out = scripted.evaluate(env, pol, jax.random.key(7), 12)
     np.testing.assert_array_equal(np.asarray(out["target"]), np.asarray(out["reached"]))
     assert out["target"].dtype == jnp.int32
+
+
+def test_the_tour_path_is_smooth_followable_and_passes_every_target():
+    """``tour_path`` starts at the start grip, moves each axis by at most one full command per
+    control step (the clipped commands can follow it), turns its heading by under 0.25 rad a
+    step (no corner: a jump along the bar's axis sheds the grip), rises to within a
+    centimetre of its planned height, and its bar centre passes every target of the paper's
+    arena within the tolerance at radius 0.17 m, but not at 0.05 m."""
+    env = arenas.load(PARTIAL)
+    step_len, rise = scripted._bimanual_motion(env, scripted.TOUR_LIFT_MARGIN)
+    path = scripted.tour_path(env, 0.17)
+    assert path.shape == (env.horizon + 1, 3) and np.all(path[0] == 0)
+    steps = np.diff(path, axis=0)
+    assert np.all(np.abs(steps) <= step_len + 1e-12)
+    moving = np.linalg.norm(steps[:, :2], axis=1) > 1e-6
+    heading = np.unwrap(np.arctan2(steps[moving, 1], steps[moving, 0]))
+    assert np.max(np.abs(np.diff(heading))) < 0.25
+    assert rise - 0.01 <= path[-1, 2] <= rise + 1e-12
+    tol = env.config.tolerance
+    gap = np.linalg.norm(path[None, :, :2] - np.asarray(env.targets)[:, None, :], axis=-1)
+    assert np.all(gap.min(axis=1) <= tol)
+    small = scripted.tour_path(env, 0.05)
+    gap = np.linalg.norm(small[None, :, :2] - np.asarray(env.targets)[:, None, :], axis=-1)
+    assert not np.all(gap.min(axis=1) <= tol)
+
+
+def test_the_tour_team_reads_nothing_but_its_own_hands_and_its_clock():
+    """Whatever the symbol, the sender's one-hot and every coordinate but the agents' own
+    hand positions, the tour team's actions are the same; they do change with the step
+    count in its memory, and each hand's command is the deadbeat step toward its start
+    shifted by the next point of the path."""
+    env = arenas.load(PARTIAL)
+    init, act = scripted.tour_policy(env, 0.17)
+    sl_s = _mjx.layout_slices(env.sender_layout)
+    sl_r = _mjx.layout_slices(env.receiver_layout)
+    memory = {"step": jnp.int32(30)}
+    base = _random_obs(env, jax.random.key(8))  # the hands where the path has them at step 30
+    at = jnp.asarray(scripted.tour_path(env, 0.17)[30], jnp.float32)
+    base = {
+        env.sender: base[env.sender].at[sl_s["hand_pos"]].set(env.hand_start[0] + at),
+        env.receiver: base[env.receiver].at[sl_r["hand_pos"]].set(env.hand_start[1] + at),
+    }
+    want, after = act(base, jnp.int32(0), memory)
+    assert int(after["step"]) == 31
+    for seed in range(4):
+        other = _random_obs(env, jax.random.key(100 + seed))
+        o = {
+            env.sender: other[env.sender]
+            .at[sl_s["hand_pos"]]
+            .set(base[env.sender][sl_s["hand_pos"]]),
+            env.receiver: other[env.receiver]
+            .at[sl_r["hand_pos"]]
+            .set(base[env.receiver][sl_r["hand_pos"]]),
+        }
+        got, _ = act(o, jnp.int32(seed), memory)
+        for agent in (env.sender, env.receiver):
+            np.testing.assert_array_equal(np.asarray(got[agent]), np.asarray(want[agent]))
+    later, _ = act(base, jnp.int32(0), {"step": jnp.int32(60)})
+    assert not np.array_equal(np.asarray(later[env.receiver]), np.asarray(want[env.receiver]))
+    step_len, _ = scripted._bimanual_motion(env, scripted.TOUR_LIFT_MARGIN)
+    shift = scripted.tour_path(env, 0.17)[31]
+    aim = np.asarray(env.hand_start[1]) + shift - np.asarray(base[env.receiver][sl_r["hand_pos"]])
+    np.testing.assert_allclose(
+        np.asarray(want[env.receiver]), np.clip(aim / float(step_len), -1, 1), rtol=1e-5, atol=1e-5
+    )
+    assert set(init(jax.random.key(0))) == {"step"}
+
+
+def test_tour_rejects_other_arenas_and_bad_loops(uav):
+    """Only the bimanual arenas have a tour team; its radius is a positive number and its rise
+    takes at least one step."""
+    env = arenas.load(PARTIAL)
+    with pytest.raises(ValueError, match="no tour team for arena 'uav_ugv'"):
+        scripted.tour_policy(uav, 0.17)
+    with pytest.raises(ValueError, match="tour radius must be finite and > 0"):
+        scripted.tour_policy(env, float("nan"))
+    with pytest.raises(ValueError, match="rise_steps must be >= 1"):
+        scripted.tour_path(env, 0.17, rise_steps=0)
+
+
+@pytest.mark.slow  # a bimanual evaluation program compiled
+def test_on_the_paper_arena_a_team_that_knows_nothing_reaches_every_target():
+    """The physics claim the tour team makes: on the paper's partially coupled arena (stiff
+    arms), carrying the bar along the 0.17 m loop succeeds in every one of 24 episodes, with
+    every target among them and no drop, although neither agent reads the target."""
+    env = arenas.load(PARTIAL)
+    out = scripted.evaluate(env, scripted.tour_policy(env, 0.17), jax.random.key(9), 24)
+    assert set(np.unique(np.asarray(out["target"]))) == {0, 1, 2, 3}
+    assert np.asarray(out["success"]).all() and not np.asarray(out["drop"]).any()
