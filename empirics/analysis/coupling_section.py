@@ -50,7 +50,10 @@ silence's (:func:`_listening_text`): an achieved silent success above PPO's says
 is usable and the flat silence is the learner's. Where ``results/pivot.json`` measures it
 (:mod:`empirics.analysis.pivot`: the receiver parked at one point, the informed sender swinging
 the bar), the success that needs no information at all is set beside it too
-(:func:`_pivot_text`).
+(:func:`_pivot_text`), and where ``results/tour.json`` measures it
+(:mod:`empirics.analysis.tour`: both hands carry the bar past every target in turn, neither
+reading the target) the success of a team that knows nothing, against learned silence and
+against the channels (:func:`_tour_text`).
 """
 
 from __future__ import annotations
@@ -284,8 +287,9 @@ def _listening(entry: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def _pivot(entry: Mapping[str, Any]) -> dict[str, Any]:
-    """A ``pivot.json`` entry's team success and the targets it reaches (success >= 1/2)."""
+def _team(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A scripted team's entry (``pivot.json``, ``tour.json``): its success and the targets it
+    reaches (success >= 1/2)."""
     per = {int(t): float(v["success"]) for t, v in entry["per_target"].items()}
     return {
         "success": float(entry["success"]),
@@ -311,9 +315,12 @@ def _one_step(entry: Mapping[str, Any]) -> dict[str, Any] | None:
     }
 
 
-def _point_table(point: Point, records, measurements, heard=None, parked=None) -> dict[str, Any]:
+def _point_table(
+    point: Point, records, measurements, heard=None, parked=None, toured=None
+) -> dict[str, Any]:
     heard_at = matching_measurement(heard or {}, point.arena, dict(point.overrides))
     parked_at = matching_measurement(parked or {}, point.arena, dict(point.overrides))
+    toured_at = matching_measurement(toured or {}, point.arena, dict(point.overrides))
     found = matching_measurement(measurements, point.arena, dict(point.overrides))
     disclosure = None
     if found is not None:
@@ -332,7 +339,8 @@ def _point_table(point: Point, records, measurements, heard=None, parked=None) -
         "point": point,
         "disclosure": disclosure,
         "listening": None if heard_at is None else _listening(heard_at[1]),
-        "pivot": None if parked_at is None else _pivot(parked_at[1]),
+        "pivot": None if parked_at is None else _team(parked_at[1]),
+        "tour": None if toured_at is None else _team(toured_at[1]),
         "n": {c: len(v) for c, v in values.items()},
         "values": values,
         "success": {
@@ -668,6 +676,49 @@ def _pivot_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def _tour_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """What a team that knows nothing reaches, against learned silence and the channels.
+
+    The tour team (:mod:`empirics.analysis.tour`) reads neither the target nor the contact,
+    so its success is a floor under every condition at its point. Each condition's
+    t-interval is compared with the tour's Wilson interval: wholly below it is a learning
+    shortfall, since a strategy that needs no information does better; and where
+    ``engineered`` is not above the tour, the task needs no information within its horizon,
+    so a channel there changes how fast the bar arrives, not whether it does."""
+    both = [r for r in rows if r.get("tour") is not None]
+    if not both:
+        return []
+    both = sorted(both, key=lambda r: (r["disclosure"] or {"bits": math.nan})["bits"])
+    cells, below, floor = [], {c: [] for c in CONDITIONS}, []
+    for r in both:
+        v = r["tour"]
+        cells.append(f"{r['point'].short}: {interval(v['success'], *v['ci95'])}")
+        for c in CONDITIONS:
+            m = r["success"][c]
+            if m is not None and m.high < v["ci95"][0]:
+                below[c].append(r["point"].short)
+        m = r["success"]["engineered"]
+        if m is not None and not m.low > v["ci95"][1]:
+            floor.append(r["point"].short)
+    lines = [
+        "A team that knows nothing (`ratebound arena tour`, `results/tour.json`: both hands "
+        "carry the bar along one fixed loop past every target in turn, and the first target "
+        "reached ends the episode): " + "; ".join(cells) + "."
+    ]
+    for c in CONDITIONS:
+        if below[c]:
+            lines.append(
+                f"At {', '.join(below[c])}, learned `{c}` lies wholly below it: a learning "
+                "shortfall, not a limit of the channel."
+            )
+    if floor:
+        lines.append(
+            f"At {', '.join(floor)}, `engineered` is not above it: within the horizon the task "
+            "needs no information, so a channel there buys speed (the return), not success."
+        )
+    return lines
+
+
 def _pivot_cell(v: Mapping[str, Any] | None) -> str:
     if v is None:
         return "not measured"
@@ -704,7 +755,10 @@ def coupling_section(
     measurements = read_measurements(root)
     heard = read_measurements(root, "listening")
     parked = read_measurements(root, "pivot")
-    rows = [_point_table(p, records, measurements, heard, parked) for p in coupling_points()]
+    toured = read_measurements(root, "tour")
+    rows = [
+        _point_table(p, records, measurements, heard, parked, toured) for p in coupling_points()
+    ]
     lines = [
         "## Communication value along the coupling axis (issue 47; not a paper experiment)",
         "",
@@ -780,7 +834,8 @@ def coupling_section(
         "observation of its probe (the trainer's networks are memoryless, so it bounds what "
         "a learned receiver's action at one step can carry), beside the history's. *Listening "
         "team* is a scripted team without a channel that acts on one decoded observation, "
-        "*pivot team* one that reads nothing (both below):",
+        "*pivot team* one that reads nothing, *tour team* one that knows nothing (all three "
+        "below):",
         "",
     ]
     lines += markdown_table(
@@ -790,6 +845,7 @@ def coupling_section(
             "one observation (bits)",
             "listening team (no channel)",
             "pivot team (no channel)",
+            "tour team (no channel)",
             *[f"`{c}`" for c in CONDITIONS],
         ],
         [
@@ -799,6 +855,7 @@ def coupling_section(
                 _one_step_cell(r["disclosure"]),
                 _listening_cell(r["listening"]),
                 _pivot_cell(r["pivot"]),
+                _pivot_cell(r["tour"]),
                 *(
                     "no records"
                     if r["success"][c] is None
@@ -814,6 +871,9 @@ def coupling_section(
     quiet += _listening_text(rows)
     quiet += _pivot_text(rows)
     lines += ["**Does the silent team read the disclosure?** " + " ".join(quiet), ""]
+    toured_text = _tour_text(rows)
+    if toured_text:
+        lines += ["**What a team that knows nothing reaches.** " + " ".join(toured_text), ""]
     return lines, {"points": rows, "trend": trends}
 
 
@@ -903,7 +963,8 @@ def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
     sweep's and ``main``'s noise-free ends), joined in knob order: the parts of the two
     contrasts, where a flat ``silence`` line shows the disclosure left unused; beside them,
     dashed, the listening team's held-out success where ``listening.json`` measures it, and
-    dotted the pivot team's (reads nothing) where ``pivot.json`` does."""
+    dotted the pivot team's (reads nothing) where ``pivot.json`` does, dash-dotted the tour
+    team's (knows nothing) where ``tour.json`` does."""
     knob = sorted(
         (r for r in rows if r["point"].arena in _knob_arenas()),
         key=lambda r: _knob_value(r["point"]),
@@ -919,6 +980,7 @@ def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
     scripted = (  # the silent scripted teams: one decoded observation; nothing read at all
         ("listening", "s", "--", "tab:gray", "listening team (scripted)"),
         ("pivot", "^", ":", "tab:brown", "pivot team (scripted)"),
+        ("tour", "v", "-.", "tab:olive", "tour team (scripted)"),
     )
     for key, marker, ls, color, label in scripted:
         got = [(r["disclosure"]["bits"], r[key]) for r in knob if r.get(key)]

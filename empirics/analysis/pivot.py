@@ -1,7 +1,7 @@
 """The pivot team: the silent ceiling's strategy, run in the physics.
 
 :mod:`empirics.analysis.silent_ceiling` bounds, by geometry alone, what a silent team reaches
-on the bimanual arenas: the receiver parks at one point ``R`` in every episode and the
+on the bimanual arenas when its receiver parks at one point ``R`` in every episode and the
 informed sender swings the bar about it. This module measures what the physics lets that
 strategy achieve, as a held-out success of :func:`empirics.scripted.pivot_policy`, so that
 learned silence can be read against an achieved silent success that needs no information:

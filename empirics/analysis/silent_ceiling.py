@@ -1,9 +1,9 @@
-"""The geometric ceiling of a silent team on the bimanual arenas.
+"""The geometric ceiling of a silent team whose receiver parks, on the bimanual arenas.
 
 Without a message the blind receiver's commands cannot depend on the target, but an informed
 sender that sees the receiver can adapt to a receiver that moves the same way in every
-episode. The best such team parks the receiver's hand at one point ``R`` (the same in every
-episode) and lets the sender swing the bar around it. The bar stays gripped only while its
+episode. The team bounded here parks the receiver's hand at one point ``R`` (the same in
+every episode) and lets the sender swing the bar around it. The bar stays gripped only while its
 centre stays near the midpoint of the hands (the drop rule) and the hands stay one bar
 length ``L`` apart (the squeeze), so the bar centre ``C`` lies on a circle about ``R`` of
 radius ``h = sqrt((L / 2)^2 - (dz / 2)^2)``, where ``dz`` is the hands' height difference.
@@ -15,9 +15,11 @@ Target ``T`` is reachable iff some feasible ``h`` puts ``C`` within the success 
 with ``h_hi = L / 2`` (bar level) and ``h_lo`` set by the largest height difference the
 workspace allows while the centre clears the lift (``h_lo = h_hi`` if the bar must stay
 level). The ceiling is the largest fraction of the targets one ``R`` reaches, over a grid of
-receiver points inside the workspace. It is geometry only: an upper bound on what any
-silent team reaches, reported beside learned silence, not a claim that the physics lets a
-team swing the bar that far.
+receiver points inside the workspace. It is geometry only: an upper bound on what a silent
+team whose receiver parks reaches, not a claim that the physics lets a team swing the bar
+that far. It bounds no silent team whose receiver moves: one that carries the bar past every
+target in turn, the same way in every episode, reaches them all where the horizon and the
+grip allow (:mod:`empirics.analysis.tour`).
 """
 
 from __future__ import annotations

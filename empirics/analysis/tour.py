@@ -90,6 +90,9 @@ class Tour:
     drop: float
     #: mean control steps of the held-out episodes (success, drop or the horizon ends them)
     length: float
+    #: mean held-out team return: the tour's detours cost progress reward and step cost, so
+    #: its return sits below the informed team's even where its success does not
+    mean_return: float
     #: per target index: held-out success and the number of episodes of that target
     per_target: tuple[tuple[int, float, int], ...]
     train_episodes: int
@@ -160,6 +163,7 @@ def measure(
         ci95=scripted.wilson_interval(k, episodes),
         drop=float(np.mean(np.asarray(out["drop"]))),
         length=float(np.mean(np.asarray(out["length"]))),
+        mean_return=float(np.mean(np.asarray(out["return"]))),
         per_target=per,
         train_episodes=train_episodes,
         episodes=episodes,

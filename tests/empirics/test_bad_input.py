@@ -480,6 +480,18 @@ def test_listening_refuses_a_measurement_already_stored_and_too_few_episodes(tmp
     assert rc == 2 and ">= 16 training episodes" in _one_line_error(err, "arena")
 
 
+def test_tour_refuses_a_stored_measurement_and_no_episodes(tmp_path, capsys):
+    """`arena tour --out F` never overwrites an entry of F without --replace, and zero
+    episodes is one line on stderr (exit 2), both before any rollout."""
+    out = tmp_path / "tour.json"
+    out.write_text(json.dumps({"measurements": {"bimanual": {"success": 1}}}))
+    rc, _, err = _run(["arena", "tour", "--arena", "bimanual", "--out", str(out)], capsys)
+    assert rc == 2 and "already holds 'bimanual'" in _one_line_error(err, "arena")
+    assert json.loads(out.read_text())["measurements"]["bimanual"] == {"success": 1}
+    rc, _, err = _run(["arena", "tour", "--train-episodes", "0"], capsys)
+    assert rc == 2 and ">= 1 training episode" in _one_line_error(err, "arena")
+
+
 def test_pivot_refuses_a_stored_measurement_a_bad_swing_and_no_episodes(tmp_path, capsys):
     """`arena pivot --out F` never overwrites an entry of F without --replace; a swing rate
     that is not a positive number and zero episodes are one line on stderr (exit 2), all

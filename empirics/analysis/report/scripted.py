@@ -3,7 +3,7 @@ scripted floor on the uncoupled arena (``results/floor.json``), silent scripted 
 the contact-rich arenas (``results/follower.json``), the disclosure of each arena
 (``results/disclosure.json``) with the requirements issue 42 sets the paper's partial arena,
 and the silent team's geometric ceiling there, beside what its strategy reaches in the physics
-(``results/pivot.json``).
+(``results/pivot.json``) and a team that knows nothing (``results/tour.json``).
 """
 
 from __future__ import annotations
@@ -321,11 +321,13 @@ def silent_ceiling_blocks(root: Path | None) -> list[Block]:
         Paragraph(
             f"A silent team's geometric ceiling on `{PARTIAL}` (`ratebound arena ceiling`): the "
             "receiver parked at one point in every episode, the informed sender swinging the "
-            "bar about it. Geometry only, an upper bound on what any silent team reaches "
-            "without information; read the silence row against it."
+            "bar about it. Geometry only: an upper bound on what a team whose receiver parks "
+            "reaches, not on a silent team whose receiver moves the same way in every episode "
+            "(the tour team below)."
         ),
         Table.of(("bar", "fraction of targets", "targets reached"), rows),
         *pivot_blocks(root),
+        *tour_blocks(root),
     ]
 
 
@@ -364,5 +366,39 @@ def pivot_blocks(root: Path | None) -> list[Block]:
             + f". It reaches {len(reached)} of the {len(per)} targets (success >= 0.5) where "
             f"the level geometry reaches {geometric}{why}. This success takes no information, "
             "so the silence rows are read against it as well as against the ceiling."
+        )
+    ]
+
+
+def tour_blocks(root: Path | None) -> list[Block]:
+    """The team that knows nothing on the paper's partial arena (``ratebound arena tour``, the
+    entry of ``results/tour.json`` without overrides): its held-out success and each
+    target's, and the control steps at which its planned loop first passes each target."""
+    from empirics.analysis.coupling_section import matching_measurement, read_measurements
+
+    found = None
+    if root is not None:
+        found = matching_measurement(read_measurements(Path(root), "tour"), PARTIAL, {})
+    if found is None:
+        return [Paragraph(f"No tour-team measurement of `{PARTIAL}` (`results/tour.json`).")]
+    e = found[1]
+    per = sorted((int(t), float(v["success"])) for t, v in e["per_target"].items())
+    lo, hi = e["ci95"]
+    return [
+        Paragraph(
+            f"A team on `{PARTIAL}` that knows nothing (`ratebound arena tour`: both hands "
+            "carry the bar "
+            f"along one fixed loop of radius {float(e['radius']):.3f} m past every target in "
+            f"turn, chosen among {len(e['candidates'])} radii on {e['train_episodes']} training "
+            f"episodes; {e['episodes']} held-out episodes, {e['device']}): success "
+            f"{interval(float(e['success']), lo, hi)}, drops {number(float(e['drop']))}, "
+            f"mean episode length {float(e['length']):.1f} control steps; per target "
+            + ", ".join(f"{t}: {number(v)}" for t, v in per)
+            + "; its loop first passes the targets at steps "
+            + ", ".join(str(int(x)) for x in e["first_pass"])
+            + ". An episode ends at the first target reached, and passing another costs "
+            "nothing, so neither agent reads the target, the symbol or the contact; where this "
+            "is at the informed team's success, a channel on this arena changes how soon the "
+            "bar arrives, not whether it does."
         )
     ]

@@ -445,3 +445,35 @@ def test_a_pivot_team_sorts_the_points_by_what_learned_silence_does_beyond_parki
     fig = C.coupling_figure(tables)  # the success panel draws the pivot team, dotted
     drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     assert list(drawn["pivot team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.10, 0.60])
+
+
+def test_a_tour_team_marks_shortfalls_and_points_where_the_task_needs_no_information(tmp_path):
+    """With results/tour.json, each measured point's tour team (knows nothing) appears in the
+    success table, and its paragraph names the points where a learned condition lies wholly
+    below it (a learning shortfall) and those where engineered is not above it (the task needs
+    no information within its horizon); a point where the tour overlaps silence is named in
+    neither; without the file there is no such paragraph."""
+    root = _root(tmp_path, _bits)
+    recs = _sweep_records(lambda d: 0.2, _bits)  # silence 0.3, vq_k4 0.5, engineered 0.95
+    lines, tables = C.coupling_section(recs, root)
+    assert all(r["tour"] is None for r in tables["points"])
+    assert not any(x.startswith("**What a team that knows nothing") for x in lines)
+    betas = sorted(S.COUPLING_BACKDRIVE)
+    toured = {
+        "a": _pivot_entry("bimanual_pc", _sweep_overrides(betas[0]), 0.32),  # overlaps silence
+        "c": _pivot_entry("bimanual_pc", _sweep_overrides(betas[-1]), 0.99, half=0.01),
+    }
+    (root / "tour.json").write_text(json.dumps({"measurements": toured}))
+    lines, tables = C.coupling_section(recs, root)
+    got = {r["point"].short: r["tour"]["success"] for r in tables["points"] if r["tour"]}
+    assert got == {f"b {betas[0]}": 0.32, f"b {betas[-1]}": 0.99}
+    text = next(x for x in lines if x.startswith("**What a team that knows nothing reaches.**"))
+    hi, lo = f"b {betas[-1]}", f"b {betas[0]}"
+    assert f"At {hi}, learned `silence` lies wholly below it: a learning shortfall" in text
+    assert f"At {hi}, learned `vq_k4` lies wholly below it" in text
+    assert f"At {hi}, `engineered` is not above it: within the horizon the task needs" in text
+    assert f"At {lo}," not in text
+    assert "| 0.990 [0.980, 1.000] (targets 2, 3) |" in "\n".join(lines)
+    fig = C.coupling_figure(tables)  # the success panel draws the tour team, dash-dotted
+    drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
+    assert list(drawn["tour team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.99])

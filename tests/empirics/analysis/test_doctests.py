@@ -26,6 +26,8 @@ MODULES = [
     "empirics.arenas.toy",
     "empirics.analysis.silent_ceiling",
     "empirics.analysis.pivot",
+    "empirics.analysis.tour",
+    "empirics.scripted",
     "empirics.arenas.commands",
 ]
 

@@ -337,6 +337,36 @@ def test_the_pivot_team_is_reported_beside_the_geometric_ceiling(tmp_path):
     assert "reaches 3; 0.800 of the episodes it loses end in a drop" in text
 
 
+def test_the_tour_team_is_reported_after_the_pivot_team(tmp_path):
+    """With the ceiling's file and results/tour.json, the report gives the team that knows
+    nothing: its loop radius, held-out success, per-target successes and the steps at which
+    the loop first passes each target; the ceiling's paragraph says it bounds parking teams
+    only; without tour.json the report says the measurement is missing."""
+    import json
+
+    ceiling = {"level": {"fraction": 0.75, "reached": [0, 1, 3]},
+               "tilted": {"fraction": 1.0, "reached": [0, 1, 2, 3]}}  # fmt: skip
+    (tmp_path / f"{PC}_silent_ceiling.json").write_text(json.dumps(ceiling))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    assert f"No tour-team measurement of `{PC}`" in rep.markdown
+    assert "an upper bound on what a team whose receiver parks reaches" in rep.markdown
+    entry = {
+        "arena": PC, "overrides": {}, "radius": 0.16, "success": 0.99, "ci95": [0.97, 1.0],
+        "drop": 0.0, "length": 48.25, "episodes": 256, "train_episodes": 64,
+        "first_pass": [21, 43, 66, 89], "device": "cpu:cpu", "candidates": [{}, {}, {}],
+        "per_target": {str(t): {"success": v, "episodes": 64}
+                       for t, v in enumerate((1.0, 1.0, 1.0, 0.96))},
+    }  # fmt: skip
+    (tmp_path / "tour.json").write_text(json.dumps({"measurements": {PC: entry}}))
+    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
+    text = rep.markdown[rep.markdown.index(f"A team on `{PC}` that knows nothing") :]
+    text = text.split("\n")[0]
+    assert "loop of radius 0.160 m past every target in turn, chosen among 3 radii" in text
+    assert "success 0.990 [0.970, 1.000], drops 0.000, mean episode length 48.2" in text
+    assert "per target 0: 1.000, 1: 1.000, 2: 1.000, 3: 0.960" in text
+    assert "first passes the targets at steps 21, 43, 66, 89" in text
+
+
 def test_records_outside_the_tables_are_listed(report):
     """Below-budget readings (and unknown specs) are listed, not silently dropped."""
     md = report.markdown
