@@ -296,6 +296,7 @@ def _team(entry: Mapping[str, Any]) -> dict[str, Any]:
         "ci95": tuple(float(v) for v in entry["ci95"]),
         "reached": tuple(t for t, v in sorted(per.items()) if v >= 0.5),
         "per_target": per,
+        **({"return": float(entry["mean_return"])} if "mean_return" in entry else {}),
         "episodes": int(entry["episodes"]),
         "device": str(entry.get("device", "")),
     }
@@ -342,6 +343,11 @@ def _point_table(
         "pivot": None if parked_at is None else _team(parked_at[1]),
         "tour": None if toured_at is None else _team(toured_at[1]),
         "n": {c: len(v) for c, v in values.items()},
+        "mean_return": {
+            c: float(np.mean(list(v.values()))) if v else None
+            for c in CONDITIONS
+            for v in (seed_values(records, point.spec, point.arena, c, "return"),)
+        },
         "values": values,
         "success": {
             c: stats.mean_ci([v[s] for s in sorted(v)]) if len(v) >= 2 else None
@@ -715,6 +721,23 @@ def _tour_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
         lines.append(
             f"At {', '.join(floor)}, `engineered` is not above it: within the horizon the task "
             "needs no information, so a channel there buys speed (the return), not success."
+        )
+    paid = []
+    for r in both:
+        got = {c: r["mean_return"][c] for c in CONDITIONS if r["mean_return"][c] is not None}
+        if "return" in r["tour"] and got:
+            paid.append(
+                f"{r['point'].short}: tour {r['tour']['return']:.3f}, "
+                + ", ".join(f"`{c}` {v:.3f}" for c, v in got.items())
+            )
+    if paid:
+        lines.append(
+            "The learners maximise the team's return, not its success, and the tour's detours "
+            "cost progress reward and step cost. Mean held-out return (tour, then each "
+            "learned condition's mean over seeds): " + "; ".join(paid) + ". Where a learned "
+            "condition's return is above the tour's while its success is below, its objective "
+            "prefers what it found to the tour: the success it leaves is the reward's "
+            "trade, not only the search's miss."
         )
     return lines
 

@@ -392,7 +392,9 @@ def tour_blocks(root: Path | None) -> list[Block]:
             f"turn, chosen among {len(e['candidates'])} radii on {e['train_episodes']} training "
             f"episodes; {e['episodes']} held-out episodes, {e['device']}): success "
             f"{interval(float(e['success']), lo, hi)}, drops {number(float(e['drop']))}, "
-            f"mean episode length {float(e['length']):.1f} control steps; per target "
+            f"mean episode length {float(e['length']):.1f} control steps"
+            + (f", mean return {float(e['mean_return']):.3f}" if "mean_return" in e else "")
+            + "; per target "
             + ", ".join(f"{t}: {number(v)}" for t, v in per)
             + "; its loop first passes the targets at steps "
             + ", ".join(str(int(x)) for x in e["first_pass"])

@@ -21,18 +21,24 @@ SeedValues = dict[int, float]
 
 
 def seed_values(
-    records: Sequence[Mapping[str, Any]], spec: str, arena: str, condition: str
+    records: Sequence[Mapping[str, Any]],
+    spec: str,
+    arena: str,
+    condition: str,
+    field: str = "success",
 ) -> SeedValues:
-    """``{seed: success}`` of one condition, read through borrowing, at the spec's budget."""
+    """``{seed: record[field]}`` (default the success) of one condition, read through
+    borrowing, at the spec's budget; records without ``field`` are left out."""
     source = SPECS[spec].source(condition)
     steps = SPECS[source].steps
     return {
-        int(r["seed"]): float(r["success"])
+        int(r["seed"]): float(r[field])
         for r in records
         if r["spec"] == source
         and r["arena"] == arena
         and r["condition"] == condition
         and int(r["steps"]) == steps
+        and field in r
     }
 
 

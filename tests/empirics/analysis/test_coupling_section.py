@@ -58,7 +58,7 @@ def _records(spec: str, arena: str, means: dict[str, float], seed0: int = 0) -> 
         wob -= wob.mean()
         for s, w in zip(SEEDS, wob):
             out.append(dict(spec=spec, arena=arena, condition=cond, seed=s, steps=STEPS,
-                            success=float(m + w)))  # fmt: skip
+                            success=float(m + w), **{"return": float(m + w) - 0.5}))  # fmt: skip
     return out
 
 
@@ -474,6 +474,12 @@ def test_a_tour_team_marks_shortfalls_and_points_where_the_task_needs_no_informa
     assert f"At {hi}, `engineered` is not above it: within the horizon the task needs" in text
     assert f"At {lo}," not in text
     assert "| 0.990 [0.980, 1.000] (targets 2, 3) |" in "\n".join(lines)
+    assert "Mean held-out return" not in text  # these entries carry no return
+    toured["c"]["mean_return"] = 0.123
+    (root / "tour.json").write_text(json.dumps({"measurements": toured}))
+    lines, tables = C.coupling_section(recs, root)
+    text = next(x for x in lines if x.startswith("**What a team that knows nothing reaches.**"))
+    assert f"{hi}: tour 0.123, `engineered` 0.450, `vq_k4` 0.000, `silence` -0.200" in text
     fig = C.coupling_figure(tables)  # the success panel draws the tour team, dash-dotted
     drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     assert list(drawn["tour team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.99])

@@ -352,7 +352,7 @@ def test_the_tour_team_is_reported_after_the_pivot_team(tmp_path):
     assert "an upper bound on what a team whose receiver parks reaches" in rep.markdown
     entry = {
         "arena": PC, "overrides": {}, "radius": 0.16, "success": 0.99, "ci95": [0.97, 1.0],
-        "drop": 0.0, "length": 48.25, "episodes": 256, "train_episodes": 64,
+        "drop": 0.0, "length": 48.25, "mean_return": 0.75, "episodes": 256, "train_episodes": 64,
         "first_pass": [21, 43, 66, 89], "device": "cpu:cpu", "candidates": [{}, {}, {}],
         "per_target": {str(t): {"success": v, "episodes": 64}
                        for t, v in enumerate((1.0, 1.0, 1.0, 0.96))},
@@ -363,6 +363,7 @@ def test_the_tour_team_is_reported_after_the_pivot_team(tmp_path):
     text = text.split("\n")[0]
     assert "loop of radius 0.160 m past every target in turn, chosen among 3 radii" in text
     assert "success 0.990 [0.970, 1.000], drops 0.000, mean episode length 48.2" in text
+    assert "control steps, mean return 0.750; per target" in text
     assert "per target 0: 1.000, 1: 1.000, 2: 1.000, 3: 0.960" in text
     assert "first passes the targets at steps 21, 43, 66, 89" in text
 
