@@ -36,6 +36,7 @@ from empirics.analysis.report.scripted import (
     disclosure_section,
     floor_section,
     followers_section,
+    tour_section,
 )
 from empirics.analysis.report.warm_start import (
     WARM_CONTROLS,
@@ -194,6 +195,7 @@ def build_report(
     body.extend(render(progress_section(records)))
     add("floor", floor_section(records, root, n_boot))
     add("followers", followers_section(records, root, n_boot))
+    add("tour", tour_section(records, root, n_boot))
     add("targets", targets_section(records, root))
     add("disclosure", disclosure_section(root, specs))
     return Report("\n".join(head + body) + "\n", tables, {"outcomes": outcomes})

@@ -327,7 +327,6 @@ def silent_ceiling_blocks(root: Path | None) -> list[Block]:
         ),
         Table.of(("bar", "fraction of targets", "targets reached"), rows),
         *pivot_blocks(root),
-        *tour_blocks(root),
     ]
 
 
@@ -370,37 +369,86 @@ def pivot_blocks(root: Path | None) -> list[Block]:
     ]
 
 
-def tour_blocks(root: Path | None) -> list[Block]:
-    """The team that knows nothing on the paper's partial arena (``ratebound arena tour``, the
-    entry of ``results/tour.json`` without overrides): its held-out success and each
-    target's, and the control steps at which its planned loop first passes each target."""
+def tour_section(records, root: Path | None, n_boot: int) -> Section:
+    """The team that knows nothing on the bimanual arenas, beside the learned conditions.
+
+    ``results/tour.json`` (``ratebound arena tour --out``) holds, per arena configuration, the
+    held-out success of :func:`empirics.scripted.tour_policy`: both hands carry the bar along
+    one fixed loop past every target in turn. Its entries without overrides (the ``main``
+    spec's arenas) are set beside each condition's learned success and mean return, since
+    the learners maximise the return and the tour's detours cost reward. A condition whose
+    success lies below the tour's misses a strategy that needs no information.
+    """
     from empirics.analysis.coupling_section import matching_measurement, read_measurements
 
-    found = None
+    head = Heading("Without any information: a tour past every target on the bimanual arenas")
+    found = {}
     if root is not None:
-        found = matching_measurement(read_measurements(Path(root), "tour"), PARTIAL, {})
-    if found is None:
-        return [Paragraph(f"No tour-team measurement of `{PARTIAL}` (`results/tour.json`).")]
-    e = found[1]
-    per = sorted((int(t), float(v["success"])) for t, v in e["per_target"].items())
-    lo, hi = e["ci95"]
-    return [
+        entries = read_measurements(Path(root), "tour")
+        for arena in (PARTIAL, LEGACY_PARTIAL):
+            got = matching_measurement(entries, arena, {})
+            if got is not None:
+                found[arena] = got[1]
+    if not found:
+        missing = "No tour-team measurement (`results/tour.json`, from `ratebound arena tour`)."
+        return Section((head, Paragraph(missing)), {})
+    out: dict[str, Any] = {}
+    team_rows, learned_rows = [], []
+    for arena, e in found.items():
+        lo, hi = (float(v) for v in e["ci95"])
+        out[arena] = float(e["success"])
+        per = sorted((int(t), float(v["success"])) for t, v in e["per_target"].items())
+        team_rows.append([
+            arena_label(arena), f"{float(e['radius']):.3f}",
+            f"{float(e['success']):.3f} [{lo:.3f}, {hi:.3f}] ({e['episodes']} episodes)",
+            number(float(e["drop"])), f"{float(e['length']):.1f}",
+            f"{float(e['mean_return']):.3f}" if "mean_return" in e else "—",
+            ", ".join(f"{t}: {number(v)}" for t, v in per),
+            ", ".join(str(int(x)) for x in e["first_pass"]),
+        ])  # fmt: skip
+        for c in SPECS["main"].conditions:
+            s_ = summary(seed_values(records, "main", arena, c), n_boot)
+            r_ = seed_values(records, "main", arena, c, "return")
+            ret = f"{float(np.mean(list(r_.values()))):.3f}" if r_ else "—"
+            below = not has_no_records(s_) and s_["mean"] + s_["hw"] < lo
+            learned_rows.append([arena_label(arena), c, success_with_n(s_), ret,
+                                 "yes" if below else "no"])  # fmt: skip
+    device = next(iter(found.values())).get("device", "unknown")
+    blocks = (
+        head,
         Paragraph(
-            f"A team on `{PARTIAL}` that knows nothing (`ratebound arena tour`: both hands "
-            "carry the bar "
-            f"along one fixed loop of radius {float(e['radius']):.3f} m past every target in "
-            f"turn, chosen among {len(e['candidates'])} radii on {e['train_episodes']} training "
-            f"episodes; {e['episodes']} held-out episodes, {e['device']}): success "
-            f"{interval(float(e['success']), lo, hi)}, drops {number(float(e['drop']))}, "
-            f"mean episode length {float(e['length']):.1f} control steps"
-            + (f", mean return {float(e['mean_return']):.3f}" if "mean_return" in e else "")
-            + "; per target "
-            + ", ".join(f"{t}: {number(v)}" for t, v in per)
-            + "; its loop first passes the targets at steps "
-            + ", ".join(str(int(x)) for x in e["first_pass"])
-            + ". An episode ends at the first target reached, and passing another costs "
-            "nothing, so neither agent reads the target, the symbol or the contact; where this "
-            "is at the informed team's success, a channel on this arena changes how soon the "
-            "bar arrives, not whether it does."
-        )
-    ]
+            "A bimanual episode ends at the first target the lifted bar reaches, and passing "
+            "another target costs nothing. So a team that reads neither the target, the symbol "
+            "nor the contact can carry the bar along one fixed loop past every target in turn "
+            "(`ratebound arena tour`; the loop's radius is chosen on training episodes, success "
+            f"with a Wilson 95% interval on held-out episodes, `{device}`). Its success is a "
+            "floor under every condition on the same arena. It needs no information, so the "
+            "geometric ceiling of the Disclosure section (a receiver parked at one point) does not "
+            "bound it."
+        ),
+        Table.of(
+            (
+                "arena",
+                "loop radius (m)",
+                "tour success",
+                "drops",
+                "mean length (steps)",
+                "mean return",
+                "per target",
+                "loop passes targets at step",
+            ),
+            team_rows,
+        ),  # fmt: skip
+        Paragraph(
+            "Each learned condition of spec `main` beside it: success (mean ± 95% t "
+            "half-width), mean held-out return over seeds, and whether the success lies wholly "
+            "below the tour's interval (a strategy that needs no information does better). The "
+            "learners maximise the return, so a condition whose return is above the tour's "
+            "while its success is below trades success for speed under its reward."
+        ),
+        Table.of(
+            ("arena", "condition", "learned success", "mean return", "below the tour"),
+            learned_rows,
+        ),
+    )
+    return Section(blocks, out)

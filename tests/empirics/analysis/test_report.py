@@ -337,35 +337,48 @@ def test_the_pivot_team_is_reported_beside_the_geometric_ceiling(tmp_path):
     assert "reaches 3; 0.800 of the episodes it loses end in a drop" in text
 
 
-def test_the_tour_team_is_reported_after_the_pivot_team(tmp_path):
-    """With the ceiling's file and results/tour.json, the report gives the team that knows
-    nothing: its loop radius, held-out success, per-target successes and the steps at which
-    the loop first passes each target; the ceiling's paragraph says it bounds parking teams
-    only; without tour.json the report says the measurement is missing."""
+def test_the_tour_team_is_reported_beside_the_learned_conditions(tmp_path):
+    """With results/tour.json, the report's tour section gives, per bimanual arena measured
+    without overrides, the loop radius, held-out success, drops, length, return, per-target
+    successes and the steps its loop passes the targets; then each learned condition's
+    success and mean return, marked where it lies wholly below the tour. Without the file it
+    says the measurement is missing, and the ceiling's paragraph bounds parking teams only."""
     import json
 
     ceiling = {"level": {"fraction": 0.75, "reached": [0, 1, 3]},
                "tilted": {"fraction": 1.0, "reached": [0, 1, 2, 3]}}  # fmt: skip
     (tmp_path / f"{PC}_silent_ceiling.json").write_text(json.dumps(ceiling))
-    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
-    assert f"No tour-team measurement of `{PC}`" in rep.markdown
+    recs = _records()
+    rep = R.build_report(recs, results_root=tmp_path, n_boot=100)
+    assert "No tour-team measurement (`results/tour.json`" in rep.markdown
     assert "an upper bound on what a team whose receiver parks reaches" in rep.markdown
     entry = {
-        "arena": PC, "overrides": {}, "radius": 0.16, "success": 0.99, "ci95": [0.97, 1.0],
-        "drop": 0.0, "length": 48.25, "mean_return": 0.75, "episodes": 256, "train_episodes": 64,
-        "first_pass": [21, 43, 66, 89], "device": "cpu:cpu", "candidates": [{}, {}, {}],
+        "arena": PC, "overrides": {}, "radius": 0.16, "success": 0.995, "ci95": [0.985, 1.0],
+        "drop": 0.0, "length": 48.25, "mean_return": 0.75, "episodes": 256,
+        "train_episodes": 64, "first_pass": [21, 43, 66, 89], "device": "cpu:cpu",
+        "candidates": [{}, {}, {}],
         "per_target": {str(t): {"success": v, "episodes": 64}
                        for t, v in enumerate((1.0, 1.0, 1.0, 0.96))},
     }  # fmt: skip
     (tmp_path / "tour.json").write_text(json.dumps({"measurements": {PC: entry}}))
-    rep = R.build_report(_records(), results_root=tmp_path, n_boot=100)
-    text = rep.markdown[rep.markdown.index(f"A team on `{PC}` that knows nothing") :]
-    text = text.split("\n")[0]
-    assert "loop of radius 0.160 m past every target in turn, chosen among 3 radii" in text
-    assert "success 0.990 [0.970, 1.000], drops 0.000, mean episode length 48.2" in text
-    assert "control steps, mean return 0.750; per target" in text
-    assert "per target 0: 1.000, 1: 1.000, 2: 1.000, 3: 0.960" in text
-    assert "first passes the targets at steps 21, 43, 66, 89" in text
+    rep = R.build_report(recs, results_root=tmp_path, n_boot=100)
+    i = rep.markdown.index("## Without any information: a tour past every target")
+    section = rep.markdown[i:].split("\n## ")[0]
+    assert rep.tables["tour"] == {PC: 0.995}
+    assert (
+        "| 0.160 | 0.995 [0.985, 1.000] (256 episodes) | 0.000 | 48.2 | 0.750 | 0: 1.000, "
+        "1: 1.000, 2: 1.000, 3: 0.960 | 21, 43, 66, 89 |"
+    ) in section
+    label = next(x.split(" | ")[0] for x in section.splitlines() if "| 0.160 |" in x)
+    for c in ("silence", "vq_k4", "engineered"):  # planted 0.48, 0.50, 0.90: all below
+        row = next(x for x in section.splitlines() if x.startswith(f"{label} | {c} |"))
+        assert row.endswith("| — | yes |")  # planted records carry no return
+    entry.update(success=0.35, ci95=[0.3, 0.4])  # silence's 0.48 now lies above it
+    (tmp_path / "tour.json").write_text(json.dumps({"measurements": {PC: entry}}))
+    rep = R.build_report(recs, results_root=tmp_path, n_boot=100)
+    i = rep.markdown.index("## Without any information: a tour past every target")
+    lines = rep.markdown[i:].split("\n## ")[0].splitlines()
+    assert next(x for x in lines if x.startswith(f"{label} | silence |")).endswith("| no |")
 
 
 def test_records_outside_the_tables_are_listed(report):
