@@ -583,6 +583,7 @@ def tour_path(
     radius: float,
     rise_steps: int = TOUR_RISE_STEPS,
     lift_margin: float = TOUR_LIFT_MARGIN,
+    speed: float = 1.0,
 ) -> np.ndarray:
     """``float64[horizon + 1, 3]``: the shift of the start grip that :func:`tour_policy`'s
     hands track at each control step (the bar centre's planned displacement).
@@ -592,8 +593,9 @@ def tour_path(
     bearing ``phi_0`` (so the heading never jumps), then runs counter-clockwise along that
     circle past every target's bearing and half a radian on. A target at distance ``rho``
     from the start is passed at ``|rho - r|``, within the tolerance when ``r`` is chosen so.
-    Along the path each step advances ``step_len / max(|h_x|, |h_y|)`` for the local heading
-    ``h``: the farthest per-axis-clipped commands move a hand, so the commands can follow it.
+    Along the path each step advances ``speed * step_len / max(|h_x|, |h_y|)`` for the local
+    heading ``h``: at ``speed = 1`` the farthest per-axis-clipped commands move a hand, so the
+    commands can follow it; ``speed = 0`` lifts the bar and holds it still.
     The heading turns smoothly because a jump in velocity along the bar's axis sheds the
     friction grip (a polygon through the targets drops the bar at its first corner). In
     ``z`` the hands rise by ``lift - bar start + lift_margin`` along a half-cosine ramp of
@@ -611,6 +613,8 @@ def tour_path(
         raise ValueError(f"the tour radius must be finite and > 0, got {radius}")
     if rise_steps < 1:
         raise ValueError(f"rise_steps must be >= 1, got {rise_steps}")
+    if not 0 <= speed <= 1:
+        raise ValueError(f"the tour speed must be in [0, 1], got {speed}")
     step_len, rise = _bimanual_motion(arena, lift_margin)
     step_len, rise = float(step_len), float(rise)
     targets = np.asarray(arena.targets, np.float64)
@@ -636,7 +640,7 @@ def tour_path(
     for t in range(1, arena.horizon + 1):
         i = min(int(np.searchsorted(arc, s, side="right")) - 1, len(seg) - 1)
         h = (curve[i + 1] - curve[i]) / seg[i]
-        s = min(s + step_len / max(abs(h[0]), abs(h[1])), float(arc[-1]))
+        s = min(s + speed * step_len / max(abs(h[0]), abs(h[1])), float(arc[-1]))
         z = rise * (0.5 - 0.5 * math.cos(math.pi * min(t, n_rise) / n_rise))
         out.append(np.array([np.interp(s, arc, curve[:, 0]), np.interp(s, arc, curve[:, 1]), z]))
     path = np.array(out)
@@ -649,6 +653,7 @@ def tour_policy(
     radius: float,
     rise_steps: int = TOUR_RISE_STEPS,
     lift_margin: float = TOUR_LIFT_MARGIN,
+    speed: float = 1.0,
 ) -> Policy:
     """A team that reads nothing of the target: each hand tracks its start position shifted
     by :func:`tour_path` at the next step, from its own hand position and the step count it
@@ -659,17 +664,24 @@ def tour_policy(
     name = _arena_name(arena)
     if name not in ("bimanual", "bimanual_pc"):
         raise ValueError(f"no tour team for arena {name!r}: defined for bimanual arenas")
-    tour_path(arena, radius, rise_steps, lift_margin)  # bad arguments refused here
+    tour_path(arena, radius, rise_steps, lift_margin, speed)  # bad arguments refused here
     return _built(
-        _tour_bimanual, _ArenaKey(arena), float(radius), int(rise_steps), float(lift_margin)
+        _tour_bimanual,
+        _ArenaKey(arena),
+        float(radius),
+        int(rise_steps),
+        float(lift_margin),
+        float(speed),
     )
 
 
-def _tour_bimanual(arena, radius: float, rise_steps: int, lift_margin: float) -> Policy:
+def _tour_bimanual(
+    arena, radius: float, rise_steps: int, lift_margin: float, speed: float
+) -> Policy:
     sl_s = _mjx.layout_slices(arena.sender_layout)
     sl_r = _mjx.layout_slices(arena.receiver_layout)
     step_len, _ = _bimanual_motion(arena, lift_margin)
-    path = jnp.asarray(tour_path(arena, radius, rise_steps, lift_margin), jnp.float32)
+    path = jnp.asarray(tour_path(arena, radius, rise_steps, lift_margin, speed), jnp.float32)
     start = arena.hand_start
     last = path.shape[0] - 1
 

@@ -14,6 +14,9 @@ reads the target, the symbol or the contact. This module measures what it reache
    smaller radius, the shorter loop. Only training episodes are spent on the choice.
 3. Its success on fresh episodes, with a Wilson 95% interval, its drop rate, and its success
    per target.
+4. The same lift with the loop's speed at 0 (the bar lifted and held still) on the training
+   episodes: its drop rate and mean length say how long the grip lasts without motion, which
+   tells a tour's drops from the grip's own lifetime on that configuration.
 
 The tour needs no information, so its success is a floor under every silent team and every
 channel condition on the same arena. Where it reaches what the informed team reaches, the
@@ -99,6 +102,9 @@ class Tour:
     episodes: int
     #: per candidate: radius, first passes, training success
     candidates: tuple[tuple[float, tuple[int, ...], float], ...]
+    #: the bar lifted and held still on the training episodes: drop rate and mean length
+    hold_drop: float
+    hold_length: float
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -150,9 +156,17 @@ def measure(
         (int(t), float(hits[target == t].mean()), int(np.sum(target == t)))
         for t in np.unique(target)
     )
+    held = scripted.evaluate(
+        arena, scripted.tour_policy(arena, best.radius, speed=0.0), k_train, train_episodes
+    )
+    hold_drop = float(np.mean(np.asarray(held["drop"])))
+    hold_length = float(np.mean(np.asarray(held["length"])))
     say(
         f"{arena.registry_name} tour team, radius {best.radius:.3f} m: success {k / episodes:.3f}, "
-        "per target " + ", ".join(f"{t}: {s:.2f}" for t, s, _ in per)
+        "per target "
+        + ", ".join(f"{t}: {s:.2f}" for t, s, _ in per)
+        + f"; the bar held still drops in {hold_drop:.3f} of episodes (mean length "
+        f"{hold_length:.1f})"
     )
     return Tour(
         arena=arena.registry_name,
@@ -168,4 +182,6 @@ def measure(
         train_episodes=train_episodes,
         episodes=episodes,
         candidates=tuple((c.radius, c.first_pass, s) for c, s in tried),
+        hold_drop=hold_drop,
+        hold_length=hold_length,
     )

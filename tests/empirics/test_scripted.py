@@ -454,8 +454,9 @@ def test_the_tour_team_reads_nothing_but_its_own_hands_and_its_clock():
 
 
 def test_tour_rejects_other_arenas_and_bad_loops(uav):
-    """Only the bimanual arenas have a tour team; its radius is a positive number and its rise
-    takes at least one step."""
+    """Only the bimanual arenas have a tour team; its radius is a positive number, its rise
+    takes at least one step and its speed is a fraction of full command (0 holds the bar
+    still, lifted)."""
     env = arenas.load(PARTIAL)
     with pytest.raises(ValueError, match="no tour team for arena 'uav_ugv'"):
         scripted.tour_policy(uav, 0.17)
@@ -463,6 +464,10 @@ def test_tour_rejects_other_arenas_and_bad_loops(uav):
         scripted.tour_policy(env, float("nan"))
     with pytest.raises(ValueError, match="rise_steps must be >= 1"):
         scripted.tour_path(env, 0.17, rise_steps=0)
+    with pytest.raises(ValueError, match=r"tour speed must be in \[0, 1\], got 1.5"):
+        scripted.tour_policy(env, 0.17, speed=1.5)
+    held = scripted.tour_path(env, 0.17, speed=0.0)  # speed 0: lifted, held still
+    assert np.abs(held[:, :2]).max() < 1e-12 and held[-1, 2] > 0.1
 
 
 @pytest.mark.slow  # a bimanual evaluation program compiled

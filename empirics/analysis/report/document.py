@@ -33,10 +33,18 @@ class Paragraph:
 
 @dataclasses.dataclass(frozen=True)
 class Table:
-    """A table: column names and rows of already formatted cells."""
+    """A table: column names and rows of already formatted cells, each row as wide as the
+    header (a row of another width would render as a shifted markdown row)."""
 
     header: tuple[str, ...]
     rows: tuple[tuple[Any, ...], ...]
+
+    def __post_init__(self) -> None:
+        for row in self.rows:
+            if len(row) != len(self.header):
+                raise ValueError(
+                    f"a table row has {len(row)} cells, its header {len(self.header)}: {row!r:.120}"
+                )
 
     @classmethod
     def of(cls, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Table:

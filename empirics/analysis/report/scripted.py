@@ -405,6 +405,8 @@ def tour_section(records, root: Path | None, n_boot: int) -> Section:
             f"{float(e['mean_return']):.3f}" if "mean_return" in e else "—",
             ", ".join(f"{t}: {number(v)}" for t, v in per),
             ", ".join(str(int(x)) for x in e["first_pass"]),
+            (f"{number(float(e['hold_drop']))} ({float(e['hold_length']):.1f})"
+             if "hold_drop" in e else "—"),
         ])  # fmt: skip
         for c in SPECS["main"].conditions:
             s_ = summary(seed_values(records, "main", arena, c), n_boot)
@@ -422,7 +424,9 @@ def tour_section(records, root: Path | None, n_boot: int) -> Section:
             "nor the contact can carry the bar along one fixed loop past every target in turn "
             "(`ratebound arena tour`; the loop's radius is chosen on training episodes, success "
             f"with a Wilson 95% interval on held-out episodes, `{device}`). Its success is a "
-            "floor under every condition on the same arena. It needs no information, so the "
+            "floor under every condition on the same arena. The last column lifts the bar "
+            "and holds it still on the training episodes: how long the grip lasts without "
+            "motion. The tour needs no information, so the "
             "geometric ceiling of the Disclosure section (a receiver parked at one point) does not "
             "bound it."
         ),
@@ -436,6 +440,7 @@ def tour_section(records, root: Path | None, n_boot: int) -> Section:
                 "mean return",
                 "per target",
                 "loop passes targets at step",
+                "held still: drops (mean length)",
             ),
             team_rows,
         ),  # fmt: skip

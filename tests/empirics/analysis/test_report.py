@@ -356,6 +356,7 @@ def test_the_tour_team_is_reported_beside_the_learned_conditions(tmp_path):
         "arena": PC, "overrides": {}, "radius": 0.16, "success": 0.995, "ci95": [0.985, 1.0],
         "drop": 0.0, "length": 48.25, "mean_return": 0.75, "episodes": 256,
         "train_episodes": 64, "first_pass": [21, 43, 66, 89], "device": "cpu:cpu",
+        "hold_drop": 0.0, "hold_length": 120.0,
         "candidates": [{}, {}, {}],
         "per_target": {str(t): {"success": v, "episodes": 64}
                        for t, v in enumerate((1.0, 1.0, 1.0, 0.96))},
@@ -367,7 +368,7 @@ def test_the_tour_team_is_reported_beside_the_learned_conditions(tmp_path):
     assert rep.tables["tour"] == {PC: 0.995}
     assert (
         "| 0.160 | 0.995 [0.985, 1.000] (256 episodes) | 0.000 | 48.2 | 0.750 | 0: 1.000, "
-        "1: 1.000, 2: 1.000, 3: 0.960 | 21, 43, 66, 89 |"
+        "1: 1.000, 2: 1.000, 3: 0.960 | 21, 43, 66, 89 | 0.000 (120.0) |"
     ) in section
     label = next(x.split(" | ")[0] for x in section.splitlines() if "| 0.160 |" in x)
     for c in ("silence", "vq_k4", "engineered"):  # planted 0.48, 0.50, 0.90: all below

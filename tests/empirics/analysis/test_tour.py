@@ -58,5 +58,6 @@ def test_the_measured_team_is_the_best_candidate_on_training_episodes(paper_aren
     total = sum(s * n for _, s, n in r.per_target)
     assert sum(n for *_, n in r.per_target) == 16 and total == pytest.approx(16 * r.success)
     assert r.success + r.drop <= 1.0 + 1e-9 and 1 <= r.length <= paper_arena.horizon
+    assert 0 <= r.hold_drop <= 1 and 1 <= r.hold_length <= paper_arena.horizon
     d = json.loads(json.dumps(r.to_dict()))
     assert d["radius"] == r.radius and d["first_pass"] == list(r.first_pass)
