@@ -48,7 +48,6 @@ def test_render_writes_each_block_then_a_blank_line():
         document.render_block("## a string")  # type: ignore[arg-type]
 
 
-
 def test_a_table_row_of_another_width_than_its_header_is_refused():
     """A row with a cell more or less than the header is an error at construction, naming
     both widths, instead of a shifted markdown row."""
@@ -57,6 +56,7 @@ def test_a_table_row_of_another_width_than_its_header_is_refused():
         document.Table.of(("a", "b"), [[1, 2, 3]])
     with pytest.raises(ValueError, match="a table row has 1 cells, its header 2"):
         document.Table(("a", "b"), ((1,),))
+
 
 def test_cells_read_a_dash_where_there_is_no_number():
     """Missing, non-finite and seedless values format as '—', never as a number."""
