@@ -297,6 +297,11 @@ def _team(entry: Mapping[str, Any]) -> dict[str, Any]:
         "reached": tuple(t for t, v in sorted(per.items()) if v >= 0.5),
         "per_target": per,
         **({"return": float(entry["mean_return"])} if "mean_return" in entry else {}),
+        **(
+            {"hold": (float(entry["hold_drop"]), float(entry["hold_length"]))}
+            if "hold_drop" in entry
+            else {}
+        ),
         "episodes": int(entry["episodes"]),
         "device": str(entry.get("device", "")),
     }
@@ -690,7 +695,10 @@ def _tour_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     t-interval is compared with the tour's Wilson interval: wholly below it is a learning
     shortfall, since a strategy that needs no information does better; and where
     ``engineered`` is not above the tour, the task needs no information within its horizon,
-    so a channel there changes how fast the bar arrives, not whether it does."""
+    so a channel there changes how fast the bar arrives, not whether it does. Where the bar
+    lifted and held still drops in at least half the episodes, the grip's lifetime is what
+    limits the tour there; and each point's mean return is set beside the learned
+    conditions', which is what the learners maximise."""
     both = [r for r in rows if r.get("tour") is not None]
     if not both:
         return []
@@ -722,6 +730,14 @@ def _tour_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
             f"At {', '.join(floor)}, `engineered` is not above it: within the horizon the task "
             "needs no information, so a channel there buys speed (the return), not success."
         )
+    for r in both:
+        held = r["tour"].get("hold")
+        if held is not None and held[0] >= 0.5:
+            lines.append(
+                f"At {r['point'].short} the bar lifted and held still drops in "
+                f"{number(held[0])} of episodes (mean length {held[1]:.1f} steps): there the "
+                "grip's own lifetime, not the loop, limits the tour."
+            )
     paid = []
     for r in both:
         got = {c: r["mean_return"][c] for c in CONDITIONS if r["mean_return"][c] is not None}

@@ -475,11 +475,15 @@ def test_a_tour_team_marks_shortfalls_and_points_where_the_task_needs_no_informa
     assert f"At {lo}," not in text
     assert "| 0.990 [0.980, 1.000] (targets 2, 3) |" in "\n".join(lines)
     assert "Mean held-out return" not in text  # these entries carry no return
+    assert "held still" not in text  # these entries carry no hold
     toured["c"]["mean_return"] = 0.123
+    toured["a"].update(hold_drop=0.75, hold_length=77.0)  # the grip gives way, held still
     (root / "tour.json").write_text(json.dumps({"measurements": toured}))
     lines, tables = C.coupling_section(recs, root)
     text = next(x for x in lines if x.startswith("**What a team that knows nothing reaches.**"))
     assert f"{hi}: tour 0.123, `engineered` 0.450, `vq_k4` 0.000, `silence` -0.200" in text
+    assert f"At {lo} the bar lifted and held still drops in 0.750 of episodes (mean " in text
+    assert f"At {hi} the bar lifted" not in text
     fig = C.coupling_figure(tables)  # the success panel draws the tour team, dash-dotted
     drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     assert list(drawn["tour team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.99])
