@@ -738,22 +738,36 @@ def _tour_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
                 f"{number(held[0])} of episodes (mean length {held[1]:.1f} steps): there the "
                 "grip's own lifetime, not the loop, limits the tour."
             )
-    paid = []
+    paid, trade, miss = [], [], []
     for r in both:
         got = {c: r["mean_return"][c] for c in CONDITIONS if r["mean_return"][c] is not None}
-        if "return" in r["tour"] and got:
-            paid.append(
-                f"{r['point'].short}: tour {r['tour']['return']:.3f}, "
-                + ", ".join(f"`{c}` {v:.3f}" for c, v in got.items())
-            )
+        if "return" not in r["tour"] or not got:
+            continue
+        paid.append(
+            f"{r['point'].short}: tour {r['tour']['return']:.3f}, "
+            + ", ".join(f"`{c}` {v:.3f}" for c, v in got.items())
+        )
+        for c in below:
+            if r["point"].short in below[c] and c in got:
+                side = trade if got[c] > r["tour"]["return"] else miss
+                side.append(f"`{c}` at {r['point'].short}")
     if paid:
         lines.append(
             "The learners maximise the team's return, not its success, and the tour's detours "
             "cost progress reward and step cost. Mean held-out return (tour, then each "
-            "learned condition's mean over seeds): " + "; ".join(paid) + ". Where a learned "
-            "condition's return is above the tour's while its success is below, its objective "
-            "prefers what it found to the tour: the success it leaves is the reward's "
-            "trade, not only the search's miss."
+            "learned condition's mean over seeds): " + "; ".join(paid) + "."
+        )
+    if miss:
+        lines.append(
+            f"Of the conditions below the tour's success, {', '.join(miss)} also return less "
+            "than it: the tour is better on the learner's own objective, so the shortfall is "
+            "the search's."
+        )
+    if trade:
+        lines.append(
+            f"{', '.join(trade)} return more than the tour while succeeding less: under the "
+            "reward, arriving sooner in most episodes is worth missing some, so that "
+            "shortfall is the reward's trade as much as the search's."
         )
     return lines
 
@@ -926,7 +940,7 @@ def coupling_figure(tables: Mapping[str, Any]):
     said so in the section)."""
     from empirics.analysis.figures import plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8), sharex=True)
+    fig, axes = plt.subplots(1, 3, figsize=(16.5, 3.8), sharex=True)
     rows = [r for r in tables["points"] if r["disclosure"] is not None]
     _draw_success(axes[2], rows)
     for ax, (name, _, _) in zip(axes, CONTRASTS):
@@ -1036,7 +1050,7 @@ def _draw_success(ax, rows: Sequence[Mapping[str, Any]]) -> None:
     ax.set_ylabel("success")
     ax.set_title("success along the knob (knob order)")
     if ax.containers:
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))  # off the data
 
 
 def draw_coupling_figure(tables: Mapping[str, Any], out_dir: Path) -> Path:

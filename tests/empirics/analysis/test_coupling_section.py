@@ -482,6 +482,8 @@ def test_a_tour_team_marks_shortfalls_and_points_where_the_task_needs_no_informa
     lines, tables = C.coupling_section(recs, root)
     text = next(x for x in lines if x.startswith("**What a team that knows nothing reaches.**"))
     assert f"{hi}: tour 0.123, `engineered` 0.450, `vq_k4` 0.000, `silence` -0.200" in text
+    assert f"`vq_k4` at {hi}, `silence` at {hi} also return less than it" in text
+    assert f"`engineered` at {hi} return more than the tour while succeeding less" in text
     assert f"At {lo} the bar lifted and held still drops in 0.750 of episodes (mean " in text
     assert f"At {hi} the bar lifted" not in text
     fig = C.coupling_figure(tables)  # the success panel draws the tour team, dash-dotted
