@@ -323,7 +323,7 @@ def silent_ceiling_blocks(root: Path | None) -> list[Block]:
             "receiver parked at one point in every episode, the informed sender swinging the "
             "bar about it. Geometry only: an upper bound on what a team whose receiver parks "
             "reaches, not on a silent team whose receiver moves the same way in every episode "
-            "(the tour team below)."
+            "(the tour section above)."
         ),
         Table.of(("bar", "fraction of targets", "targets reached"), rows),
         *pivot_blocks(root),
