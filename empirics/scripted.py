@@ -656,11 +656,14 @@ def tour_policy(
     speed: float = 1.0,
 ) -> Policy:
     """A team that reads nothing of the target: each hand tracks its start position shifted
-    by :func:`tour_path` at the next step, from its own hand position and the step count it
-    keeps in its memory, so the sender ignores its one-hot and the receiver the symbol. Both
-    hands command the same shift, so they move in lockstep and keep the squeeze. The team
-    succeeds on a target where the carried bar passes it above the lift height before the
-    grip gives way or the horizon ends (what evaluating the team measures)."""
+    by :func:`tour_path` at the next step, from its own hand position and the clock
+    (``step / horizon``) of its own observation, so the sender ignores its one-hot and the
+    receiver the symbol. Each agent's action is a memoryless function of two parts of its own
+    observation, which the learners' memoryless networks read too: the tour lies in their
+    policy class. Both hands command the same shift, so they move in lockstep and keep the
+    squeeze. The team succeeds on a target where the carried bar passes it above the lift
+    height before the grip gives way or the horizon ends (what evaluating the team
+    measures)."""
     name = _arena_name(arena)
     if name not in ("bimanual", "bimanual_pc"):
         raise ValueError(f"no tour team for arena {name!r}: defined for bimanual arenas")
@@ -685,15 +688,20 @@ def _tour_bimanual(
     start = arena.hand_start
     last = path.shape[0] - 1
 
+    horizon = arena.horizon
+
     def init(key):
-        return {"step": jnp.int32(0)}
+        return {}
+
+    def ahead(clock):  # the path's next point, from the observed clock ``step / horizon``
+        step = jnp.round(clock[0] * horizon).astype(jnp.int32)
+        return path[jnp.clip(step + 1, 0, last)]
 
     def act(obs, symbol, memory):
-        shift = path[jnp.minimum(memory["step"] + 1, last)]
-        a_l = (start[0] + shift - obs["left"][sl_s["hand_pos"]]) / step_len
-        a_r = (start[1] + shift - obs["right"][sl_r["hand_pos"]]) / step_len
-        actions = {"left": jnp.clip(a_l, -1.0, 1.0), "right": jnp.clip(a_r, -1.0, 1.0)}
-        return actions, {"step": memory["step"] + 1}
+        o_l, o_r = obs["left"], obs["right"]
+        a_l = (start[0] + ahead(o_l[sl_s["clock"]]) - o_l[sl_s["hand_pos"]]) / step_len
+        a_r = (start[1] + ahead(o_r[sl_r["clock"]]) - o_r[sl_r["hand_pos"]]) / step_len
+        return {"left": jnp.clip(a_l, -1.0, 1.0), "right": jnp.clip(a_r, -1.0, 1.0)}, memory
 
     return init, act
 

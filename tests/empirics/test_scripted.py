@@ -412,45 +412,39 @@ def test_the_tour_path_is_smooth_followable_and_passes_every_target():
 
 
 def test_the_tour_team_reads_nothing_but_its_own_hands_and_its_clock():
-    """Whatever the symbol, the sender's one-hot and every coordinate but the agents' own
-    hand positions, the tour team's actions are the same; they do change with the step
-    count in its memory, and each hand's command is the deadbeat step toward its start
-    shifted by the next point of the path."""
+    """Whatever the symbol, the sender's one-hot and every coordinate but each agent's own
+    hand position and clock, the tour team's actions are the same; they change with the
+    clock, and each hand's command is the deadbeat step toward its start shifted by the
+    path's point one step after its observed clock. The team keeps no memory."""
     env = arenas.load(PARTIAL)
     init, act = scripted.tour_policy(env, 0.17)
-    sl_s = _mjx.layout_slices(env.sender_layout)
-    sl_r = _mjx.layout_slices(env.receiver_layout)
-    memory = {"step": jnp.int32(30)}
-    base = _random_obs(env, jax.random.key(8))  # the hands where the path has them at step 30
-    at = jnp.asarray(scripted.tour_path(env, 0.17)[30], jnp.float32)
-    base = {
-        env.sender: base[env.sender].at[sl_s["hand_pos"]].set(env.hand_start[0] + at),
-        env.receiver: base[env.receiver].at[sl_r["hand_pos"]].set(env.hand_start[1] + at),
-    }
-    want, after = act(base, jnp.int32(0), memory)
-    assert int(after["step"]) == 31
+    sl = {env.sender: _mjx.layout_slices(env.sender_layout),
+          env.receiver: _mjx.layout_slices(env.receiver_layout)}  # fmt: skip
+    path = scripted.tour_path(env, 0.17)
+    start = {env.sender: env.hand_start[0], env.receiver: env.hand_start[1]}
+
+    def at(obs, step):  # the hands where the path has them at ``step``, the clocks at it
+        out = {}
+        for agent, o in obs.items():
+            o = o.at[sl[agent]["hand_pos"]].set(start[agent] + jnp.asarray(path[30], jnp.float32))
+            out[agent] = o.at[sl[agent]["clock"]].set(step / env.horizon)
+        return out
+
+    base = at(_random_obs(env, jax.random.key(8)), 30)
+    want, memory = act(base, jnp.int32(0), init(jax.random.key(0)))
+    assert memory == {}
     for seed in range(4):
-        other = _random_obs(env, jax.random.key(100 + seed))
-        o = {
-            env.sender: other[env.sender]
-            .at[sl_s["hand_pos"]]
-            .set(base[env.sender][sl_s["hand_pos"]]),
-            env.receiver: other[env.receiver]
-            .at[sl_r["hand_pos"]]
-            .set(base[env.receiver][sl_r["hand_pos"]]),
-        }
-        got, _ = act(o, jnp.int32(seed), memory)
+        got, _ = act(at(_random_obs(env, jax.random.key(100 + seed)), 30), jnp.int32(seed), {})
         for agent in (env.sender, env.receiver):
             np.testing.assert_array_equal(np.asarray(got[agent]), np.asarray(want[agent]))
-    later, _ = act(base, jnp.int32(0), {"step": jnp.int32(60)})
+    later, _ = act(at(_random_obs(env, jax.random.key(8)), 60), jnp.int32(0), {})
     assert not np.array_equal(np.asarray(later[env.receiver]), np.asarray(want[env.receiver]))
     step_len, _ = scripted._bimanual_motion(env, scripted.TOUR_LIFT_MARGIN)
-    shift = scripted.tour_path(env, 0.17)[31]
-    aim = np.asarray(env.hand_start[1]) + shift - np.asarray(base[env.receiver][sl_r["hand_pos"]])
-    np.testing.assert_allclose(
-        np.asarray(want[env.receiver]), np.clip(aim / float(step_len), -1, 1), rtol=1e-5, atol=1e-5
-    )
-    assert set(init(jax.random.key(0))) == {"step"}
+    for agent in (env.sender, env.receiver):
+        aim = np.asarray(start[agent]) + path[31] - np.asarray(base[agent][sl[agent]["hand_pos"]])
+        np.testing.assert_allclose(
+            np.asarray(want[agent]), np.clip(aim / float(step_len), -1, 1), rtol=1e-5, atol=1e-5
+        )
 
 
 def test_tour_rejects_other_arenas_and_bad_loops(uav):
