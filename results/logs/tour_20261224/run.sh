@@ -1,8 +1,8 @@
 #!/bin/bash
-cd <worktree of eb155fc>
+cd <clean worktree of the measured commit>
 run() {
   echo "== $(date -u +%H:%M:%S) $*" >> /tmp/tourlog/run.log
-  PYTHONPATH=<worktree of eb155fc> /work/main/.venv/bin/python -m empirics.cli arena tour "$@" --train-episodes 64 --episodes 256 --out /tmp/tour.json >> /tmp/tourlog/run.log 2>&1
+  PYTHONPATH=<clean worktree of the measured commit> /work/main/.venv/bin/python -m empirics.cli arena tour "$@" --train-episodes 64 --episodes 256 --out /tmp/tour.json >> /tmp/tourlog/run.log 2>&1
   echo "rc $? $(date -u +%H:%M:%S)" >> /tmp/tourlog/run.log
 }
 N="--set proprio_noise=0.0001"
