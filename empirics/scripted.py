@@ -578,6 +578,16 @@ def _pivot_bimanual(arena, receiver_xy, swing: float, lift_margin: float = 0.03)
 TOUR_RISE_STEPS, TOUR_LIFT_MARGIN = 20, 0.06
 
 
+def _check_tour(radius: float, rise_steps: int, speed: float) -> None:
+    """Refuse a tour whose radius, rise or speed is out of range (one line each)."""
+    if not (math.isfinite(radius) and radius > 0):
+        raise ValueError(f"the tour radius must be finite and > 0, got {radius}")
+    if rise_steps < 1:
+        raise ValueError(f"rise_steps must be >= 1, got {rise_steps}")
+    if not 0 <= speed <= 1:
+        raise ValueError(f"the tour speed must be in [0, 1], got {speed}")
+
+
 def tour_path(
     arena: MultiAgentArena,
     radius: float,
@@ -609,16 +619,11 @@ def tour_path(
     >>> p.shape, bool(np.all(np.abs(np.diff(p, axis=0)) <= 0.01 + 1e-12))
     ((121, 3), True)
     """
-    if not (math.isfinite(radius) and radius > 0):
-        raise ValueError(f"the tour radius must be finite and > 0, got {radius}")
-    if rise_steps < 1:
-        raise ValueError(f"rise_steps must be >= 1, got {rise_steps}")
-    if not 0 <= speed <= 1:
-        raise ValueError(f"the tour speed must be in [0, 1], got {speed}")
+    _check_tour(radius, rise_steps, speed)
     step_len, rise = _bimanual_motion(arena, lift_margin)
     step_len, rise = float(step_len), float(rise)
     targets = np.asarray(arena.targets, np.float64)
-    bearing = np.unwrap(np.arctan2(targets[:, 1], targets[:, 0]))
+    bearing = np.arctan2(targets[:, 1], targets[:, 0])
     first = float(bearing[0])
     span = float(np.max(np.mod(bearing - first, 2 * np.pi)))  # counter-clockwise to the last
 
@@ -667,7 +672,7 @@ def tour_policy(
     name = _arena_name(arena)
     if name not in ("bimanual", "bimanual_pc"):
         raise ValueError(f"no tour team for arena {name!r}: defined for bimanual arenas")
-    tour_path(arena, radius, rise_steps, lift_margin, speed)  # bad arguments refused here
+    _check_tour(radius, rise_steps, speed)
     return _built(
         _tour_bimanual,
         _ArenaKey(arena),
@@ -686,9 +691,7 @@ def _tour_bimanual(
     step_len, _ = _bimanual_motion(arena, lift_margin)
     path = jnp.asarray(tour_path(arena, radius, rise_steps, lift_margin, speed), jnp.float32)
     start = arena.hand_start
-    last = path.shape[0] - 1
-
-    horizon = arena.horizon
+    last, horizon = path.shape[0] - 1, arena.horizon
 
     def init(key):
         return {}
@@ -731,6 +734,21 @@ def informed_policy(arena: MultiAgentArena) -> Policy:
 #: XLA's CPU runtime (jax 0.10.2, 2 cores: every thread parked on a futex once compiled),
 #: while 128-wide batches run; the chunking leaves each episode's key, hence its outcome, as is.
 EVAL_CHUNK = 128
+
+
+def per_target(success: Any, target: Any) -> tuple[tuple[int, float, int], ...]:
+    """``(target, success rate, episodes)`` for each target index present in ``target``, from
+    :func:`evaluate`'s per-episode ``success`` and ``target``.
+
+    >>> import numpy as np
+    >>> per_target(np.array([True, False, True]), np.array([2, 0, 2]))
+    ((0, 0.0, 1), (2, 1.0, 2))
+    """
+    hits, target = np.asarray(success), np.asarray(target)
+    return tuple(
+        (int(t), float(hits[target == t].mean()), int(np.sum(target == t)))
+        for t in np.unique(target)
+    )
 
 
 def evaluate(

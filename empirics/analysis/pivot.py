@@ -157,12 +157,9 @@ def measure(
     best, _ = max(tried, key=lambda t: t[1])
     team = scripted.pivot_policy(arena, best.receiver_xy, swing_rate)
     out = scripted.evaluate(arena, team, k_eval, episodes)
-    hits, target = np.asarray(out["success"]), np.asarray(out["target"])
+    hits = np.asarray(out["success"])
     k = int(hits.sum())
-    per = tuple(
-        (int(t), float(hits[target == t].mean()), int(np.sum(target == t)))
-        for t in np.unique(target)
-    )
+    per = scripted.per_target(hits, out["target"])
     ceiling = silent_ceiling.for_arena(arena)["level"].fraction
     say(
         f"{arena.registry_name} pivot team at {tuple(round(v, 3) for v in best.receiver_xy)}: "

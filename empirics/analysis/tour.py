@@ -150,12 +150,9 @@ def measure(
         )
     best = max(tried, key=lambda t: t[1])[0]  # the first maximum: the smallest radius
     out = scripted.evaluate(arena, scripted.tour_policy(arena, best.radius), k_eval, episodes)
-    hits, target = np.asarray(out["success"]), np.asarray(out["target"])
+    hits = np.asarray(out["success"])
     k = int(hits.sum())
-    per = tuple(
-        (int(t), float(hits[target == t].mean()), int(np.sum(target == t)))
-        for t in np.unique(target)
-    )
+    per = scripted.per_target(hits, out["target"])
     held = scripted.evaluate(
         arena, scripted.tour_policy(arena, best.radius, speed=0.0), k_train, train_episodes
     )
