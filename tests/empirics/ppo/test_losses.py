@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from empirics.ppo.losses import clipped_surrogate, clipped_value_loss, gae, masked_mean
+from empirics.ppo.losses import clipped_surrogate, clipped_value_loss, gae, masked_mean, normalise
 
 
 def gae_loop(rewards, values, dones, last_value, gamma, lam):
@@ -70,3 +70,26 @@ def test_clipped_surrogate_and_value_loss():
     t = jnp.array([1.0, 2.0, 3.0, 4.0])
     assert float(clipped_value_loss(t, t, t, mask, 0.2)) == 0.0
     assert float(masked_mean(adv, jnp.zeros(4))) == 0.0
+
+
+@settings(max_examples=20)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 40), shift=st.floats(-50.0, 50.0))
+def test_normalise_standardises_over_the_masked_entries_alone(seed, n, shift):
+    """Advantage normalisation gives the kept entries mean 0 and variance 1 whatever the
+    masked-out entries hold: padding (mask 0) neither shifts nor scales the kept ones."""
+    rng = np.random.default_rng(seed)
+    adv = rng.normal(size=n) * rng.uniform(0.1, 10.0) + shift
+    mask = np.zeros(n)
+    mask[rng.choice(n, size=rng.integers(2, n + 1), replace=False)] = 1.0
+    kept = adv[mask == 1]
+    if np.std(kept) < 1e-3:  # a constant minibatch has no scale to normalise by
+        return
+    junk = np.where(mask == 1, adv, rng.normal(size=n) * 1e6)
+    out = np.asarray(normalise(jnp.asarray(junk), jnp.asarray(mask)))
+    np.testing.assert_allclose(out[mask == 1], (kept - kept.mean()) / kept.std(), atol=1e-5)
+
+
+def test_normalise_of_a_constant_minibatch_is_zero_not_nan():
+    """All kept advantages equal: the result is 0 (the epsilon guards the division)."""
+    out = np.asarray(normalise(jnp.full(5, 3.0), jnp.asarray([1.0, 1.0, 0.0, 1.0, 0.0])))
+    assert np.all(np.isfinite(out)) and np.allclose(out[[0, 1, 3]], 0.0)
