@@ -18,9 +18,11 @@ inside its rollout, the policy and channel of the rollout, and the PPO update
 progress and one JSON record, written under ``results/benchmarks/`` (or ``--out``) as a new
 file named by arena, seeds and device; an existing file is never overwritten.
 
-On the GPU machine (MuJoCo wheels carried as ``.whl``, ``../shared/device.md``); it takes
-about 170 s on one H200, three programs compiled at 30-47 s each and three physics runs
-of 10-15 s (``results/benchmarks/packing_bimanual_pc_vq_k4_25seeds_NVIDIA-H200.json``)::
+On the GPU machine (MuJoCo wheels carried as ``.whl``, ``../shared/device.md``); on one
+H200 it took 165 s (``results/benchmarks/packing_bimanual_pc_vq_k4_25seeds_NVIDIA-H200.json``:
+three programs compiled at 30-47 s each, three physics runs of 10-15 s) and, with
+``--phases`` and a cold compilation cache, 384 s (``...-H200.1.json``: compiles of 62-82 s,
+physics runs of 24-25 s)::
 
     python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade \\
         --target "$HOME/gpu-site" .whl/*.whl && export PYTHONPATH="$HOME/gpu-site:$PWD" && \\
