@@ -169,6 +169,7 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
      --checkpoint-dir "$ck" --ledger "$ledger" --max-wall-s "$left" \
      "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
   rc=$?; echo "rc $rc after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
+  grep -h "^outside the update chunks" "$log"  # what the job spent beyond its records' wall_s
   [ "$rc" -eq 3 ] && carry_paused  # paused at the deadline (ppo.commands.EXIT_PAUSED)
   for keep in $KEEP_FINALS ${flag:+$c}; do
     [ "$c" = "$keep" ] || continue

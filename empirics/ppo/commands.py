@@ -8,7 +8,9 @@ the result an uninterrupted run would. With ``--max-wall-s`` the run stops after
 that would overrun, leaving its checkpoint (exit status 3: resume later). When training ends
 every seed is evaluated greedily on held-out episodes, its final parameters are written
 (``final_seed<k>.npz``: agents; ``channel_seed<k>.npz``: channel) and one record per seed is
-appended to the results ledger.
+appended to the results ledger. The records' ``wall_s`` counts the update chunks alone;
+before its per-seed lines the run prints what it spent beyond them, by phase
+(:func:`outside_chunks_line`), which a command on the device must budget as well.
 
 Under one of the paper's specs (``--spec main``, the default, or any of ``ratebound sweep
 list``) the run takes that spec's arena overrides, critic and warm start, and a command line
@@ -508,6 +510,7 @@ def _refuse(problem: str, status: int = 2) -> int:
 
 def run_cli(args: argparse.Namespace) -> int:
     """Check everything, then train, evaluate and record; returns the exit status."""
+    started = time.perf_counter()
     from empirics.experiments.ledger import (
         InvalidRecordError,
         Ledger,
@@ -633,9 +636,9 @@ def run_cli(args: argparse.Namespace) -> int:
             print(f"nothing to do: every seed was recorded in {ledger.path} meanwhile")
             return 0
         if group is None:
-            return _train_and_record(session, ledger, args.max_wall_s)
+            return _train_and_record(session, ledger, args.max_wall_s, started)
         try:
-            return _train_and_record(session, ledger if writer else None, args.max_wall_s)
+            return _train_and_record(session, ledger if writer else None, args.max_wall_s, started)
         except distributed.DisagreementError as err:
             return _refuse(str(err))
         except Exception as err:  # a peer died: the next collective fails (gloo, NCCL)
@@ -650,20 +653,46 @@ def run_cli(args: argparse.Namespace) -> int:
             raise  # not reached
 
 
-def _train_and_record(session: Any, ledger: Any, max_wall_s: float | None) -> int:
-    """Train ``session`` to the end (or pause), evaluate, and append its records."""
+def outside_chunks_line(setup_s: float, phases: Mapping[str, float]) -> str:
+    """The line ``ratebound train`` prints of the seconds a run spent outside its update
+    chunks, which the records' ``wall_s`` leaves out: what a device command must budget
+    beyond ``wall_s``, phase by phase (``TrainSession.phase_seconds``; evaluation only once
+    the run has finished).
+
+    >>> outside_chunks_line(21.4, {"init": 9.6, "save": 12.0, "finish": 48.2})
+    'outside the update chunks 91 s: setup 21, first state 10, checkpoints 12, evaluation 48'
+    """
+    parts = {"setup": setup_s, "first state": phases.get("init", 0.0)}
+    parts["checkpoints"] = phases.get("save", 0.0)
+    if phases.get("finish", 0.0):
+        parts["evaluation"] = phases["finish"]
+    text = ", ".join(f"{k} {v:.0f}" for k, v in parts.items())
+    return f"outside the update chunks {sum(parts.values()):.0f} s: {text}"
+
+
+def _train_and_record(
+    session: Any, ledger: Any, max_wall_s: float | None, started: float | None = None
+) -> int:
+    """Train ``session`` to the end (or pause), evaluate, and append its records.
+
+    ``started`` (``time.perf_counter()`` when the command began checking its arguments)
+    dates the setup that :func:`outside_chunks_line` reports."""
     from empirics.experiments.ledger import LedgerError
     from empirics.experiments.runner import meanwhile_lines
 
     t0 = time.perf_counter()
+    setup_s = 0.0 if started is None else t0 - started
     done = session.train(max_wall_s=max_wall_s, progress=print)
+    phases = getattr(session, "phase_seconds", dict)()
     if not done:
+        print(outside_chunks_line(setup_s, phases))
         print(
             f"paused at update {session.updates_done}/{session.config.num_updates} after "
             f"{time.perf_counter() - t0:.0f} s; re-run the same command to resume"
         )
         return EXIT_PAUSED
     records = session.finish()
+    print(outside_chunks_line(setup_s, getattr(session, "phase_seconds", dict)()))
     for rec in records:
         line = {k: rec[k] for k in ("seed", "success", "return") if k in rec}
         if "perplexity_eval" in rec:

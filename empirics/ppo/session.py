@@ -40,6 +40,9 @@ from empirics.ppo import checkpoint, distributed, divergence, packing
 from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, load_arena, seed_keys
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
+#: the phases of a run outside its update chunks (:meth:`TrainSession.phase_seconds`)
+PHASES: tuple[str, ...] = ("init", "save", "finish")
+
 
 def device_label() -> str:
     """``"<platform>:<device kind> x<count>"`` of the devices a run trains on, with
@@ -451,9 +454,11 @@ class TrainSession:
     ) -> bool:
         """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False)."""
         if self.state is None:
+            t0 = time.perf_counter()
             self.load_or_init()
             # processes that would train different programs stop here, all of them
             distributed.check_agreement(self._agreed())
+            self._add_phase("init", time.perf_counter() - t0)
         cfg = self.config
         t_start = time.perf_counter()
         last_chunk_s = 0.0
@@ -481,7 +486,9 @@ class TrainSession:
                 self.history[k] = (
                     v if k not in self.history else np.concatenate([self.history[k], v], axis=1)
                 )
+            t0 = time.perf_counter()
             self.save()
+            self._add_phase("save", time.perf_counter() - t0)
             if progress is not None:
                 progress(self._progress_line(metrics, n, last_chunk_s))
         return True
@@ -521,6 +528,26 @@ class TrainSession:
         every job, job by job (each into the job's own run directory)."""
         if self.state is None or self.updates_done < self.config.num_updates:
             raise RuntimeError("finish() before training is complete")
+        t0 = time.perf_counter()
+        try:
+            return self._finish()
+        finally:
+            self._add_phase("finish", time.perf_counter() - t0)
+
+    def phase_seconds(self) -> dict[str, float]:
+        """Seconds this process spent outside the update chunks, by phase: ``init`` (building
+        or loading the first state, before the first chunk), ``save`` (fetching and writing the
+        checkpoint after every chunk) and ``finish`` (evaluation, final parameters and
+        records). ``train_wall_s``, the records' ``wall_s``, counts the chunks alone, so these
+        are what a device command spends beyond it, with the process's own start-up."""
+        return {k: self.__dict__.get("_phase_s", {}).get(k, 0.0) for k in PHASES}
+
+    def _add_phase(self, name: str, seconds: float) -> None:
+        # kept in the instance's dict, so a subclass that builds its own (ESSession) has it too
+        phases = self.__dict__.setdefault("_phase_s", {})
+        phases[name] = phases.get(name, 0.0) + seconds
+
+    def _finish(self) -> list[dict[str, Any]]:
         ev = self.evaluate()
         params = distributed.fetch(self.state.params)
         writes = distributed.is_writer()

@@ -104,3 +104,31 @@ def test_warm_fresh_needs_a_warm_start_and_known_parts(capsys):
     assert "unknown part(s) ['motor']; known: ['log_std'" in capsys.readouterr().err
     args = _args("--arena", "toy", "--condition", "vq_k4", "--warm-fresh", "log_std, critics")
     assert args.warm_fresh == ("critics", "log_std")
+
+
+def test_train_says_what_it_spent_outside_the_update_chunks(tmp_path, capsys, monkeypatch):
+    """A finished run prints, just before its per-seed lines, the session's seconds beyond
+    the records' ``wall_s`` by phase, with the command's own setup (training stood in for:
+    the session's accounting is tested in test_session)."""
+    import json
+
+    from empirics.cli import main
+    from empirics.ppo.session import TrainSession
+
+    def finish(self):
+        return [{**commands.planned_record(self, s), "success": 0.5} for s in self.seeds]
+
+    monkeypatch.setattr(TrainSession, "train", lambda self, **kw: True)
+    monkeypatch.setattr(TrainSession, "finish", finish)
+    phases = {"init": 9.6, "save": 12.4, "finish": 48.2}
+    monkeypatch.setattr(TrainSession, "phase_seconds", lambda self: phases)
+    argv = ["train", "--arena", "toy", "--condition", "vq_k4", "--seeds", "1", "--steps", "32"]
+    argv += ["--num-envs", "4", "--rollout-len", "4", "--spec", "phases", "--no-ledger"]
+    argv += ["--checkpoint-dir", str(tmp_path)]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    (i,) = [k for k, x in enumerate(lines) if x.startswith("outside the update chunks")]
+    head, setup = lines[i].split(": setup ")
+    assert setup.split(", ", 1)[1] == "first state 10, checkpoints 12, evaluation 48"
+    assert int(head.removeprefix("outside the update chunks ").removesuffix(" s")) >= 70
+    assert json.loads(lines[i + 1])["seed"] == 0

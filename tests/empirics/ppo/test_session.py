@@ -267,3 +267,37 @@ class _Wrapped:
 
     def __getattr__(self, name):
         return getattr(self._trainer, name)
+
+
+def test_phase_seconds_charge_checkpoints_and_evaluation_outside_the_chunks(tmp_path, monkeypatch):
+    """Time spent writing checkpoints and evaluating is reported by phase and kept out of
+    ``train_wall_s`` (the records' ``wall_s``): with every checkpoint write and the evaluation
+    slowed by a known sleep, each phase holds at least its sleeps, and the chunks, the first
+    state and the checkpoints together fit within the time ``train`` took (counting a sleep
+    in the chunks as well would exceed it by that sleep)."""
+    import time
+
+    cfg = tiny("toy")
+    real_save, real_eval = TrainSession.save, TrainSession.evaluate
+
+    def slow_save(self):
+        time.sleep(0.25)
+        return real_save(self)
+
+    def slow_eval(self, *args, **kwargs):
+        time.sleep(0.5)
+        return real_eval(self, *args, **kwargs)
+
+    monkeypatch.setattr(TrainSession, "save", slow_save)
+    monkeypatch.setattr(TrainSession, "evaluate", slow_eval)
+    s = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1)
+    assert s.phase_seconds() == {"init": 0.0, "save": 0.0, "finish": 0.0}
+    t0 = time.perf_counter()
+    assert s.train()
+    elapsed = time.perf_counter() - t0
+    (record,) = s.finish()
+    phases = s.phase_seconds()
+    assert cfg.num_updates == 3 and phases["save"] >= 0.25 * 3 and phases["finish"] >= 0.5
+    assert phases["init"] > 0.0
+    assert record["wall_s"] == pytest.approx(s.train_wall_s, abs=1e-3)
+    assert s.train_wall_s + phases["init"] + phases["save"] <= elapsed
