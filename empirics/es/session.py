@@ -11,6 +11,7 @@ returns ledger records that carry ``learner: "es"`` and the ES hyperparameters.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +46,7 @@ class ESSession(TrainSession):
 
         if warm_start or warm_fresh or layout is not None:
             raise ValueError("an ES session has no warm start, fresh parts or program layout")
+        self._built_at = time.perf_counter()  # TrainSession.phase_seconds' setup
 
         self.code_version = code_version()
         self.config = config

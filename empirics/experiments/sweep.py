@@ -9,11 +9,13 @@ whose estimated wall time fits the per-command budget:
 
     t(\\text{chunk}) = t_0 + \\frac{(n_\\text{seeds} + h) \\cdot \\text{steps}}{R}
 
-with ``t0`` the start-up and compile overhead, ``R`` the aggregate environment steps per
-second that one program approaches as its seeds grow and ``h`` the seed count at which it runs
-at half that rate: a program of ``n`` seeds runs at ``r(n) = R n / (n + h)``, because few seeds
-leave the accelerator partly idle. ``h = 0`` is the proportional model. :func:`fit_throughput`
-estimates ``R`` and ``h`` from rates measured at several seed counts. A chunk is given as
+with ``t0`` the seconds a chunk spends outside its training chunks (start-up, building the
+session, checkpoint writes, evaluation: the records' ``overhead_s``), ``R`` the aggregate
+environment steps per second that one program approaches as its seeds grow and ``h`` the
+seed count at which it runs at half that rate: a program of ``n`` seeds runs at
+``r(n) = R n / (n + h)``, because few seeds leave the accelerator partly idle. ``h = 0`` is
+the proportional model. :func:`fit_throughput` estimates ``R`` and ``h`` from rates measured
+at several seed counts. A chunk is given as
 many seeds as fit ``safety * budget``. When not even one seed fits, the chunk keeps up to
 ``max_seeds`` seeds and is run as several resumable *segments* (the trainer checkpoints and
 resumes), each within the budget.
@@ -79,6 +81,8 @@ __all__ = [
     "COMMAND_BUDGET_S",
     "COMMAND_SAFETY",
     "SHARED_OVERHEAD_S",
+    "DEFAULT_OVERHEAD_S",
+    "PROCESS_START_S",
 ]
 
 #: the longest one accelerator command may run, seconds
@@ -88,6 +92,14 @@ COMMAND_SAFETY = 0.8
 #: the part of a command's overhead paid once however many chunks it runs (installing the
 #: wheels, packing results), seconds; compilation is paid per chunk
 SHARED_OVERHEAD_S = 60.0
+
+#: a command's overhead per chunk (``Throughput.overhead_s``, ``t_0``) where the ledger records
+#: none for the arena (``overhead_s`` of the records, :data:`PROCESS_START_S` added)
+DEFAULT_OVERHEAD_S = 90.0
+#: seconds a training command spends before its session exists, which a record's
+#: ``overhead_s`` leaves out: the imports (about 4 s on the 2-core CPU machine) and the
+#: queue's own start (wheels, code version)
+PROCESS_START_S = 10.0
 
 #: the most seeds of one packed program (4 jobs x 25 seeds, the largest size
 #: ``benchmarks/packing.py`` measures)
@@ -130,7 +142,9 @@ class Throughput:
         seed count grows (``R`` of the module docstring); with ``half_seeds = 0`` the rate at
         every seed count.
     overhead_s
-        Machine start-up, installation and compile time paid once per command.
+        Seconds a chunk's program spends outside its training chunks: start-up, building the
+        session, checkpoint writes and evaluation (``t0``; the rate counts the chunks, the
+        first one's compilation included).
     max_seeds
         The most seeds one program may vmap (memory).
     half_seeds

@@ -41,7 +41,7 @@ from empirics.ppo.train import ProgramLayout, TrainConfig, Trainer, load_arena, 
 from empirics.ppo.warm_parts import check_warm_fresh, is_fresh_leaf
 
 #: the phases of a run outside its update chunks (:meth:`TrainSession.phase_seconds`)
-PHASES: tuple[str, ...] = ("init", "save", "finish")
+PHASES: tuple[str, ...] = ("setup", "init", "save", "finish")
 
 
 def device_label() -> str:
@@ -229,6 +229,7 @@ class TrainSession:
     ):
         from empirics.provenance import code_version, config_hash
 
+        self._built_at = time.perf_counter()  # the setup phase starts here (phase_seconds)
         # the tree this process imported its code from: read now, not when training ends,
         # since a long run may outlive several commits
         self.code_version = code_version()
@@ -455,6 +456,8 @@ class TrainSession:
         """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False)."""
         if self.state is None:
             t0 = time.perf_counter()
+            if "setup" not in self.__dict__.get("_phase_s", {}):
+                self._add_phase("setup", t0 - self.__dict__.get("_built_at", t0))
             self.load_or_init()
             # processes that would train different programs stop here, all of them
             distributed.check_agreement(self._agreed())
@@ -535,11 +538,14 @@ class TrainSession:
             self._add_phase("finish", time.perf_counter() - t0)
 
     def phase_seconds(self) -> dict[str, float]:
-        """Seconds this process spent outside the update chunks, by phase: ``init`` (building
-        or loading the first state, before the first chunk), ``save`` (fetching and writing the
-        checkpoint after every chunk) and ``finish`` (evaluation, final parameters and
-        records). ``train_wall_s``, the records' ``wall_s``, counts the chunks alone, so these
-        are what a device command spends beyond it, with the process's own start-up."""
+        """Seconds this process spent outside the update chunks, by phase: ``setup`` (from
+        building the session, arena and trainer to the start of training: the command's
+        checks of the ledger fall in it), ``init`` (building or loading the first state),
+        ``save`` (fetching and writing the checkpoint after every chunk) and ``finish``
+        (evaluation, final parameters and records). ``train_wall_s``, the records'
+        ``wall_s``, counts the chunks alone, so these and the process's imports before the
+        session existed are what a device command spends beyond it. A record's
+        ``overhead_s`` is their sum up to its evaluation (:meth:`finish`)."""
         return {k: self.__dict__.get("_phase_s", {}).get(k, 0.0) for k in PHASES}
 
     def _add_phase(self, name: str, seconds: float) -> None:
@@ -548,7 +554,10 @@ class TrainSession:
         phases[name] = phases.get(name, 0.0) + seconds
 
     def _finish(self) -> list[dict[str, Any]]:
+        t0 = time.perf_counter()
         ev = self.evaluate()
+        phases = self.phase_seconds()
+        self._overhead_s = sum(phases.values()) + time.perf_counter() - t0
         params = distributed.fetch(self.state.params)
         writes = distributed.is_writer()
         curve_idx = np.unique(np.linspace(0, self.config.num_updates - 1, 16).astype(int))
@@ -592,6 +601,7 @@ class TrainSession:
             "code_version": self.code_version,
             "device": self.device_name,
             "wall_s": round(self.train_wall_s, 3),
+            "overhead_s": round(self._overhead_s, 3),
             "channel": cfg.condition,
             "rate_bits": rate,
             "critic": cfg.critic,

@@ -159,6 +159,38 @@ def test_plan_uses_measured_throughput(tmp_path, capsys):
     assert chunks[0]["segments"] > 1
 
 
+def test_plan_prices_each_chunk_at_the_overhead_its_arena_records(tmp_path, capsys):
+    """Where records carry ``overhead_s`` (what their run spent outside its update chunks),
+    a chunk of that arena is priced at their median over programs plus the start-up before
+    a session exists; an arena without it keeps the default, and ``--overhead-s`` overrides
+    both."""
+    from empirics.experiments.sweep import DEFAULT_OVERHEAD_S, PROCESS_START_S
+
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][:3]
+    for j, (wall, t0) in zip(jobs, ((300.0, 120.0), (301.0, 150.0), (302.0, 140.0))):
+        rec = {**_record(j), "wall_s": wall, "overhead_s": t0, "n_seeds_program": 25}
+        led.append({**rec, "throughput_steps_per_s": 2e6})
+    other = next(j for j in SPECS["main"].jobs() if j.arena == "uav_ugv")
+    led.append({**_record(other), "throughput_steps_per_s": 8e6, "n_seeds_program": 25})
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"]
+
+    def seconds(extra=()):
+        assert main([*argv, "--no-pack", *extra]) == 0
+        captured = capsys.readouterr()
+        plan = json.loads(captured.out)
+        full = [c for c in plan if len(c["seeds"]) == 25]  # not the recorded seeds' condition
+        return captured.err, {c["arena"]: c["seconds_per_segment"] for c in full}
+
+    err, got = seconds()
+    t0 = 140.0 + PROCESS_START_S
+    assert f"{PARTIAL} 2,000,000 (ledger, {t0:.0f} s per chunk recorded)" in err
+    assert got[PARTIAL] == pytest.approx(t0 + 25 * 15e6 / 2e6, abs=0.1)
+    assert got["uav_ugv"] == pytest.approx(DEFAULT_OVERHEAD_S + 25 * 15e6 / 8e6, abs=0.1)
+    _, forced = seconds(["--overhead-s", "30"])
+    assert forced[PARTIAL] == pytest.approx(30 + 25 * 15e6 / 2e6, abs=0.1)
+
+
 def test_an_arena_without_a_twin_takes_the_most_gradual_curve(tmp_path, capsys):
     """bihumanoid, measured at 25 seeds only and with no physics twin, is planned on the
     curve of largest h among the fitted arenas (here bimanual's h = 16), through its own

@@ -291,13 +291,15 @@ def test_phase_seconds_charge_checkpoints_and_evaluation_outside_the_chunks(tmp_
     monkeypatch.setattr(TrainSession, "save", slow_save)
     monkeypatch.setattr(TrainSession, "evaluate", slow_eval)
     s = TrainSession(cfg, [0], checkpoint_dir=tmp_path, chunk=1)
-    assert s.phase_seconds() == {"init": 0.0, "save": 0.0, "finish": 0.0}
+    assert s.phase_seconds() == {"setup": 0.0, "init": 0.0, "save": 0.0, "finish": 0.0}
     t0 = time.perf_counter()
     assert s.train()
     elapsed = time.perf_counter() - t0
     (record,) = s.finish()
     phases = s.phase_seconds()
     assert cfg.num_updates == 3 and phases["save"] >= 0.25 * 3 and phases["finish"] >= 0.5
-    assert phases["init"] > 0.0
+    assert phases["init"] > 0.0 and phases["setup"] > 0.0
     assert record["wall_s"] == pytest.approx(s.train_wall_s, abs=1e-3)
+    # the record's overhead: every phase up to its evaluation, the sleeps included
+    assert 0.25 * 3 + 0.5 <= record["overhead_s"] <= sum(phases.values()) + 1e-3
     assert s.train_wall_s + phases["init"] + phases["save"] <= elapsed
