@@ -57,6 +57,11 @@ read -r -a TRAIN_ARGS <<< "${TRAIN_ARGS:-}"  # more `ratebound train` options, e
 LAST=$((SEED_OFFSET + SEEDS - 1))
 if [ "$SEEDS" -gt 1 ]; then RUN="seeds${SEED_OFFSET}-${LAST}_${STEPS}"; else RUN="seeds${SEED_OFFSET}_${STEPS}"; fi
 export PYTHONUNBUFFERED=1
+# CHECK=1: run every job's checks (`ratebound train --check`: arguments, spec, packing, arena,
+# channel, records, ledger, warm start), compile nothing, and exit 2 if any fails -- on this
+# machine, before a device command is spent on a JOBS line written by hand
+CHECK=${CHECK:-0} failed=0
+if [ "$CHECK" = 1 ]; then OUT=${OUT:-$(mktemp -d)} WHEELS=${WHEELS:-/nonexistent}; fi
 : "${OUT:?set OUT to the folder that comes back}"
 
 WHEELS=${WHEELS:-.whl} SITE=${SITE:-/tmp/site}
@@ -148,7 +153,7 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   ledger="$R/ledger.jsonl" ck="$CK"
   if [ "$flag" = replica ]; then ledger="$R/replica_${a}_${c}_${s}.jsonl" ck="$CK/replica"
     : > "$ledger"
-  elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; continue; fi
+  elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; failed=1; continue; fi
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s),
@@ -157,17 +162,23 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   # k packed jobs: the 90 s overhead once, the rest as a program of k x 25 seeds against one of
   # 25 seeds under the fitted r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
   k=${#specs[@]}; need=$(( 90 + (need - 90) * (25 * k + 27) / 52 )); need=${NEED:-$need}
-  if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   # a warm-start spec's source run, as the ledger records it (empty for other specs)
-  if ! src=$(py_warm_start_dir "$s" "$a"); then echo "skip $job: no warm-start source"; continue; fi
+  if ! src=$(py_warm_start_dir "$s" "$a"); then
+    echo "skip $job: no warm-start source"; failed=1; continue
+  fi
   extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
   for p in "${specs[@]:1}"; do extra+=(--pack "$p"); done
+  train=(--arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET"
+         --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger"
+         "${extra[@]}" "${TRAIN_ARGS[@]}")
+  if [ "$CHECK" = 1 ]; then  # every check of the job, nothing compiled
+    if ! rb train "${train[@]}" --check 2>&1; then echo "  ^ $job"; failed=1; fi
+    continue
+  fi
+  if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   log="$R/logs/train_${a}_${c}_${s}$( [ "$k" -gt 1 ] && echo "_pack$k").log"
   echo "== $job ($left s left) ${extra[*]:-}"
-  rb train --arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET" \
-     --steps "$STEPS" --spec "$s" \
-     --checkpoint-dir "$ck" --ledger "$ledger" --max-wall-s "$left" \
-     "${extra[@]}" "${TRAIN_ARGS[@]}" > "$log" 2>&1
+  rb train "${train[@]}" --max-wall-s "$left" > "$log" 2>&1
   rc=$?; echo "rc $rc after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
   grep -h "^outside the update chunks" "$log"  # what the job spent beyond its records' wall_s
   [ "$rc" -eq 3 ] && carry_paused  # paused at the deadline (ppo.commands.EXIT_PAUSED)
@@ -183,4 +194,8 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   done
   pack
 done
+if [ "$CHECK" = 1 ]; then
+  [ "$failed" = 0 ] && echo "every job of JOBS passed its checks" && exit 0
+  echo "gpu_queue.sh: some job of JOBS failed its checks (above)" >&2; exit 2
+fi
 ls -la "$OUT"

@@ -168,6 +168,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--device-name", default=None, help="device label for the records")
     p.add_argument("--no-ledger", action="store_true", help="train and evaluate, record nothing")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="run every check (arguments, spec, packing, arena, channel, records, ledger, "
+        "warm start), say what would train, and stop before anything is compiled",
+    )
     host_cores.add_all_cores_flag(p)
     from empirics.es.commands import add_es_flags
 
@@ -606,6 +612,9 @@ def run_cli(args: argparse.Namespace) -> int:
     problem = warm_start_problem(args.warm_start, todo[0])
     if problem is not None:
         return _refuse(problem)
+    if args.check:
+        print(check_line(args, [(sp, t) for (sp, _), t in zip(jobs, todo, strict=True)]))
+        return 0
     if todo != [seeds] * len(jobs):
         try:
             session = session_for(todo)
@@ -651,6 +660,36 @@ def run_cli(args: argparse.Namespace) -> int:
                 "resume from the last checkpoint"
             )
             raise  # not reached
+
+
+def check_line(args: argparse.Namespace, todo: Sequence[tuple[str, Sequence[int]]]) -> str:
+    """What ``ratebound train --check`` found: the program's jobs (spec, seeds still to train)
+    that every check passed, before anything was compiled. A spec outside the paper's
+    (``ratebound sweep list``; an ES run's ``es_<spec>`` counts as its spec) is marked
+    free-form, since a misspelt spec name would otherwise record a run under a new one.
+
+    >>> ns = argparse.Namespace(arena="toy", condition="vq_k4", steps=64)
+    >>> check_line(ns, [("main", [0, 1, 2]), ("x", [3, 5])])
+    'check passed: toy/vq_k4 x 64 steps: main seeds 0-2, x (free-form spec) seeds 3,5'
+    >>> check_line(ns, [("es_main", [])])
+    'check passed: toy/vq_k4 x 64 steps: es_main recorded'
+    """
+
+    def seeds(s: Sequence[int]) -> str:
+        if not s:
+            return "recorded"
+        run = list(s) == list(range(s[0], s[0] + len(s)))
+        text = f"{s[0]}-{s[-1]}" if run and len(s) > 1 else ",".join(map(str, s))
+        return f"seed{'s' if len(s) > 1 else ''} {text}"
+
+    from empirics.experiments.specs import SPECS
+
+    def name(spec: str) -> str:
+        known = spec in SPECS or spec.removeprefix("es_") in SPECS
+        return spec if known else f"{spec} (free-form spec)"
+
+    jobs = ", ".join(f"{name(spec)} {seeds(s)}" for spec, s in todo)
+    return f"check passed: {args.arena}/{args.condition} x {args.steps:,} steps: {jobs}"
 
 
 def outside_chunks_line(setup_s: float, phases: Mapping[str, float]) -> str:

@@ -292,3 +292,22 @@ def test_queue_trains_a_packed_job_as_one_program(tmp_path):
     assert {r["n_jobs_program"] for r in ours} == {2}
     finals = sorted(p.name.split("_toy_")[0] for p in (tmp_path / "out").glob("f_*.tgz"))
     assert finals == ["f_queue_a", "f_queue_b"]
+
+
+def test_check_mode_names_every_bad_job_and_trains_nothing(tmp_path):
+    """CHECK=1 runs each job's `ratebound train --check`: a job under a spec that does not
+    train its arena and an unknown flag are named, the good job passes, the call exits 2,
+    and no job is trained (no training log, no records)."""
+    jobs = "toy:vq_k4:queue_test uav_ugv:vq_k4:coupling_b0 toy:silence:queue_test:twice"
+    proc = _run_queue(tmp_path, jobs, 2000, CHECK="1")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "check passed: toy/vq_k4 x 256 steps: queue_test (free-form spec) seeds 0-1" in (
+        proc.stdout
+    )
+    assert "spec 'coupling_b0' trains the arenas" in proc.stdout
+    assert "  ^ uav_ugv:vq_k4:coupling_b0" in proc.stdout
+    assert "unknown flag twice" in proc.stdout
+    assert "some job of JOBS failed its checks" in proc.stderr
+    assert not list((tmp_path / "r" / "logs").iterdir())
+    rows = (tmp_path / "r" / "ledger.jsonl").read_text().splitlines()
+    assert not [r for r in rows if '"queue_test"' in r]

@@ -132,3 +132,28 @@ def test_train_says_what_it_spent_outside_the_update_chunks(tmp_path, capsys, mo
     assert setup.split(", ", 1)[1] == "first state 10, checkpoints 12, evaluation 48"
     assert int(head.removeprefix("outside the update chunks ").removesuffix(" s")) >= 70
     assert json.loads(lines[i + 1])["seed"] == 0
+
+
+def test_check_runs_every_check_and_stops_before_training(tmp_path, capsys, monkeypatch):
+    """``--check`` says what would train and exits 0 without training, recording or making a
+    run folder; a program that cannot be packed is refused as the real run would be."""
+    from empirics.cli import main
+    from empirics.ppo.session import TrainSession
+
+    def never(self, **kw):
+        raise AssertionError("--check trained")
+
+    monkeypatch.setattr(TrainSession, "train", never)
+    ledger, ck = tmp_path / "l.jsonl", tmp_path / "ck"
+    argv = ["train", "--arena", "toy", "--condition", "vq_k4", "--seeds", "2", "--steps", "64"]
+    argv += ["--num-envs", "4", "--rollout-len", "4", "--spec", "probe", "--check"]
+    argv += ["--ledger", str(ledger), "--checkpoint-dir", str(ck)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out == ["check passed: toy/vq_k4 x 64 steps: probe (free-form spec) seeds 0-1"]
+    assert not ck.exists() and (not ledger.exists() or ledger.read_text() == "")
+    bad = ["train", "--arena", PARTIAL, "--condition", "vq_k4", "--seeds", "1"]
+    bad += ["--steps", "16384", "--spec", "coupling_b0", "--pack", "coupling_b1", "--check"]
+    assert main([*bad, "--no-ledger", "--checkpoint-dir", str(ck)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "they differ in backdrive" in err[0]
