@@ -169,16 +169,16 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
   for p in "${specs[@]:1}"; do extra+=(--pack "$p"); done
   train=(--arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET"
-         --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger"
-         "${extra[@]}" "${TRAIN_ARGS[@]}")
+         --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger" "${extra[@]}")
   if [ "$CHECK" = 1 ]; then  # every check of the job, nothing compiled
-    if ! rb train "${train[@]}" --check 2>&1; then echo "  ^ $job"; failed=1; fi
+    if ! rb train "${train[@]}" "${TRAIN_ARGS[@]}" --check 2>&1; then echo "  ^ $job"; failed=1; fi
     continue
   fi
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
   log="$R/logs/train_${a}_${c}_${s}$( [ "$k" -gt 1 ] && echo "_pack$k").log"
   echo "== $job ($left s left) ${extra[*]:-}"
-  rb train "${train[@]}" --max-wall-s "$left" > "$log" 2>&1
+  # TRAIN_ARGS last: a --max-wall-s there wins over the deadline's (tests pause runs so)
+  rb train "${train[@]}" --max-wall-s "$left" "${TRAIN_ARGS[@]}" > "$log" 2>&1
   rc=$?; echo "rc $rc after $(( $(date +%s) - T0 )) s"; tail -3 "$log"
   grep -h "^outside the update chunks" "$log"  # what the job spent beyond its records' wall_s
   [ "$rc" -eq 3 ] && carry_paused  # paused at the deadline (ppo.commands.EXIT_PAUSED)
