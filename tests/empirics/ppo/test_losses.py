@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from empirics.ppo.losses import clipped_surrogate, clipped_value_loss, gae, masked_mean, normalise
@@ -74,6 +74,7 @@ def test_clipped_surrogate_and_value_loss():
 
 @settings(max_examples=20)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 40), shift=st.floats(-50.0, 50.0))
+@example(seed=7252381, n=39, shift=16.0)  # float32 cancellation beyond an absolute 1e-5
 def test_normalise_standardises_over_the_masked_entries_alone(seed, n, shift):
     """Advantage normalisation gives the kept entries mean 0 and variance 1 whatever the
     masked-out entries hold: padding (mask 0) neither shifts nor scales the kept ones."""
@@ -86,7 +87,9 @@ def test_normalise_standardises_over_the_masked_entries_alone(seed, n, shift):
         return
     junk = np.where(mask == 1, adv, rng.normal(size=n) * 1e6)
     out = np.asarray(normalise(jnp.asarray(junk), jnp.asarray(mask)))
-    np.testing.assert_allclose(out[mask == 1], (kept - kept.mean()) / kept.std(), atol=1e-5)
+    # float32: subtracting the mean loses |adv| / std of float32's relative precision
+    tol = 1e-5 * (1.0 + np.abs(kept).max() / kept.std())
+    np.testing.assert_allclose(out[mask == 1], (kept - kept.mean()) / kept.std(), atol=tol)
 
 
 def test_normalise_of_a_constant_minibatch_is_zero_not_nan():
