@@ -722,16 +722,15 @@ def _train_and_record(
     t0 = time.perf_counter()
     setup_s = 0.0 if started is None else t0 - started
     done = session.train(max_wall_s=max_wall_s, progress=print)
-    phases = getattr(session, "phase_seconds", dict)()
     if not done:
-        print(outside_chunks_line(setup_s, phases))
+        print(outside_chunks_line(setup_s, session.phase_seconds()))
         print(
             f"paused at update {session.updates_done}/{session.config.num_updates} after "
             f"{time.perf_counter() - t0:.0f} s; re-run the same command to resume"
         )
         return EXIT_PAUSED
     records = session.finish()
-    print(outside_chunks_line(setup_s, getattr(session, "phase_seconds", dict)()))
+    print(outside_chunks_line(setup_s, session.phase_seconds()))
     for rec in records:
         line = {k: rec[k] for k in ("seed", "success", "return") if k in rec}
         if "perplexity_eval" in rec:
