@@ -184,7 +184,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument("--first", type=int, default=None, help="run only the first N chunks")
             p.add_argument("--max-wall-s", type=float, default=None, help="stop after this long")
             p.add_argument("--checkpoint-dir", default="checkpoints")
-            p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
+            p.add_argument(
+                "--checkpoint-every",
+                type=int,
+                default=50,
+                help="updates per chunk (the divisor of a run's updates nearest it, within 2x)",
+            )
             p.add_argument("--device-name", default=None, help="device label for the records")
             p.add_argument(
                 "--finals-dir",
@@ -437,27 +442,46 @@ def _overhead(args: argparse.Namespace) -> float:
 
 
 def measured_overhead(records: Sequence[Mapping]) -> float:
-    """A chunk's seconds outside its training chunks, from ``records`` of one arena: the
-    median over their programs of the recorded ``overhead_s`` (the session's setup, first
-    state, checkpoint writes and evaluation; ``TrainSession.phase_seconds``) plus
-    :data:`PROCESS_START_S` for what comes before the session; where no record carries one,
-    :data:`DEFAULT_OVERHEAD_S`. A program's records (packed jobs' too) share its ``wall_s``
-    and ``overhead_s``, so each program counts once.
+    """A chunk's seconds beyond its program's steps at the recorded rate, from ``records`` of
+    one arena: the median over their programs of the recorded ``overhead_s`` (the session's
+    setup, first state, checkpoint writes and evaluation; ``TrainSession.phase_seconds``)
+    plus the first chunk's compilation, plus :data:`PROCESS_START_S` for what comes before
+    the session; where no record carries ``overhead_s``, :data:`DEFAULT_OVERHEAD_S`.
+
+    The recorded rate ``throughput_steps_per_s`` leaves the first chunk out (it compiles the
+    program), so that chunk's compilation is ``wall_s - n steps / rate`` (``n`` the program's
+    seeds, ``steps`` each seed's ``steps_trained``), counted where a record has all four.
+    A program's records (packed jobs' too) share its ``wall_s`` and ``overhead_s``, so each
+    program counts once.
 
     >>> rows = [{"overhead_s": 130.0, "wall_s": 300.0}] * 25 + [{"wall_s": 280.0}]
     >>> measured_overhead(rows + [{"overhead_s": 100.0, "wall_s": 290.0}])
     125.0
+    >>> run = {"overhead_s": 90.0, "wall_s": 311.0, "n_seeds_program": 25}
+    >>> measured_overhead([{**run, "steps_trained": 15_000_000, "throughput_steps_per_s": 1.5e6}])
+    161.0
     >>> measured_overhead([{"wall_s": 280.0}]) == DEFAULT_OVERHEAD_S
     True
     """
     per_program = {
-        (r.get("wall_s"), r["overhead_s"])
+        (r.get("wall_s"), r["overhead_s"], _compile_s(r))
         for r in records
         if isinstance(r.get("overhead_s"), int | float) and math.isfinite(r["overhead_s"])
     }
     if not per_program:
         return DEFAULT_OVERHEAD_S
-    return statistics.median(v for *_, v in per_program) + PROCESS_START_S
+    return statistics.median(o + c for _, o, c in per_program) + PROCESS_START_S
+
+
+def _compile_s(record: Mapping) -> float:
+    """The seconds of a record's ``wall_s`` beyond its program's steps at its recorded rate
+    (the first chunk's compilation, :func:`measured_overhead`); 0 where a field is missing."""
+    vals = [record.get(k) for k in ("wall_s", "n_seeds_program", "steps_trained")]
+    rate = record.get("throughput_steps_per_s")
+    if not all(isinstance(v, int | float) and v > 0 for v in [*vals, rate]):
+        return 0.0
+    wall, n, steps = vals
+    return max(0.0, float(wall) - n * steps / float(rate))
 
 
 def describe_throughput(tp: Throughput) -> str:
@@ -553,28 +577,33 @@ def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
     return {}
 
 
-def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
-    """Per arena, the ledger's fitted rates, else the training benchmarks', else its twin's
-    (:func:`empirics.experiments.sweep.throughput_source`), else a guess; the sources are
-    printed on stderr."""
-    measured = measured_throughput(ledger, args.overhead_s, args.max_seeds)
+def recorded_throughput(
+    ledger: Ledger, overhead_s: float | None = None, max_seeds: int = 25
+) -> tuple[dict[str, Throughput], list[str]]:
+    """Per arena that has one, the estimate a plan uses: the ledger's fitted rates
+    (:func:`measured_throughput`; an arena recorded at one seed count borrows a donor's
+    saturation curve), else the training benchmarks', else its twin's
+    (:func:`empirics.experiments.sweep.throughput_source`); with one line per source, for
+    the plan to print. ``overhead_s`` None takes each arena's recorded overhead."""
+    t0 = DEFAULT_OVERHEAD_S if overhead_s is None else overhead_s
+    measured = measured_throughput(ledger, overhead_s, max_seeds)
     benched: dict[str, Throughput] = {}
     for parent in _results_dirs(ledger):
         for a, v in benchmarked_throughput(parent / "benchmarks").items():
             if a not in measured:
-                benched.setdefault(a, Throughput(v, _overhead(args), args.max_seeds))
+                benched.setdefault(a, Throughput(v, t0, max_seeds))
     own = {**benched, **measured}
     curves = {}  # an arena measured at one seed count takes a donor's saturation curve
     for a, tp in measured.items():
         donor = curve_donor(a, measured)
         if donor is None:
             continue
-        if (curved := borrow_curve(tp, measured[donor], args.max_seeds)) != tp:
+        if (curved := borrow_curve(tp, measured[donor], max_seeds)) != tp:
             own[a], curves[a] = curved, donor
     borrowed = {
         a: src for a in ARENAS if (src := throughput_source(a, own)) is not None and src != a
     }
-    recorded_t0 = {a for a, tp in measured.items() if tp.overhead_s != _overhead(args)}
+    recorded_t0 = {a for a, tp in measured.items() if tp.overhead_s != t0}
     sources = [
         f"{a} {describe_throughput(own[a])} (ledger"
         + (f", curve of {curves[a]}" if a in curves else "")
@@ -584,6 +613,22 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
     ]
     sources += [f"{a} {describe_throughput(t)} (benchmark)" for a, t in benched.items()]
     sources += [f"{a} as {src} (no records of its own)" for a, src in borrowed.items()]
+    return {**own, **{a: own[src] for a, src in borrowed.items()}}, sources
+
+
+def job_seconds(ledger: Ledger, arena: str, n_seeds: int, steps: int) -> float | None:
+    """Seconds one program of ``n_seeds`` seeds of ``steps`` steps on ``arena`` takes in one
+    command, as a plan prices a chunk (:func:`recorded_throughput`: the recorded overhead
+    plus the program at the fitted rate); None where nothing is recorded for the arena or
+    its twin (the queue then assumes its own figure)."""
+    tp = recorded_throughput(ledger)[0].get(arena)
+    return None if tp is None else tp.overhead_s + tp.program_seconds(n_seeds, steps)
+
+
+def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
+    """:func:`recorded_throughput` of every arena, a guess where it has none; the sources
+    are printed on stderr."""
+    known, sources = recorded_throughput(ledger, args.overhead_s, args.max_seeds)
     print(
         "throughput (steps/s of an n-seed program): "
         + ", ".join(sources)
@@ -592,7 +637,7 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
         file=sys.stderr,
     )
     guess = Throughput(1e5, _overhead(args), args.max_seeds)
-    return {a: own.get(borrowed.get(a, a), guess) for a in ARENAS}
+    return {a: known.get(a, guess) for a in ARENAS}
 
 
 def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:

@@ -117,6 +117,14 @@ d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"),
                    (*default_finals_dirs(), sys.argv[3]))
 print("" if d is None else d)' "$@" "$CK/replica"
 }
+py_need() {  # ARENA SEEDS STEPS K: a job's seconds as `sweep plan` prices it, "" if unrecorded
+  "$PYTHON" -c 'import sys
+from empirics.experiments.commands import job_seconds
+from empirics.experiments.ledger import Ledger
+a, n, steps, k = sys.argv[1], *map(int, sys.argv[2:])
+t = job_seconds(Ledger("results/ledger.jsonl"), a, k * n, steps)
+print("" if t is None else round(t))' "$@"
+}
 py_physics_twin() {
   "$PYTHON" -c 'import sys
 from empirics.experiments.sweep import THROUGHPUT_TWIN
@@ -156,12 +164,18 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; failed=1; continue; fi
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
-  # end-to-end seconds on one H100, compilation included (uncoupled 137 s, contact-rich <= 352 s),
-  # by the physics the arena runs: a variant takes its twin's (sweep.THROUGHPUT_TWIN)
-  need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150
-  # k packed jobs: the 90 s overhead once, the rest as a program of k x 25 seeds against one of
-  # 25 seeds under the fitted r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
-  k=${#specs[@]}; need=$(( 90 + (need - 90) * (25 * k + 27) / 52 )); need=${NEED:-$need}
+  # the seconds the job needs: as `ratebound sweep plan` prices it from the records of its
+  # arena (or its physics twin) -- the program of k packed specs x SEEDS seeds at the fitted
+  # rate, and the recorded time outside the update chunks and compiling -- else assumed by
+  # the physics the arena runs (one H100: uncoupled 137 s, contact-rich <= 352 s), k packed
+  # jobs then paying the 90 s overhead once and the rest as a program of k x 25 seeds under
+  # r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
+  k=${#specs[@]}; need=$(py_need "$a" "$SEEDS" "$STEPS" "$k")
+  if [ -z "$need" ]; then
+    need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150
+    need=$(( 90 + (need - 90) * (25 * k + 27) / 52 ))
+  fi
+  need=${NEED:-$need}
   # a warm-start spec's source run, as the ledger records it (empty for other specs)
   if ! src=$(py_warm_start_dir "$s" "$a"); then
     echo "skip $job: no warm-start source"; failed=1; continue

@@ -149,7 +149,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         "fields F=V (repeatable; jobs may differ only in packable arena fields)",
     )
     p.add_argument("--checkpoint-dir", default="checkpoints")
-    p.add_argument("--checkpoint-every", type=int, default=50, help="updates per chunk")
+    p.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=50,
+        help="updates per chunk (the divisor of the run's updates nearest it, within 2x)",
+    )
     p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
     p.add_argument(
         "--ledger",
@@ -692,20 +697,31 @@ def check_line(args: argparse.Namespace, todo: Sequence[tuple[str, Sequence[int]
     return f"check passed: {args.arena}/{args.condition} x {args.steps:,} steps: {jobs}"
 
 
-def outside_chunks_line(setup_s: float, phases: Mapping[str, float]) -> str:
+def outside_chunks_line(
+    setup_s: float, phases: Mapping[str, float], saves: Mapping[str, float] | None = None
+) -> str:
     """The line ``ratebound train`` prints of the seconds a run spent outside its update
     chunks, which the records' ``wall_s`` leaves out: what a device command must budget
     beyond ``wall_s``, phase by phase (``TrainSession.phase_seconds``; evaluation only once
-    the run has finished).
+    the run has finished), with the checkpoints' count and parts where ``saves``
+    (``TrainSession.checkpoint_seconds``) has any.
 
     >>> outside_chunks_line(21.4, {"init": 9.6, "save": 12.0, "finish": 48.2})
     'outside the update chunks 91 s: setup 21, first state 10, checkpoints 12, evaluation 48'
+    >>> outside_chunks_line(2, {"save": 12.0}, {"writes": 15, "fetch": 9.2, "write": 2.7})[26:]
+    '14 s: setup 2, first state 0, checkpoints 12 (15 writes: fetch 9, write 3)'
     """
     parts = {"setup": setup_s, "first state": phases.get("init", 0.0)}
     parts["checkpoints"] = phases.get("save", 0.0)
     if phases.get("finish", 0.0):
         parts["evaluation"] = phases["finish"]
-    text = ", ".join(f"{k} {v:.0f}" for k, v in parts.items())
+    after = {}
+    if saves and saves.get("writes"):
+        after["checkpoints"] = (
+            f" ({saves['writes']:.0f} writes: fetch {saves['fetch']:.0f}, "
+            f"write {saves['write']:.0f})"
+        )
+    text = ", ".join(f"{k} {v:.0f}{after.get(k, '')}" for k, v in parts.items())
     return f"outside the update chunks {sum(parts.values()):.0f} s: {text}"
 
 
@@ -723,14 +739,14 @@ def _train_and_record(
     setup_s = 0.0 if started is None else t0 - started
     done = session.train(max_wall_s=max_wall_s, progress=print)
     if not done:
-        print(outside_chunks_line(setup_s, session.phase_seconds()))
+        print(outside_chunks_line(setup_s, session.phase_seconds(), session.checkpoint_seconds()))
         print(
             f"paused at update {session.updates_done}/{session.config.num_updates} after "
             f"{time.perf_counter() - t0:.0f} s; re-run the same command to resume"
         )
         return EXIT_PAUSED
     records = session.finish()
-    print(outside_chunks_line(setup_s, session.phase_seconds()))
+    print(outside_chunks_line(setup_s, session.phase_seconds(), session.checkpoint_seconds()))
     for rec in records:
         line = {k: rec[k] for k in ("seed", "success", "return") if k in rec}
         if "perplexity_eval" in rec:

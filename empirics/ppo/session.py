@@ -2,8 +2,9 @@
 
 ``TrainSession(config, seeds, ...)`` owns one run directory under ``checkpoint_dir``, named
 by spec, arena, label, seeds, steps and the configuration hash. ``train()`` runs the
-updates in chunks of ``chunk`` updates (one compiled program, reused), writing after each
-chunk the metric history (``history.npz``) and then the training state (``state.npz``:
+updates in chunks of about ``chunk`` updates (one compiled program, reused: the length
+divides the run's updates where one near ``chunk`` does, :func:`_chunk_size`), writing
+after each chunk the metric history (``history.npz``) and then the training state (``state.npz``:
 parameters, optimiser state, environment state, keys, update counter). A new session on the
 same directory resumes from ``state.npz``, with the history as it was at that update;
 since a chunk is a pure function of the state, the resumed run is bit-for-bit the
@@ -53,12 +54,38 @@ def device_label() -> str:
     return label if n == 1 else f"{label} over {n} processes"
 
 
+def _fetch_kept(tree: Any, keep: Sequence[bool] | None) -> Any:
+    """``tree`` with the flagged leaves as host arrays (:func:`distributed.fetch`, a
+    collective in a distributed run) and an empty placeholder for every other leaf, which
+    :func:`checkpoint.save` with the same ``keep`` never reads; None keeps every leaf."""
+    if keep is None:
+        return distributed.fetch(tree)
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    kept = distributed.fetch([x for x, k in zip(leaves, keep, strict=True) if k])
+    it = iter(kept)
+    out = [next(it) if k else np.empty(0, np.uint8) for k in keep]
+    return jax.tree_util.tree_unflatten(treedef, out)
+
+
 def _chunk_size(num_updates: int, chunk: int) -> int:
-    """The largest divisor of ``num_updates`` not above ``chunk`` (so every chunk has one
-    length and compiles once), unless that is under half of ``chunk``: then ``chunk``."""
+    """The divisor of ``num_updates`` nearest ``chunk`` within a factor of two of it (the
+    smaller on a tie), so that every chunk has one length and one program is compiled;
+    ``chunk`` itself where no divisor is that near.
+
+    A chunk's length changes neither the updates nor their order (a run resumed at any
+    chunk boundary is the uninterrupted run), only how often the state is written; a last,
+    shorter chunk costs a compilation of its own, on an accelerator as long as the first
+    chunk's, which is what the rule avoids. A 15 M-step run of 915 updates in chunks of 50
+    compiled a second program of 15 updates (24-31 s on an H100, 2026-12-24); 61 divides it:
+
+    >>> _chunk_size(915, 50), _chunk_size(484, 50), _chunk_size(100, 50), _chunk_size(3662, 50)
+    (61, 44, 50, 50)
+    >>> _chunk_size(3, 1), _chunk_size(3, 50), _chunk_size(7, 4)
+    (1, 3, 7)
+    """
     chunk = max(1, min(chunk, num_updates))
-    best = max(d for d in range(1, chunk + 1) if num_updates % d == 0)
-    return best if 2 * best >= chunk else chunk
+    near = [d for d in range(max(1, -(-chunk // 2)), 2 * chunk + 1) if num_updates % d == 0]
+    return min(near, key=lambda d: (abs(d - chunk), d)) if near else chunk
 
 
 def mix_agents(warm: Any, fresh: Any, parts: tuple[str, ...]) -> Any:
@@ -401,19 +428,24 @@ class TrainSession:
 
     def save(self) -> None:
         """Write the history, then the state (process 0 of a distributed run; every process
-        takes part in gathering the state).
+        takes part in gathering the state). Only the leaves a resume reads are copied off the
+        device (:meth:`_resume_leaves`), about two fifths of a MuJoCo arena's state.
 
         Each file is replaced atomically, but the pair is not: a process killed between the
         two leaves a history one chunk ahead of the state, which :func:`_history_at` cuts
         back on resume. The other order would leave a history behind the state, metrics no
         resume can recover."""
-        state = distributed.fetch(self.state)
-        if not distributed.is_writer():
-            return
-        keep = self._resume_leaves(state)
-        with replacing(self.run_dir / "history.npz", "wb") as fh:
-            np.savez(fh, **self.history)
-        checkpoint.save(self.run_dir / "state.npz", state, self._meta(), keep=keep)
+        t0 = time.perf_counter()
+        keep = self._resume_leaves(self.state)
+        state = _fetch_kept(self.state, keep)
+        t1 = time.perf_counter()
+        self._add_phase("save_fetch", t1 - t0)
+        if distributed.is_writer():
+            with replacing(self.run_dir / "history.npz", "wb") as fh:
+                np.savez(fh, **self.history)
+            checkpoint.save(self.run_dir / "state.npz", state, self._meta(), keep=keep)
+        self._add_phase("save_write", time.perf_counter() - t1)
+        self.__dict__["_saves"] = self.__dict__.get("_saves", 0) + 1
 
     def _resume_leaves(self, state: Any) -> tuple[bool, ...] | None:
         """Per leaf of ``state``, whether the checkpoint stores it
@@ -547,6 +579,17 @@ class TrainSession:
         session existed are what a device command spends beyond it. A record's
         ``overhead_s`` is their sum up to its evaluation (:meth:`finish`)."""
         return {k: self.__dict__.get("_phase_s", {}).get(k, 0.0) for k in PHASES}
+
+    def checkpoint_seconds(self) -> dict[str, float]:
+        """The ``save`` phase of :meth:`phase_seconds` in its parts: ``writes`` (how many
+        checkpoints were written), ``fetch`` (deciding which leaves to keep and copying them
+        off the device) and ``write`` (the history and state files, synced to disk)."""
+        phases = self.__dict__.get("_phase_s", {})
+        return {
+            "writes": float(self.__dict__.get("_saves", 0)),
+            "fetch": phases.get("save_fetch", 0.0),
+            "write": phases.get("save_write", 0.0),
+        }
 
     def _add_phase(self, name: str, seconds: float) -> None:
         # kept in the instance's dict, so a subclass that builds its own (ESSession) has it too

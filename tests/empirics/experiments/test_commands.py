@@ -191,6 +191,31 @@ def test_plan_prices_each_chunk_at_the_overhead_its_arena_records(tmp_path, caps
     assert forced[PARTIAL] == pytest.approx(30 + 25 * 15e6 / 2e6, abs=0.1)
 
 
+def test_a_chunk_is_priced_with_the_compilation_the_recorded_rate_leaves_out(tmp_path, capsys):
+    """The recorded rate leaves out the first chunk, which compiles the program, so a record's
+    ``wall_s`` exceeds its steps at that rate by the compilation: a chunk is priced at the
+    recorded overhead plus that, and the queue's ``job_seconds`` of the arena is the plan's
+    price of the same program (None for an arena with nothing recorded)."""
+    from empirics.experiments.commands import job_seconds
+    from empirics.experiments.sweep import PROCESS_START_S
+
+    led = Ledger(tmp_path / "l.jsonl")
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL][:2]
+    for j, wall in zip(jobs, (290.0, 310.0)):
+        rec = {**_record(j), "wall_s": wall, "overhead_s": 90.0, "n_seeds_program": 25}
+        led.append({**rec, "steps_trained": 15_000_000, "throughput_steps_per_s": 1.5e6})
+    assert main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    (price,) = {
+        c["seconds_per_segment"] for c in plan if c["arena"] == PARTIAL and len(c["seeds"]) == 25
+    }
+    compile_s = (40.0 + 60.0) / 2  # wall_s beyond 25 x 15 M steps at 1.5 M/s: 40 and 60
+    t0 = 90.0 + compile_s + PROCESS_START_S
+    assert price == pytest.approx(t0 + 25 * 15e6 / 1.5e6, abs=0.1)
+    assert job_seconds(led, PARTIAL, 25, 15_000_000) == pytest.approx(price, abs=0.1)
+    assert job_seconds(led, "toy", 25, 15_000_000) is None
+
+
 def test_an_arena_without_a_twin_takes_the_most_gradual_curve(tmp_path, capsys):
     """bihumanoid, measured at 25 seeds only and with no physics twin, is planned on the
     curve of largest h among the fitted arenas (here bimanual's h = 16), through its own

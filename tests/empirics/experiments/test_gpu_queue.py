@@ -117,32 +117,44 @@ def test_a_replica_job_trains_under_a_scratch_ledger_and_reproduces_on_the_cpu(t
 
 
 def test_queue_skips_a_job_that_cannot_finish(tmp_path):
-    """With 100 s before the deadline a contact-rich-sized job (~380 s) is not started."""
+    """With 100 s before the deadline a job of an arena with no records, assumed to take a
+    contact-rich job's ~380 s, is not started."""
     proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 100)
     assert proc.returncode == 0, proc.stderr
-    assert "skip toy:vq_k4:queue_test" in proc.stdout
+    assert re.search(r"^skip toy:vq_k4:queue_test: \d+ s left, needs ~380$", proc.stdout, re.M)
     assert not (tmp_path / "r" / "logs" / "train_toy_vq_k4_queue_test.log").exists()
 
 
-def test_assumed_job_time_follows_the_arenas_physics(tmp_path):
-    """A job is assumed to take what its arena's physics takes: ~150 s on the uncoupled arena
-    and on its balanced variant (which runs the uncoupled physics), ~380 s on the bimanual
-    arena and the paper's partial arena bimanual_pc; with under 70 s left none starts."""
+def test_a_job_needs_what_the_plan_prices_from_the_records(tmp_path):
+    """A job of a recorded arena is assumed to take what ``ratebound sweep plan`` prices its
+    program at from the committed records (``job_seconds``): 25 seeds x 15 M steps, under a
+    200 s uncoupled physics (the balanced variant runs it too) and over 300 s contact-rich; a
+    pack of two specs needs more than one; with 70 s left none starts."""
+    from empirics.experiments.commands import job_seconds
+    from empirics.experiments.ledger import Ledger
+
     jobs = [
         "uav_ugv:vq_k4",
         "uav_ugv_balanced:vq_k4:balanced",
         "bimanual:vq_k4",
         "bimanual_pc:vq_k4",
+        "bimanual_pc:vq_k4:coupling_b0+coupling_b0p3",
     ]
-    proc = _run_queue(tmp_path, " ".join(jobs), 100)
+    proc = _run_queue(tmp_path, " ".join(jobs), 100, SEEDS="25", STEPS="15000000")
     assert proc.returncode == 0, proc.stderr
     skipped = re.findall(r"^skip (\S+): \d+ s left, needs ~(\d+)$", proc.stdout, re.M)
-    assert skipped == list(zip(jobs, ["150", "150", "380", "380"]))
+    assert [j for j, _ in skipped] == jobs
+    need = [int(n) for _, n in skipped]
+    ledger = Ledger(ROOT / "results" / "ledger.jsonl")
+    arenas = [j.split(":")[0] for j in jobs]
+    priced = [job_seconds(ledger, a, 25 * (1 + (i == 4)), 15_000_000) for i, a in enumerate(arenas)]
+    assert need == [round(t) for t in priced]
+    assert max(need[:2]) < 200 and min(need[2:4]) > 300 and need[4] > need[3]
 
 
 def test_need_overrides_the_assumed_job_time(tmp_path):
-    """NEED replaces the ~380 s a job is assumed to take: 1000 s do not fit in the
-    1000 - 30 s left before the deadline (380 would)."""
+    """NEED replaces the seconds a job is assumed to take: 1000 s do not fit in the
+    1000 - 30 s left before the deadline (the ~380 s assumed would)."""
     proc = _run_queue(tmp_path, "toy:vq_k4:queue_test", 1000, NEED="1000")
     assert proc.returncode == 0, proc.stderr
     assert "needs ~1000" in proc.stdout
@@ -267,13 +279,12 @@ def test_slimming_refuses_what_is_not_a_wheel(tmp_path, capsys):
 
 
 def test_a_packed_job_is_assumed_the_time_of_its_larger_program(tmp_path):
-    """SPEC1+SPEC2 is one program of 2 x 25 seeds: on the contact-rich arenas it is assumed
-    90 + 290 x (50 + 27) / 52 = 519 s (one job 380 s), on the uncoupled 150 -> 178 s."""
-    jobs = ["bimanual_pc:vq_k4:main+open_channel", "uav_ugv:vq_k4:main+balanced"]
-    proc = _run_queue(tmp_path, " ".join(jobs), 100)
+    """SPEC1+SPEC2 is one program of 2 x 25 seeds: of an arena with no records (assumed a
+    contact-rich job's 380 s alone) it is assumed 90 + 290 x (50 + 27) / 52 = 519 s."""
+    proc = _run_queue(tmp_path, "toy:vq_k4:queue_a+queue_b", 100, SEEDS="25")
     assert proc.returncode == 0, proc.stderr
     skipped = re.findall(r"^skip (\S+): \d+ s left, needs ~(\d+)$", proc.stdout, re.M)
-    assert skipped == list(zip(jobs, ["519", "178"]))
+    assert skipped == [("toy:vq_k4:queue_a+queue_b", "519")]
 
 
 @pytest.mark.slow  # one fresh JAX process that compiles a trainer: about 30 s on 2 cores

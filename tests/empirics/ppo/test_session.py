@@ -9,11 +9,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import empirics.arenas as arenas
 from empirics.ppo import checkpoint
 from empirics.ppo.checkpoint import _key_names
-from empirics.ppo.session import TrainSession
+from empirics.ppo.session import TrainSession, _chunk_size
 from empirics.ppo.train import TrainConfig, Trainer, seed_keys
 
 TINY = dict(
@@ -303,3 +305,57 @@ def test_phase_seconds_charge_checkpoints_and_evaluation_outside_the_chunks(tmp_
     # the record's overhead: every phase up to its evaluation, the sleeps included
     assert 0.25 * 3 + 0.5 <= record["overhead_s"] <= sum(phases.values()) + 1e-3
     assert s.train_wall_s + phases["init"] + phases["save"] <= elapsed
+
+
+def test_chunk_length_changes_nothing_but_how_often_the_state_is_written(tmp_path):
+    """One chunk of three updates and three chunks of one end in the same state and history,
+    bit for bit: so the chunk rule may pick any length (:func:`_chunk_size`). The session
+    writes one checkpoint per chunk and counts them."""
+    cfg = tiny("toy")
+    one = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "a", chunk=1)
+    three = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=3)
+    assert one.train() and three.train()
+    assert leaves_equal(one.state, three.state)
+    assert set(one.history) == set(three.history)
+    for k in one.history:
+        np.testing.assert_array_equal(one.history[k], three.history[k])
+    assert one.checkpoint_seconds()["writes"] == 3 and three.checkpoint_seconds()["writes"] == 1
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 5000), st.integers(1, 200))
+def test_the_chunk_is_the_divisor_nearest_the_asked_length(num_updates, chunk):
+    """The chunk divides the run's updates wherever a divisor lies within a factor of two of
+    the asked length (then no divisor there is nearer to it); else it is the asked length,
+    capped at the run's updates."""
+    got = _chunk_size(num_updates, chunk)
+    asked = min(chunk, num_updates)
+    near = [d for d in range(1, 2 * asked + 1) if 2 * d >= asked and num_updates % d == 0]
+    if not near:
+        assert got == asked
+        return
+    assert num_updates % got == 0 and 2 * got >= asked and got <= 2 * asked
+    assert all(abs(d - asked) >= abs(got - asked) for d in near)
+
+
+def test_a_checkpoint_copies_only_the_leaves_it_stores_off_the_device(tmp_path, monkeypatch):
+    """Saving fetches exactly the leaves the resume rule keeps, fewer than the state's, so
+    the environment state that the next update recomputes is never copied to the host; the
+    file lists those leaves, and the session counts the write."""
+    import empirics.ppo.session as session_module
+
+    s = TrainSession(tiny("uav_ugv"), [0], checkpoint_dir=tmp_path, chunk=1)
+    s.load_or_init()
+    fetched, real = [], session_module.distributed.fetch
+
+    def counting(tree):
+        fetched.append(len(jax.tree_util.tree_leaves(tree)))
+        return real(tree)
+
+    monkeypatch.setattr(session_module.distributed, "fetch", counting)
+    s.save()
+    keep = s.trainer.resume_leaves(s.state)
+    assert fetched == [sum(keep)] and sum(keep) < len(keep)
+    meta = checkpoint.read_meta(s.run_dir / "state.npz")
+    assert meta[checkpoint.KEPT] == [i for i, k in enumerate(keep) if k]
+    assert s.checkpoint_seconds()["writes"] == 1
