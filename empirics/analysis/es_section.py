@@ -218,8 +218,10 @@ def _learners_compared(rows: Sequence[Row]) -> str | None:
             "the shortfall belongs to PPO's search, as the paper's reading allows."
         )
     return text + (
-        "The two searches are not distinguishable at matched rate at this budget: the "
-        "shortfall does not depend on which of the two searches is used."
+        "The two searches are not distinguishable at matched rate at this budget, which is "
+        "not the same as equal: the interval admits ES finding up to "
+        f"{-c.low:.3f} less than PPO or {c.high:.3f} more, so these seeds do not yet say "
+        "whether any of the shortfall belongs to PPO's search."
     )
 
 

@@ -132,7 +132,8 @@ def test_longer_budget_borrows_engineered_from_the_paper_budget(tmp_path):
     [([0.2] * 5 + [0.3] * 5, "finds less"), ([1.0] * 10, "finds more"), (None, "not distinguish")],
 )
 def test_learners_compared_follows_the_paired_difference(tmp_path, es_values, phrase):
-    """The sentence on ES against PPO is chosen by the sign of the paired interval."""
+    """The sentence on ES against PPO is chosen by the sign of the paired interval; where it
+    straddles 0 it says how far either way the interval reaches, not that they are equal."""
     ppo = [0.5, 0.6, 0.7, 0.8, 0.9, 0.5, 0.6, 0.7, 0.8, 0.9]
     es = es_values if es_values is not None else [v + d for v, d in zip(ppo, [0.1, -0.1] * 5)]
     recs = _records("main", "bimanual_pc", "vq_k4", ppo) + _records(
@@ -141,3 +142,6 @@ def test_learners_compared_follows_the_paired_difference(tmp_path, es_values, ph
     lines, _ = es_section(recs, tmp_path)
     hit = [line for line in lines if "ES's vq_k4 minus PPO's" in line]
     assert len(hit) == 1 and phrase in hit[0]
+    if es_values is None:
+        c = stats.paired_contrast(es, ppo)
+        assert f"up to {-c.low:.3f} less than PPO or {c.high:.3f} more" in hit[0]
