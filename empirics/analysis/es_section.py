@@ -14,6 +14,11 @@ t-interval, n) and two paired contrasts, by seed:
   as good as the engineered one);
 * communication value, ``vq_k4 - silence``.
 
+Whether a budget is long enough is read off the records' own training curves
+(:func:`tail_slope`): the slope of training success over the last third of each run's
+budget, per seed, averaged with a t-interval; a curve whose interval lies above 0 is still
+rising there, which is what chose the longer budget (:func:`_budget_lines`).
+
 All contrasts of the table form one Holm family. A learner's rows at a budget come from one
 ledger spec (:data:`ROWS`), so budgets are never mixed within a row; a row without records
 says so. The throughput line reads the committed ES-against-PPO benchmarks
@@ -34,7 +39,17 @@ from empirics.analysis import stats
 from empirics.analysis.report.document import markdown_table
 from empirics.analysis.report.formatting import interval, number, plus_minus
 
-__all__ = ["ARENAS", "CONTRASTS", "PLANNED", "ROWS", "Row", "es_section", "rows_of"]
+__all__ = [
+    "ARENAS",
+    "CONTRASTS",
+    "PLANNED",
+    "ROWS",
+    "TAIL",
+    "Row",
+    "es_section",
+    "rows_of",
+    "tail_slope",
+]
 
 _REPO = Path(__file__).resolve().parents[2]
 
@@ -138,6 +153,120 @@ def _contrast(row: Row, a: str, b: str) -> stats.PairedContrast | None:
     return stats.paired_contrast(
         [row.success[a][s] for s in seeds], [row.success[b][s] for s in seeds]
     )
+
+
+#: the end share of a run's budget over which its learning curve's slope is read
+TAIL = 1 / 3
+
+
+def tail_slope(curve: Sequence[Sequence[float]], tail: float = TAIL) -> float | None:
+    """The least-squares slope of a recorded training curve (``[[steps, success], ...]``,
+    the records' ``train_success_curve``) over its points in the last ``tail`` of its steps,
+    in success per 10 M steps; None with fewer than three points there.
+
+    >>> tail_slope([[0, 0.0], [5e6, 0.5], [1e7, 0.6], [1.2e7, 0.7], [1.5e7, 0.85]])
+    0.5
+    >>> tail_slope([[0, 0.0], [1.5e7, 0.9]]) is None
+    True
+    """
+    pts = [(float(x), float(y)) for x, y in curve]
+    if not pts:
+        return None
+    end = max(x for x, _ in pts)
+    start = (1 - tail) * end * (1 - 1e-12)  # a point on the boundary is in the tail
+    keep = [(x, y) for x, y in pts if x >= start]
+    if len(keep) < 3:
+        return None
+    x = np.array([p[0] for p in keep]) / 1e7
+    y = np.array([p[1] for p in keep])
+    return round(float(np.polyfit(x, y, 1)[0]), 12)
+
+
+def _row_slopes(row: Row, records: Sequence[Mapping[str, Any]]) -> dict[str, stats.MeanCI]:
+    """Per condition the row trains itself (not one it borrows), the mean over seeds of
+    :func:`tail_slope` with its t-interval; conditions with under two seeds' curves left
+    out."""
+    lent = {b.split(" <- ")[0] for b in row.borrowed}
+    out = {}
+    for c in CONDITIONS:
+        if c in lent:
+            continue
+        slopes = [
+            tail_slope(r["train_success_curve"])
+            for r in records
+            if r["spec"] == row.spec
+            and r["arena"] == row.arena
+            and r["condition"] == c
+            and int(r["steps"]) == row.steps
+            and r.get("train_success_curve")
+        ]
+        slopes = [v for v in slopes if v is not None]
+        if len(slopes) >= 2:
+            out[c] = stats.mean_ci(slopes)
+    return out
+
+
+def _names(conditions: Sequence[str]) -> str:
+    """``vq_k4 still rises`` or ``vq_k4 and silence still rise``."""
+    if len(conditions) == 1:
+        return f"{conditions[0]} still rises"
+    return f"{', '.join(conditions[:-1])} and {conditions[-1]} still rise"
+
+
+def _budget_lines(rows: Sequence[Row], records: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Computed sentences on whether each learner's curve on the paper's arena has flattened
+    at each budget (:func:`tail_slope`), and why the longer budget is the one trained."""
+    from empirics.experiments.specs import PAPER_STEPS, SPECS
+
+    arena = ARENAS[0][0]
+    parts, rising = [], {}
+    for row in rows:
+        if row.arena != arena:
+            continue
+        slopes = _row_slopes(row, records)
+        if not slopes:
+            continue
+        rising[(row.learner, row.steps)] = [c for c, m in slopes.items() if m.low > 0]
+        parts.append(
+            f"{row.learner} at {row.steps / 1e6:g} M: "
+            + ", ".join(
+                f"{c} {interval(m.mean, m.low, m.high, sign=True)} (n={m.n})"
+                for c, m in slopes.items()
+            )
+        )
+    if not parts:
+        return []
+    head = (
+        f"How long is long enough. The slope of training success over the last "
+        f"{TAIL:.0%} of each run's budget on {arena}, per 10 M steps (stochastic policies "
+        "as trained; mean over seeds, 95% t-interval), where an interval above 0 means the "
+        "curve is still rising: " + "; ".join(parts) + "."
+    )
+    longer = SPECS["long"].steps
+    es_paper = rising.get(("ES", PAPER_STEPS))
+    if es_paper is None:
+        return [head]
+    if es_paper:
+        why = (
+            f"ES's {_names(es_paper)} at the paper's budget, so its curve has not "
+            f"flattened at {PAPER_STEPS / 1e6:g} M; the longer budget is {longer / 1e6:g} M "
+            f"steps ({longer // PAPER_STEPS} x, spec `long`), the budget of PPO's longer runs, "
+            "so that the two learners also meet at equal steps there."
+        )
+    else:
+        why = (
+            f"No ES curve still rises at the paper's budget ({PAPER_STEPS / 1e6:g} M): there "
+            f"the longer budget ({longer / 1e6:g} M, spec `long`) tests only whether a flat "
+            "curve stays flat."
+        )
+    es_long = rising.get(("ES", longer))
+    if es_long is not None:
+        why += f" At {longer / 1e6:g} M, " + (
+            f"ES's {_names(es_long)}: longer still would be needed."
+            if es_long
+            else "no ES curve still rises: the budget reaches ES's flat part."
+        )
+    return [head + " " + why]
 
 
 def _throughput_lines(root: Path) -> list[str]:
@@ -292,6 +421,9 @@ def es_section(
     reading = _reading(rows, contrasts, adj)
     if reading:
         lines += ["On the paper's arena: " + " ".join(reading), ""]
+    budget = _budget_lines(rows, records)
+    if budget:
+        lines += [*budget, ""]
     versus = _learners_compared(rows)
     if versus:
         lines += [versus, ""]

@@ -145,3 +145,36 @@ def test_learners_compared_follows_the_paired_difference(tmp_path, es_values, ph
     if es_values is None:
         c = stats.paired_contrast(es, ppo)
         assert f"up to {-c.low:.3f} less than PPO or {c.high:.3f} more" in hit[0]
+
+
+def _curved(records, rise_per_10m, noise=0.002):
+    """``records`` with a 16-point training curve each, rising ``rise_per_10m`` per 10 M steps
+    (plus a little seed noise) to its budget."""
+    rng, out = np.random.default_rng(1), []
+    for r in records:
+        x = np.linspace(0, r["steps"], 16)
+        y = 0.3 + rise_per_10m * x / 1e7 + noise * rng.standard_normal(16)
+        out.append({**r, "train_success_curve": [[float(a), float(b)] for a, b in zip(x, y)]})
+    return out
+
+
+def test_a_curve_still_rising_at_the_paper_budget_is_what_chooses_the_longer_one(tmp_path):
+    """Over the last third of the budget, an ES curve rising 0.1 per 10 M steps has its
+    slope's interval above 0 and is named still rising, which gives the longer budget's
+    reason (60 M, 4 x); a flat one is not named; once the longer runs are flat, the section
+    says the budget reaches ES's flat part. A borrowed condition's curve is never read."""
+    from empirics.analysis.es_section import tail_slope
+
+    rising = _curved(_records("es_main", "bimanual_pc", "vq_k4", VQ), 0.1)
+    flat = _curved(_records("es_main", "bimanual_pc", "silence", SIL), 0.0)
+    assert all(tail_slope(r["train_success_curve"]) > 0.05 for r in rising)
+    lines, _ = es_section(rising + flat, tmp_path)
+    (text,) = [line for line in lines if line.startswith("How long is long enough")]
+    assert "ES's vq_k4 still rises at the paper's budget" in text
+    assert "the longer budget is 60 M steps (4 x, spec `long`)" in text
+    long = _curved(_records("es_long", "bimanual_pc", "vq_k4", VQ, steps=60_000_000), 0.0)
+    long += _curved(_records("main", "bimanual_pc", "engineered", ENG), 5.0)  # lent to `long`
+    lines, _ = es_section(rising + flat + long, tmp_path)
+    (text,) = [line for line in lines if line.startswith("How long is long enough")]
+    assert "At 60 M, no ES curve still rises" in text
+    assert "PPO at 15 M: engineered" in text  # main's own row reads its own curve
