@@ -274,9 +274,18 @@ class ESTrainer:
         fn = self._jitted(f"run{n_generations}", jax.vmap(lambda s: self.run_one(s, n_generations)))
         return fn(state)
 
+    def eval_program(self) -> Callable:
+        """The jitted held-out evaluation of every seed, called on :meth:`eval_args` (as the
+        PPO trainer's)."""
+        return self._jitted("eval", jax.vmap(self.evaluate_one))
+
+    def eval_args(self, state: ESState) -> tuple[Any, ...]:
+        """What :meth:`eval_program` reads of ``state``."""
+        return (state.params, state.eval_key)
+
     def evaluate(self, state: ESState) -> dict[str, jax.Array]:
         """Per-seed held-out evaluation results, each ``[n_seeds]``."""
-        return self._jitted("eval", jax.vmap(self.evaluate_one))(state.params, state.eval_key)
+        return self.eval_program()(*self.eval_args(state))
 
 
 @functools.lru_cache(maxsize=8)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -52,6 +53,14 @@ def device_label() -> str:
     label = f"{devs[0].platform}:{devs[0].device_kind} x{len(devs)}"
     n = jax.process_count()
     return label if n == 1 else f"{label} over {n} processes"
+
+
+def _abstract(x: Any) -> Any:
+    """A device array's shape, dtype and placement (what lowering a program reads of it);
+    anything else as it is."""
+    if isinstance(x, jax.Array):
+        return jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=x.sharding)
+    return x
 
 
 def _fetch_kept(tree: Any, keep: Sequence[bool] | None) -> Any:
@@ -237,6 +246,9 @@ def _history_at(path: Path, updates: int) -> dict[str, np.ndarray]:
 
 class TrainSession:
     """One resumable run of ``config`` over ``seeds`` (and of the ``pack``'s jobs with it)."""
+
+    #: compile the held-out evaluation while the last chunks train (:meth:`_compile_eval_ahead`)
+    compile_eval_ahead: bool = True
 
     def __init__(
         self,
@@ -524,6 +536,8 @@ class TrainSession:
             t0 = time.perf_counter()
             self.save()
             self._add_phase("save", time.perf_counter() - t0)
+            if self.updates_done < cfg.num_updates:  # the program runs: compile beside it
+                self._compile_eval_ahead()
             if progress is not None:
                 progress(self._progress_line(metrics, n, last_chunk_s))
         return True
@@ -551,7 +565,53 @@ class TrainSession:
 
     # ----------------------------------------------------------------------- the end
     def evaluate(self) -> dict[str, np.ndarray]:
+        """Per-seed held-out results, by the program compiled ahead where that succeeded
+        (:meth:`_compile_eval_ahead`), else compiled now; the same program either way."""
+        ahead = self.__dict__.get("_eval_ahead")
+        if ahead is not None:
+            thread, box = ahead
+            thread.join()
+            if "compiled" in box:
+                try:
+                    out = box["compiled"](*self.trainer.eval_args(self.state))
+                except (TypeError, ValueError) as err:  # arguments placed otherwise than compiled
+                    box["error"] = err
+                else:
+                    return distributed.fetch(out)
+            print(
+                f"note: the evaluation compiled ahead is not used ({box['error']!r:.200}); "
+                "compiling it now",
+                file=sys.stderr,
+            )
         return distributed.fetch(self.trainer.evaluate(self.state))
+
+    def _compile_eval_ahead(self) -> None:
+        """Compile the held-out evaluation program on a thread of its own, once, while the
+        accelerator trains the remaining chunks; :meth:`evaluate` then only runs it. On an
+        accelerator the compilation is host work of tens of seconds that would otherwise
+        fall after the last chunk (the ``finish`` phase); the program is the one
+        :meth:`evaluate` would compile, lowered from the shapes, dtypes and placements of
+        the state's arguments to it, so its results are the same. Off where
+        :attr:`compile_eval_ahead` is False or the trainer has no :meth:`eval_program`."""
+        if not self.compile_eval_ahead or "_eval_ahead" in self.__dict__:
+            return
+        if not hasattr(self.trainer, "eval_program"):
+            return
+        program = self.trainer.eval_program()
+        specs = jax.tree.map(_abstract, self.trainer.eval_args(self.state))
+        box: dict[str, Any] = {}
+
+        def work() -> None:
+            t0 = time.perf_counter()
+            try:
+                box["compiled"] = program.lower(*specs).compile()
+            except Exception as err:  # noqa: BLE001 -- evaluate() then compiles as it always did
+                box["error"] = err
+            box["seconds"] = time.perf_counter() - t0
+
+        thread = threading.Thread(target=work, name="compile-evaluation", daemon=True)
+        thread.start()
+        self.__dict__["_eval_ahead"] = (thread, box)
 
     def record_dirs(self) -> list[Path]:
         """Where :meth:`finish` writes ``records.json`` and the final parameters: each job's

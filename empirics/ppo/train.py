@@ -590,10 +590,18 @@ class Trainer:
         state, metrics = fn(state)
         return self.shard_state(state, state.key.shape[0]), metrics
 
+    def eval_program(self) -> Callable:
+        """The jitted held-out evaluation of every seed, called on :meth:`eval_args`; a
+        session may compile it ahead, while the last chunks train."""
+        return self._jit.get("eval", jax.vmap(self.evaluate_one))
+
+    def eval_args(self, state: RunnerState) -> tuple[Any, ...]:
+        """What :meth:`eval_program` reads of ``state``."""
+        return (state.params, state.eval_key, state.arena_params)
+
     def evaluate(self, state: RunnerState) -> dict[str, jax.Array]:
         """Per-seed greedy evaluation results, each ``[n_seeds]``."""
-        fn = self._jit.get("eval", jax.vmap(self.evaluate_one))
-        return fn(state.params, state.eval_key, state.arena_params)
+        return self.eval_program()(*self.eval_args(state))
 
 
 @functools.lru_cache(maxsize=8)

@@ -307,19 +307,40 @@ def test_phase_seconds_charge_checkpoints_and_evaluation_outside_the_chunks(tmp_
     assert s.train_wall_s + phases["init"] + phases["save"] <= elapsed
 
 
-def test_chunk_length_changes_nothing_but_how_often_the_state_is_written(tmp_path):
+@pytest.fixture(scope="module")
+def one_and_three(tmp_path_factory):
+    """The toy's three updates trained as three chunks of one and as one chunk of three."""
+    d = tmp_path_factory.mktemp("chunks")
+    one = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=d / "a", chunk=1)
+    three = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=d / "b", chunk=3)
+    assert one.train() and three.train()
+    return one, three
+
+
+def test_chunk_length_changes_nothing_but_how_often_the_state_is_written(one_and_three):
     """One chunk of three updates and three chunks of one end in the same state and history,
     bit for bit: so the chunk rule may pick any length (:func:`_chunk_size`). The session
     writes one checkpoint per chunk and counts them."""
-    cfg = tiny("toy")
-    one = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "a", chunk=1)
-    three = TrainSession(cfg, [0], checkpoint_dir=tmp_path / "b", chunk=3)
-    assert one.train() and three.train()
+    one, three = one_and_three
     assert leaves_equal(one.state, three.state)
     assert set(one.history) == set(three.history)
     for k in one.history:
         np.testing.assert_array_equal(one.history[k], three.history[k])
     assert one.checkpoint_seconds()["writes"] == 3 and three.checkpoint_seconds()["writes"] == 1
+
+
+def test_the_evaluation_compiled_ahead_gives_the_records_compiled_at_the_end(one_and_three):
+    """After the first chunk, the held-out evaluation program is compiled on a thread of its
+    own while the remaining chunks train; the records it gives are those of a run that
+    compiles it after its last chunk (a run of one chunk, where nothing trains beside a
+    compile), value for value."""
+    one, three = one_and_three
+    thread, box = one._eval_ahead
+    thread.join()
+    assert "compiled" in box and "error" not in box and "_eval_ahead" not in three.__dict__
+    keys = ("seed", "success", "return", "perplexity_eval")
+    for a, b in zip(one.finish(), three.finish(), strict=True):
+        assert [a[k] for k in keys] == [b[k] for k in keys]
 
 
 @settings(max_examples=300, deadline=None)
