@@ -1,0 +1,59 @@
+"""benchmarks/session_overhead.py: bad arguments stop before any work; a CPU smoke run trains
+the reference and the session's way in processes of their own and records both, with the
+chunks each compiled and where the evaluation was compiled; a record never replaces an
+earlier one."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "session_overhead.py"
+
+TOY = ["--arena", "toy", "--seeds", "2", "--num-envs", "8", "--rollout-len", "4",
+       "--eval-episodes", "8", "--updates", "6", "--chunk", "4"]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--seeds", "0"], "--seeds must be >= 1"),
+        (["--chunk", "7"], "--chunk 7 is more than the run's 6 updates"),
+        (["--arena", "nowhere"], "unknown arena 'nowhere'"),
+    ],
+)
+def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message, bench):
+    """Each is a usage error naming the problem; nothing is written."""
+    with pytest.raises(SystemExit) as stop:
+        bench.main([*TOY, "--out", str(tmp_path), *extra])
+    assert stop.value.code == 2 and message in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_record_never_replaces_an_earlier_one(tmp_path, bench):
+    """Two records of one name go to two files, the first kept as written."""
+    rec = {"arena": "toy", "condition": "vq_k4", "seeds": 2, "device": "cpu:cpu x1"}
+    first = bench.write_record({**rec, "n": 1}, tmp_path)
+    second = bench.write_record({**rec, "n": 2}, tmp_path)
+    assert first != second and json.loads(first.read_text())["n"] == 1
+
+
+@pytest.mark.slow  # two fresh processes that each compile a toy trainer: about 60 s on 2 cores
+def test_cpu_smoke_run_records_both_variants(tmp_path, bench):
+    """Six updates asked in chunks of 4: the reference trains chunks of 4 and 2 and compiles
+    the evaluation at the end; the session trains two chunks of 3 (the divisor nearest 4) and
+    compiles the evaluation while the second trains. Both reach the same held-out success,
+    and the ratio is of their wall seconds."""
+    assert bench.main([*TOY, "--out", str(tmp_path)]) == 0
+    (path,) = tmp_path.glob("session_overhead_toy_vq_k4_2seeds_*.json")
+    rec = json.loads(path.read_text())
+    ref, new = rec["reference"], rec["session"]
+    assert (ref["chunk"], ref["chunks"], new["chunk"], new["chunks"]) == (4, 2, 3, 2)
+    assert ref["eval_compiled_ahead_s"] is None and new["eval_compiled_ahead_s"] > 0
+    assert ref["checkpoints"]["writes"] == new["checkpoints"]["writes"] == 2
+    assert rec["same_success"] and ref["success"] == new["success"]
+    assert rec["ratio_session_over_reference"] == pytest.approx(
+        new["wall_s"] / ref["wall_s"], abs=1e-3
+    )
