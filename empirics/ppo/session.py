@@ -513,12 +513,12 @@ class TrainSession:
         while self.updates_done < cfg.num_updates:
             n = min(self.chunk, cfg.num_updates - self.updates_done)
             if max_updates is not None and ran + n > max_updates:
-                return False
+                return self._paused()
             elapsed = time.perf_counter() - t_start
             # one clock decides for every process of a distributed run (process 0's)
             over = max_wall_s is not None and ran and elapsed + last_chunk_s > max_wall_s
             if max_wall_s is not None and ran and distributed.writer_says(over):
-                return False
+                return self._paused()
             t0 = time.perf_counter()
             self.state, metrics = self.trainer.run(self.state, n)
             metrics = distributed.fetch(metrics)
@@ -536,8 +536,10 @@ class TrainSession:
             t0 = time.perf_counter()
             self.save()
             self._add_phase("save", time.perf_counter() - t0)
-            if self.updates_done < cfg.num_updates:  # the program runs: compile beside it
-                self._compile_eval_ahead()
+            left = -(-(cfg.num_updates - self.updates_done) // self.chunk)  # chunks to go
+            elapsed = time.perf_counter() - t_start
+            if left and (max_wall_s is None or elapsed + left * last_chunk_s <= max_wall_s):
+                self._compile_eval_ahead()  # the run ends in this process: compile beside it
             if progress is not None:
                 progress(self._progress_line(metrics, n, last_chunk_s))
         return True
@@ -585,9 +587,19 @@ class TrainSession:
             )
         return distributed.fetch(self.trainer.evaluate(self.state))
 
+    def _paused(self) -> bool:
+        """False, once an evaluation compiling ahead has finished: a process that pauses
+        exits with no thread left inside the compiler."""
+        ahead = self.__dict__.get("_eval_ahead")
+        if ahead is not None:
+            ahead[0].join()
+        return False
+
     def _compile_eval_ahead(self) -> None:
         """Compile the held-out evaluation program on a thread of its own, once, while the
-        accelerator trains the remaining chunks; :meth:`evaluate` then only runs it. On an
+        accelerator trains the remaining chunks (started at the first chunk boundary from
+        which the run is expected to end in this process, at the last chunk's pace within
+        ``max_wall_s``); :meth:`evaluate` then only runs it. On an
         accelerator the compilation is host work of tens of seconds that would otherwise
         fall after the last chunk (the ``finish`` phase); the program is the one
         :meth:`evaluate` would compile, lowered from the shapes, dtypes and placements of

@@ -380,3 +380,13 @@ def test_a_checkpoint_copies_only_the_leaves_it_stores_off_the_device(tmp_path, 
     meta = checkpoint.read_meta(s.run_dir / "state.npz")
     assert meta[checkpoint.KEPT] == [i for i, k in enumerate(keep) if k]
     assert s.checkpoint_seconds()["writes"] == 1
+
+
+def test_a_paused_run_leaves_no_evaluation_compiling(tmp_path):
+    """A run paused after two of its three updates started compiling its evaluation at the
+    first chunk boundary (the run was to end in this process); it returns only once that
+    compilation has finished, so the process exits with no thread inside the compiler."""
+    s = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=tmp_path, chunk=1)
+    assert s.train(max_updates=2) is False
+    thread, box = s._eval_ahead
+    assert not thread.is_alive() and "seconds" in box
