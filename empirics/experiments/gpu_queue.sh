@@ -53,6 +53,10 @@ SEEDS=${SEEDS:-25} STEPS=${STEPS:-15000000} PYTHON=${PYTHON:-python3}  # tests s
 # SEED_OFFSET=13 SEEDS=12 later (every seed starts from its own key whatever the split; only
 # floating point may differ with the batch); NEED then overrides a job's assumed seconds
 SEED_OFFSET=${SEED_OFFSET:-0} NEED=${NEED:-}
+# seconds of training between a job's checkpoints (`ratebound train --save-every-s`; a pause at
+# the deadline and the end always write one): a job killed outright loses at most this, and a
+# 25-seed bimanual_pc checkpoint cost ~3 s each, once per 14 s chunk (2026-12-24)
+SAVE_EVERY_S=${SAVE_EVERY_S:-60}
 read -r -a TRAIN_ARGS <<< "${TRAIN_ARGS:-}"  # more `ratebound train` options, e.g. --num-envs 8
 LAST=$((SEED_OFFSET + SEEDS - 1))
 if [ "$SEEDS" -gt 1 ]; then RUN="seeds${SEED_OFFSET}-${LAST}_${STEPS}"; else RUN="seeds${SEED_OFFSET}_${STEPS}"; fi
@@ -183,7 +187,8 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   extra=(); [ -n "$src" ] && extra=(--warm-start "$src")
   for p in "${specs[@]:1}"; do extra+=(--pack "$p"); done
   train=(--arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET"
-         --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger" "${extra[@]}")
+         --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger"
+         --save-every-s "$SAVE_EVERY_S" "${extra[@]}")
   if [ "$CHECK" = 1 ]; then  # every check of the job, nothing compiled
     if ! rb train "${train[@]}" "${TRAIN_ARGS[@]}" --check 2>&1; then echo "  ^ $job"; failed=1; fi
     continue

@@ -157,6 +157,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--max-wall-s", type=float, default=None, help="pause after this long")
     p.add_argument(
+        "--save-every-s",
+        type=float,
+        default=0.0,
+        help="seconds of training between checkpoints (0: after every chunk; a pause and the "
+        "end always write one)",
+    )
+    p.add_argument(
         "--ledger",
         default=None,
         help="ledger to append to, created if missing (default results/ledger.jsonl, only "
@@ -320,9 +327,10 @@ def hidden_widths(text: str) -> tuple[int, ...]:
 def argument_problem(args: argparse.Namespace) -> str | None:
     """The first value of the command line no run can take, as a one-line message; or None.
 
-    Every count is at least one, the first seed is not negative, ``--hidden`` names widths and
-    ``--max-wall-s`` is a positive number. Checked before anything is built or compiled, since
-    a run that trains and then cannot be recorded costs its whole budget.
+    Every count is at least one, the first seed is not negative, ``--hidden`` names widths,
+    ``--max-wall-s`` is a positive number and ``--save-every-s`` one not negative. Checked
+    before anything is built or compiled, since a run that trains and then cannot be
+    recorded costs its whole budget.
     """
     counts = {
         "--seeds": args.seeds,
@@ -341,6 +349,9 @@ def argument_problem(args: argparse.Namespace) -> str | None:
         return f"--seed-offset must be >= 0, got {args.seed_offset}"
     if args.max_wall_s is not None and not (math.isfinite(args.max_wall_s) and args.max_wall_s > 0):
         return f"--max-wall-s must be a finite number of seconds > 0, got {args.max_wall_s}"
+    every = getattr(args, "save_every_s", 0.0)
+    if not (math.isfinite(every) and every >= 0):
+        return f"--save-every-s must be a finite number of seconds >= 0, got {every}"
     try:
         hidden_widths(args.hidden)
     except ValueError as err:
@@ -570,7 +581,7 @@ def run_cli(args: argparse.Namespace) -> int:
         from empirics.ppo.session import PackedJob
 
         warm = warm_start or (Path(args.warm_start) if args.warm_start else None)
-        return packed_session(
+        session = packed_session(
             session_class,
             [PackedJob(c, tuple(s), sp, label) for (sp, c), s in zip(jobs, todo, strict=True)],
             checkpoint_dir=Path(args.checkpoint_dir),
@@ -580,6 +591,8 @@ def run_cli(args: argparse.Namespace) -> int:
             device_name=args.device_name,
             layout=args.layout,
         )
+        session.save_every_s = getattr(args, "save_every_s", 0.0)
+        return session
 
     def job_runs(session: Any) -> list[Any]:
         return list(getattr(session, "jobs", [session]))

@@ -249,6 +249,9 @@ class TrainSession:
 
     #: compile the held-out evaluation while the last chunks train (:meth:`_compile_eval_ahead`)
     compile_eval_ahead: bool = True
+    #: seconds of training between checkpoints, 0 for one after every chunk; a pause and the
+    #: last chunk always write one, so only a killed process loses the chunks since the last
+    save_every_s: float = 0.0
 
     def __init__(
         self,
@@ -507,7 +510,7 @@ class TrainSession:
             distributed.check_agreement(self._agreed())
             self._add_phase("init", time.perf_counter() - t0)
         cfg = self.config
-        t_start = time.perf_counter()
+        t_start = last_save = time.perf_counter()
         last_chunk_s = 0.0
         ran = 0
         while self.updates_done < cfg.num_updates:
@@ -534,8 +537,13 @@ class TrainSession:
                     v if k not in self.history else np.concatenate([self.history[k], v], axis=1)
                 )
             t0 = time.perf_counter()
-            self.save()
-            self._add_phase("save", time.perf_counter() - t0)
+            due = self.save_every_s <= 0 or self.updates_done >= cfg.num_updates
+            # one clock decides for every process of a distributed run (process 0's)
+            if distributed.writer_says(due or t0 - last_save >= self.save_every_s):
+                self._save_timed()
+                last_save = time.perf_counter()
+            else:
+                self.__dict__["_unsaved"] = True
             left = -(-(cfg.num_updates - self.updates_done) // self.chunk)  # chunks to go
             elapsed = time.perf_counter() - t_start
             if left and (max_wall_s is None or elapsed + left * last_chunk_s <= max_wall_s):
@@ -587,9 +595,19 @@ class TrainSession:
             )
         return distributed.fetch(self.trainer.evaluate(self.state))
 
+    def _save_timed(self) -> None:
+        """:meth:`save`, its seconds charged to the ``save`` phase."""
+        t0 = time.perf_counter()
+        self.save()
+        self._add_phase("save", time.perf_counter() - t0)
+        self.__dict__["_unsaved"] = False
+
     def _paused(self) -> bool:
-        """False, once an evaluation compiling ahead has finished: a process that pauses
-        exits with no thread left inside the compiler."""
+        """False, once the chunks since the last checkpoint are written (:attr:`save_every_s`)
+        and an evaluation compiling ahead has finished: a process that pauses exits with its
+        state on disk and no thread left inside the compiler."""
+        if self.__dict__.get("_unsaved"):
+            self._save_timed()
         ahead = self.__dict__.get("_eval_ahead")
         if ahead is not None:
             ahead[0].join()

@@ -183,6 +183,8 @@ def test_item1_report_keeps_a_report_of_more_records_unless_forced(capsys):
         (["--hidden", "0"], "--hidden widths must be ints >= 1"),
         (["--hidden", "abc"], "--hidden takes comma-separated widths, got 'abc'"),
         (["--max-wall-s", "0"], "--max-wall-s must be a finite number of seconds > 0"),
+        (["--save-every-s", "-1"], "--save-every-s must be a finite number of seconds >= 0"),
+        (["--save-every-s", "nan"], "--save-every-s must be a finite number of seconds >= 0"),
         (["--arena", "nosuch"], "unknown arena 'nosuch'"),
         (["--condition", "nosuch"], "unknown channel condition 'nosuch'"),
         (["--arena-set", "nofield=1"], "unknown config field(s) ['nofield']"),

@@ -390,3 +390,22 @@ def test_a_paused_run_leaves_no_evaluation_compiling(tmp_path):
     assert s.train(max_updates=2) is False
     thread, box = s._eval_ahead
     assert not thread.is_alive() and "seconds" in box
+
+
+def test_checkpoints_follow_the_clock_and_a_pause_writes_what_is_unsaved(tmp_path, one_and_three):
+    """With a day between checkpoints, three chunks write one, after the last; paused after
+    two, the run writes one at the pause, and a new session resumed from it ends in the
+    uninterrupted run's state and history, bit for bit."""
+    straight, _ = one_and_three
+    whole = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=tmp_path / "a", chunk=1)
+    whole.save_every_s = 86_400.0
+    assert whole.train() and whole.checkpoint_seconds()["writes"] == 1
+    first = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=tmp_path / "b", chunk=1)
+    first.save_every_s = 86_400.0
+    assert first.train(max_updates=2) is False and first.checkpoint_seconds()["writes"] == 1
+    assert checkpoint.read_meta(first.run_dir / "state.npz")["updates_done"] == 2
+    resumed = TrainSession(tiny("toy"), [0, 1], checkpoint_dir=tmp_path / "b", chunk=1)
+    assert resumed.train()
+    assert leaves_equal(straight.state, resumed.state)
+    for k in straight.history:
+        np.testing.assert_array_equal(straight.history[k], resumed.history[k])
