@@ -5,11 +5,12 @@ One short run (arena, condition, seeds, ``--updates`` updates) is trained twice,
 a fresh process so that neither finds the other's compiled programs:
 
 * ``reference``: chunks of exactly ``--chunk`` updates, so that where ``--chunk`` does not
-  divide the updates a shorter last chunk compiles a program of its own, and the held-out
-  evaluation compiled after the last chunk;
-* ``session``: what ``TrainSession`` does now, the chunk its rule picks (the divisor of the
-  updates nearest ``--chunk``, ``empirics.ppo.session._chunk_size``) and the evaluation
-  compiled on a thread of its own while the chunks train.
+  divide the updates a shorter last chunk compiles a program of its own, a checkpoint after
+  every chunk and the held-out evaluation compiled after the last chunk;
+* ``session``: what ``TrainSession`` does now as the device queue runs it, the chunk its rule
+  picks (the divisor of the updates nearest ``--chunk``, ``empirics.ppo.session._chunk_size``),
+  a checkpoint after ``--save-every-s`` seconds of training (and at the end) and the
+  evaluation compiled on a thread of its own while the chunks train.
 
 Both copy only the stored leaves off the device at a checkpoint; each reports per write the
 seconds of that copy and of the files. Per variant: the wall seconds from building the
@@ -62,6 +63,8 @@ def measure(args: argparse.Namespace, variant: str) -> dict:
         s = TrainSession(cfg, list(range(args.seeds)), checkpoint_dir=Path(ck), chunk=args.chunk)
         if variant == "reference":
             s.chunk, s.compile_eval_ahead = min(args.chunk, cfg.num_updates), False
+        else:
+            s.save_every_s = args.save_every_s
         assert s.train()
         t_train = time.perf_counter()
         records = s.finish()
@@ -134,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-episodes", type=int, default=None)
     p.add_argument("--updates", type=int, default=30, help="updates of the run")
     p.add_argument("--chunk", type=int, default=8, help="the reference's updates per chunk")
+    p.add_argument("--save-every-s", type=float, default=60.0, help="the session's checkpoints")
     p.add_argument("--out", type=Path, default=REPO / "results" / "benchmarks")
     p.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
     p.add_argument("--to", type=Path, help=argparse.SUPPRESS)
@@ -141,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("seeds", "num_envs", "rollout_len", "updates", "chunk"):
         if getattr(args, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1")
+    if not (args.save_every_s >= 0 and args.save_every_s < float("inf")):
+        p.error(f"--save-every-s must be a finite number of seconds >= 0, got {args.save_every_s}")
     if args.chunk > args.updates:
         p.error(f"--chunk {args.chunk} is more than the run's {args.updates} updates")
     from empirics.arenas import names

@@ -22,6 +22,7 @@ TOY = ["--arena", "toy", "--seeds", "2", "--num-envs", "8", "--rollout-len", "4"
         (["--seeds", "0"], "--seeds must be >= 1"),
         (["--chunk", "7"], "--chunk 7 is more than the run's 6 updates"),
         (["--arena", "nowhere"], "unknown arena 'nowhere'"),
+        (["--save-every-s", "-1"], "--save-every-s must be a finite number of seconds >= 0"),
     ],
 )
 def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message, bench):
@@ -44,15 +45,16 @@ def test_a_record_never_replaces_an_earlier_one(tmp_path, bench):
 def test_cpu_smoke_run_records_both_variants(tmp_path, bench):
     """Six updates asked in chunks of 4: the reference trains chunks of 4 and 2 and compiles
     the evaluation at the end; the session trains two chunks of 3 (the divisor nearest 4) and
-    compiles the evaluation while the second trains. Both reach the same held-out success,
-    and the ratio is of their wall seconds."""
+    compiles the evaluation while the second trains, writing one checkpoint (a minute apart)
+    where the reference writes one per chunk. Both reach the same held-out success, and the
+    ratio is of their wall seconds."""
     assert bench.main([*TOY, "--out", str(tmp_path)]) == 0
     (path,) = tmp_path.glob("session_overhead_toy_vq_k4_2seeds_*.json")
     rec = json.loads(path.read_text())
     ref, new = rec["reference"], rec["session"]
     assert (ref["chunk"], ref["chunks"], new["chunk"], new["chunks"]) == (4, 2, 3, 2)
     assert ref["eval_compiled_ahead_s"] is None and new["eval_compiled_ahead_s"] > 0
-    assert ref["checkpoints"]["writes"] == new["checkpoints"]["writes"] == 2
+    assert (ref["checkpoints"]["writes"], new["checkpoints"]["writes"]) == (2, 1)
     assert rec["same_success"] and ref["success"] == new["success"]
     assert rec["ratio_session_over_reference"] == pytest.approx(
         new["wall_s"] / ref["wall_s"], abs=1e-3
