@@ -399,10 +399,15 @@ def queue_settings(command: Sequence[Chunk], seeds: tuple[int, int]) -> str:
     return "".join(p + " " for p in parts)
 
 
+#: the record field of each learner's training rate (an ES record names its own)
+RATE_FIELD: Mapping[str, str] = {"ppo": "throughput_steps_per_s", "es": "es_throughput_steps_per_s"}
+
+
 def measured_throughput(
-    ledger: Ledger, overhead_s: float | None = None, max_seeds: int = 25
+    ledger: Ledger, overhead_s: float | None = None, max_seeds: int = 25, learner: str = "ppo"
 ) -> dict[str, Throughput]:
-    """Per arena, the recorded ``throughput_steps_per_s`` of accelerator records, fitted
+    """Per arena, the recorded ``throughput_steps_per_s`` of accelerator records (the
+    ``learner``'s rate field, :data:`RATE_FIELD`), fitted
     against the seed count of their program (``n_seeds_program``) by
     :func:`empirics.experiments.sweep.fit_throughput`, with ``overhead_s`` per chunk or, where
     it is None, :func:`measured_overhead` of the same records.
@@ -414,9 +419,10 @@ def measured_throughput(
     that fixed time per step: only the records at the arena's longest recorded budget enter.
     Where none of those names its seed count, the median rate is used at every count.
     """
+    field = RATE_FIELD[learner]
     by: dict[str, list[Mapping]] = {}
     for r in ledger.records():
-        v = r.get("throughput_steps_per_s")
+        v = r.get(field)
         if not _trained_on_cpu(r) and isinstance(v, int | float) and v > 0:
             by.setdefault(r["arena"], []).append(r)
     fitted = {}
@@ -424,13 +430,13 @@ def measured_throughput(
         longest = max(r["steps"] for r in records)
         records = [r for r in records if r["steps"] == longest]
         counted = [
-            (r["n_seeds_program"], float(r["throughput_steps_per_s"]))
+            (r["n_seeds_program"], float(r[field]))
             for r in records
             if isinstance(r.get("n_seeds_program"), int) and r["n_seeds_program"] >= 1
         ]
         # one count for all: the fit falls back on the median rate
-        samples = counted or [(max_seeds, float(r["throughput_steps_per_s"])) for r in records]
-        t0 = measured_overhead(records) if overhead_s is None else overhead_s
+        samples = counted or [(max_seeds, float(r[field])) for r in records]
+        t0 = measured_overhead(records, field) if overhead_s is None else overhead_s
         fitted[arena] = fit_throughput(samples, t0, max_seeds)
     return fitted
 
@@ -441,16 +447,17 @@ def _overhead(args: argparse.Namespace) -> float:
     return DEFAULT_OVERHEAD_S if args.overhead_s is None else args.overhead_s
 
 
-def measured_overhead(records: Sequence[Mapping]) -> float:
+def measured_overhead(records: Sequence[Mapping], field: str = RATE_FIELD["ppo"]) -> float:
     """A chunk's seconds beyond its program's steps at the recorded rate, from ``records`` of
     one arena: the median over their programs of the recorded ``overhead_s`` (the session's
     setup, first state, checkpoint writes and evaluation; ``TrainSession.phase_seconds``)
     plus the first chunk's compilation, plus :data:`PROCESS_START_S` for what comes before
     the session; where no record carries ``overhead_s``, :data:`DEFAULT_OVERHEAD_S`.
 
-    The recorded rate ``throughput_steps_per_s`` leaves the first chunk out (it compiles the
-    program), so that chunk's compilation is ``wall_s - n steps / rate`` (``n`` the program's
-    seeds, ``steps`` each seed's ``steps_trained``), counted where a record has all four.
+    The recorded rate ``throughput_steps_per_s`` (or another ``field``) leaves the first chunk
+    out (it compiles the program), so that chunk's compilation is ``wall_s - n steps / rate``
+    (``n`` the program's seeds, ``steps`` each seed's ``steps_trained``), counted where a
+    record has all four.
     A program's records (packed jobs' too) share its ``wall_s`` and ``overhead_s``, so each
     program counts once.
 
@@ -464,7 +471,7 @@ def measured_overhead(records: Sequence[Mapping]) -> float:
     True
     """
     per_program = {
-        (r.get("wall_s"), r["overhead_s"], _compile_s(r))
+        (r.get("wall_s"), r["overhead_s"], _compile_s(r, field))
         for r in records
         if isinstance(r.get("overhead_s"), int | float) and math.isfinite(r["overhead_s"])
     }
@@ -473,11 +480,11 @@ def measured_overhead(records: Sequence[Mapping]) -> float:
     return statistics.median(o + c for _, o, c in per_program) + PROCESS_START_S
 
 
-def _compile_s(record: Mapping) -> float:
+def _compile_s(record: Mapping, field: str = RATE_FIELD["ppo"]) -> float:
     """The seconds of a record's ``wall_s`` beyond its program's steps at its recorded rate
     (the first chunk's compilation, :func:`measured_overhead`); 0 where a field is missing."""
     vals = [record.get(k) for k in ("wall_s", "n_seeds_program", "steps_trained")]
-    rate = record.get("throughput_steps_per_s")
+    rate = record.get(field)
     if not all(isinstance(v, int | float) and v > 0 for v in [*vals, rate]):
         return 0.0
     wall, n, steps = vals
@@ -578,17 +585,18 @@ def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
 
 
 def recorded_throughput(
-    ledger: Ledger, overhead_s: float | None = None, max_seeds: int = 25
+    ledger: Ledger, overhead_s: float | None = None, max_seeds: int = 25, learner: str = "ppo"
 ) -> tuple[dict[str, Throughput], list[str]]:
     """Per arena that has one, the estimate a plan uses: the ledger's fitted rates
     (:func:`measured_throughput`; an arena recorded at one seed count borrows a donor's
     saturation curve), else the training benchmarks', else its twin's
     (:func:`empirics.experiments.sweep.throughput_source`); with one line per source, for
-    the plan to print. ``overhead_s`` None takes each arena's recorded overhead."""
+    the plan to print. ``overhead_s`` None takes each arena's recorded overhead; ``learner``
+    ``es`` reads the ES records' rates alone (the training benchmarks time PPO)."""
     t0 = DEFAULT_OVERHEAD_S if overhead_s is None else overhead_s
-    measured = measured_throughput(ledger, overhead_s, max_seeds)
+    measured = measured_throughput(ledger, overhead_s, max_seeds, learner)
     benched: dict[str, Throughput] = {}
-    for parent in _results_dirs(ledger):
+    for parent in _results_dirs(ledger) if learner == "ppo" else ():
         for a, v in benchmarked_throughput(parent / "benchmarks").items():
             if a not in measured:
                 benched.setdefault(a, Throughput(v, t0, max_seeds))
@@ -616,12 +624,16 @@ def recorded_throughput(
     return {**own, **{a: own[src] for a, src in borrowed.items()}}, sources
 
 
-def job_seconds(ledger: Ledger, arena: str, n_seeds: int, steps: int) -> float | None:
+def job_seconds(
+    ledger: Ledger, arena: str, n_seeds: int, steps: int, learner: str = "ppo"
+) -> float | None:
     """Seconds one program of ``n_seeds`` seeds of ``steps`` steps on ``arena`` takes in one
     command, as a plan prices a chunk (:func:`recorded_throughput`: the recorded overhead
-    plus the program at the fitted rate); None where nothing is recorded for the arena or
-    its twin (the queue then assumes its own figure)."""
-    tp = recorded_throughput(ledger)[0].get(arena)
+    plus the program at the fitted rate), from the ``learner``'s records; None where it has
+    none for the arena or its twin (the queue then assumes its own figure)."""
+    if learner not in RATE_FIELD:
+        return None
+    tp = recorded_throughput(ledger, learner=learner)[0].get(arena)
     return None if tp is None else tp.overhead_s + tp.program_seconds(n_seeds, steps)
 
 

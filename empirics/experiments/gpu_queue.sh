@@ -121,14 +121,20 @@ d = warm_start_dir(sys.argv[1], sys.argv[2], Ledger("results/ledger.jsonl"),
                    (*default_finals_dirs(), sys.argv[3]))
 print("" if d is None else d)' "$@" "$CK/replica"
 }
-py_need() {  # ARENA SEEDS STEPS K: a job's seconds as `sweep plan` prices it, "" if unrecorded
+py_need() {  # ARENA SEEDS STEPS K LEARNER: a job's seconds as `sweep plan` prices it from the
+  # learner's records, "" if it has none for the arena
   "$PYTHON" -c 'import sys
 from empirics.experiments.commands import job_seconds
 from empirics.experiments.ledger import Ledger
-a, n, steps, k = sys.argv[1], *map(int, sys.argv[2:])
-t = job_seconds(Ledger("results/ledger.jsonl"), a, k * n, steps)
+a, n, steps, k, learner = sys.argv[1], *map(int, sys.argv[2:5]), sys.argv[5]
+t = job_seconds(Ledger("results/ledger.jsonl"), a, k * n, steps, learner)
 print("" if t is None else round(t))' "$@"
 }
+LEARNER=ppo  # the learner TRAIN_ARGS names (`--learner es`), whose records price a job
+for i in "${!TRAIN_ARGS[@]}"; do
+  [ "${TRAIN_ARGS[$i]}" = --learner ] && LEARNER=${TRAIN_ARGS[$((i + 1))]:-ppo}
+  case "${TRAIN_ARGS[$i]}" in --learner=*) LEARNER=${TRAIN_ARGS[$i]#--learner=} ;; esac
+done
 py_physics_twin() {
   "$PYTHON" -c 'import sys
 from empirics.experiments.sweep import THROUGHPUT_TWIN
@@ -169,12 +175,12 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # the seconds the job needs: as `ratebound sweep plan` prices it from the records of its
-  # arena (or its physics twin) -- the program of k packed specs x SEEDS seeds at the fitted
-  # rate, and the recorded time outside the update chunks and compiling -- else assumed by
-  # the physics the arena runs (one H100: uncoupled 137 s, contact-rich <= 352 s), k packed
-  # jobs then paying the 90 s overhead once and the rest as a program of k x 25 seeds under
-  # r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
-  k=${#specs[@]}; need=$(py_need "$a" "$SEEDS" "$STEPS" "$k")
+  # learner on its arena (or its physics twin) -- the program of k packed specs x SEEDS seeds
+  # at the fitted rate, and the recorded time outside the update chunks and compiling -- else
+  # assumed by the physics the arena runs (one H100: uncoupled 137 s, contact-rich <= 352 s),
+  # k packed jobs then paying the 90 s overhead once and the rest as a program of k x 25
+  # seeds under r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
+  k=${#specs[@]}; need=$(py_need "$a" "$SEEDS" "$STEPS" "$k" "$LEARNER")
   if [ -z "$need" ]; then
     need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150
     need=$(( 90 + (need - 90) * (25 * k + 27) / 52 ))
