@@ -190,6 +190,13 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 default=50,
                 help="updates per chunk (the divisor of a run's updates nearest it, within 2x)",
             )
+            p.add_argument(
+                "--save-every-s",
+                type=float,
+                default=0.0,
+                help="seconds of training between checkpoints (0: after every chunk; a pause "
+                "and the end always write one)",
+            )
             p.add_argument("--device-name", default=None, help="device label for the records")
             p.add_argument(
                 "--finals-dir",
@@ -658,6 +665,10 @@ def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
     from empirics.ppo.commands import config_problem
 
     todo = chunks[: args.first] if args.first else chunks
+    if not (math.isfinite(args.save_every_s) and args.save_every_s >= 0):
+        raise ValueError(
+            f"--save-every-s must be a finite number of seconds >= 0, got {args.save_every_s}"
+        )
     devices = None
     if args.devices is not None:  # the flags before the configurations (which import JAX)
         from empirics.experiments.workers import parse_devices
@@ -726,6 +737,7 @@ def _run_chunks(args, todo: list[Chunk], ledger, decide) -> int:
             ledger,
             checkpoint_dir=Path(args.checkpoint_dir),
             checkpoint_every=args.checkpoint_every,
+            save_every_s=args.save_every_s,
             max_wall_s=left,
             overrides=dict(args.set),
             device_name=args.device_name,
@@ -762,6 +774,7 @@ def _run_workers(args, chunks: list[Chunk], ledger: Ledger, devices: list[str]) 
         ledger=str(Path(ledger.path).resolve()),
         checkpoint_dir=str(Path(args.checkpoint_dir).resolve()),
         checkpoint_every=args.checkpoint_every,
+        save_every_s=args.save_every_s,
         overrides=tuple(args.set),
         device_name=args.device_name,
         finals=None if args.finals_dir is None else tuple(args.finals_dir),

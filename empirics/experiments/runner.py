@@ -243,6 +243,7 @@ def run_chunk(
     progress: Callable[[str], None] | None = print,
     session_factory: Callable[..., Any] | None = None,
     finals: Sequence[Path] | None = None,
+    save_every_s: float = 0.0,
 ) -> int:
     """Train one chunk and record it; returns :data:`EXIT_DONE` or :data:`EXIT_PAUSED`.
 
@@ -253,7 +254,8 @@ def run_chunk(
     groups refused first where they cannot share a program (:func:`pack_refusal`). A group
     whose seeds are all recorded is left out of the program. ``session_factory`` defaults to
     ``empirics.ppo.session.TrainSession`` (tests pass a stand-in); ``finals``: where else to
-    look for a warm start's source parameters.
+    look for a warm start's source parameters; ``save_every_s``: seconds of training between
+    checkpoints (``TrainSession.save_every_s``; 0, after every chunk).
 
     Raises
     ------
@@ -297,6 +299,7 @@ def run_chunk(
             warm_fresh=tuple(dict(head.trainer).get("warm_fresh", ())),
             device_name=device_name,
         )
+        session.save_every_s = save_every_s
         if not session.train(max_wall_s=left, progress=progress):
             return EXIT_PAUSED
         _, held = ledger.extend_unrecorded(session.finish())

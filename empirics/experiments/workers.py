@@ -169,6 +169,7 @@ class WorkerSettings:
     ledger: str
     checkpoint_dir: str = "checkpoints"
     checkpoint_every: int = 50
+    save_every_s: float = 0.0
     overrides: tuple[tuple[str, Any], ...] = ()
     device_name: str | None = None
     finals: tuple[str, ...] | None = None
@@ -353,6 +354,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             Ledger(s.ledger),
             checkpoint_dir=Path(s.checkpoint_dir),
             checkpoint_every=s.checkpoint_every,
+            save_every_s=s.save_every_s,
             max_wall_s=max_wall_s,
             overrides=dict(s.overrides),
             device_name=s.device_name,

@@ -83,6 +83,27 @@ def test_run_hands_each_pending_chunk_to_the_runner(tmp_path, monkeypatch):
     assert main(args) == 0 and calls == []
 
 
+def test_run_passes_the_checkpoint_clock_and_refuses_a_bad_one(tmp_path, monkeypatch, capsys):
+    """`sweep run --save-every-s 60` hands 60 to every chunk's runner; a negative value is a
+    one-line error naming the flag, before any chunk runs."""
+    from empirics.experiments import runner
+
+    seen = []
+
+    def fake(jobs, ledger, **kw):
+        seen.append(kw["save_every_s"])
+        ledger.extend([_record(j) for j in jobs])
+        return runner.EXIT_DONE
+
+    monkeypatch.setattr(runner, "run_chunk", fake)
+    argv = ["sweep", "run", "--ledger", str(tmp_path / "l.jsonl"), "--spec", "warmstart"]
+    argv += ["--steps-per-s", "2e5"]
+    assert main([*argv, "--save-every-s", "-1"]) == 2 and seen == []
+    assert "--save-every-s must be a finite number of seconds >= 0" in capsys.readouterr().err
+    assert main([*argv, "--save-every-s", "60"]) == 0
+    assert seen and set(seen) == {60.0}
+
+
 def test_run_stops_when_a_chunk_pauses(tmp_path, monkeypatch, capsys):
     """A paused chunk ends the command with exit status 3 and runs nothing after it."""
     from empirics.experiments import runner
