@@ -4,8 +4,9 @@
 by spec, arena, label, seeds, steps and the configuration hash. ``train()`` runs the
 updates in chunks of about ``chunk`` updates (one compiled program, reused: the length
 divides the run's updates where one near ``chunk`` does, :func:`_chunk_size`), writing
-after each chunk the metric history (``history.npz``) and then the training state (``state.npz``:
-parameters, optimiser state, environment state, keys, update counter). A new session on the
+after each chunk (or after ``save_every_s`` seconds of them) the metric history
+(``history.npz``) and then the training state (``state.npz``: parameters, optimiser state,
+environment state, keys, update counter). A new session on the
 same directory resumes from ``state.npz``, with the history as it was at that update;
 since a chunk is a pure function of the state, the resumed run is bit-for-bit the
 uninterrupted one. The state is stored without the leaves of the environment state that
@@ -500,7 +501,9 @@ class TrainSession:
         progress: Callable[[str], None] | None = None,
         max_updates: int | None = None,
     ) -> bool:
-        """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False)."""
+        """Run chunks until done (True) or until ``max_wall_s`` / ``max_updates`` (False),
+        writing the checkpoint after every chunk or, with :attr:`save_every_s`, after that
+        many seconds of training, and always after the last chunk and at a pause."""
         if self.state is None:
             t0 = time.perf_counter()
             if "setup" not in self.__dict__.get("_phase_s", {}):
