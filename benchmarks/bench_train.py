@@ -29,7 +29,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from empirics.atomic import write_text_atomic  # noqa: E402
+from empirics.atomic import write_new_text  # noqa: E402
 from empirics.ppo.commands import layout_argument  # noqa: E402
 from empirics.ppo.session import device_label  # noqa: E402
 from empirics.ppo.train import (  # noqa: E402
@@ -184,13 +184,8 @@ def write_record(rec: dict, out: Path, arena: str, condition: str, seeds: int) -
     dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
     plain = rec["layout"] == ProgramLayout().label
     suffix = "" if plain else "_layout" + rec["layout"].replace(":", "-")
-    name = f"train_{arena}_{condition}_{seeds}seeds_{dev}{suffix}.json"
-    path = out / name
-    i = 1
-    while path.exists():
-        path = out / f"{path.stem.split('.')[0]}.{i}.json"
-        i += 1
-    return write_text_atomic(path, json.dumps(rec, indent=1) + "\n")
+    stem = f"train_{arena}_{condition}_{seeds}seeds_{dev}{suffix}"
+    return write_new_text(out, stem, json.dumps(rec, indent=1) + "\n")
 
 
 if __name__ == "__main__":

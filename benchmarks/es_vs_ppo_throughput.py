@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -34,6 +33,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from empirics.atomic import write_new_text  # noqa: E402
 from empirics.es.config import ESConfig  # noqa: E402
 from empirics.es.train import ESTrainer  # noqa: E402
 from empirics.overrides import field_value_argument  # noqa: E402
@@ -171,13 +171,7 @@ def write_record(rec: dict, out: Path) -> Path:
     """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
     dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
     stem = f"es_vs_ppo_{rec['arena']}_{rec['condition']}_{rec['n_seeds']}seeds_{dev}"
-    path, i = out / f"{stem}.json", 1
-    while path.exists():
-        path, i = out / f"{stem}.{i}.json", i + 1
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(rec, indent=1) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_new_text(out, stem, json.dumps(rec, indent=1) + "\n")
 
 
 def main(argv=None) -> int:

@@ -49,7 +49,7 @@ import jax
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from empirics.atomic import write_text_atomic  # noqa: E402
+from empirics.atomic import write_new_text  # noqa: E402
 from empirics.overrides import field_value_argument  # noqa: E402
 from empirics.ppo.session import PackedJob, TrainSession, device_label  # noqa: E402
 from empirics.ppo.train import TrainConfig, physics_steps_per_second, seed_keys  # noqa: E402
@@ -272,11 +272,7 @@ def write_record(rec: dict, out: Path) -> Path:
     """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
     dev = rec["device"].split(":")[-1].split(" x")[0].replace(" ", "-")
     stem = f"packing_{rec['arena']}_{rec['condition']}_{rec['seeds_per_job']}seeds_{dev}"
-    path, i = out / f"{stem}.json", 1
-    while path.exists():
-        path = out / f"{stem}.{i}.json"
-        i += 1
-    return write_text_atomic(path, json.dumps(rec, indent=1) + "\n")
+    return write_new_text(out, stem, json.dumps(rec, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -40,6 +40,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from empirics.atomic import write_new_text  # noqa: E402
+
 VARIANTS = ("reference", "session")
 
 
@@ -114,16 +116,9 @@ def bench(args: argparse.Namespace) -> dict:
 
 def write_record(rec: dict, out: Path) -> Path:
     """Write ``rec`` as a new JSON file under ``out`` (an existing file is never replaced)."""
-    out.mkdir(parents=True, exist_ok=True)
     device = rec["device"].split(":", 1)[-1].split(" x")[0].replace(" ", "-")
     stem = f"session_overhead_{rec['arena']}_{rec['condition']}_{rec['seeds']}seeds_{device}"
-    path, i = out / f"{stem}.json", 1
-    while path.exists():
-        path, i = out / f"{stem}.{i}.json", i + 1
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(rec, indent=1) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_new_text(out, stem, json.dumps(rec, indent=1) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -28,7 +28,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["replacing", "write_bytes_atomic", "write_text_atomic"]
+__all__ = ["replacing", "write_bytes_atomic", "write_new_text", "write_text_atomic"]
 
 
 @contextlib.contextmanager
@@ -65,3 +65,29 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     with replacing(path, "wb") as fh:
         fh.write(data)
     return Path(path)
+
+
+def write_new_text(
+    directory: str | os.PathLike[str], stem: str, text: str, suffix: str = ".json"
+) -> Path:
+    """Write ``text`` to ``directory/<stem><suffix>``, or where that exists to the first free
+    ``<stem>.1<suffix>``, ``<stem>.2<suffix>``, ...; returns the path. An earlier file is never
+    replaced: the name is claimed with an exclusive create before the atomic write, so two
+    writers at once get two files.
+
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> [write_new_text(d, "run", t).name for t in ("a", "b")], (d / "run.json").read_text()
+    (['run.json', 'run.1.json'], 'a')
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    i = 0
+    while True:
+        path = directory / f"{stem}{'' if i == 0 else f'.{i}'}{suffix}"
+        try:
+            os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644))
+        except FileExistsError:
+            i += 1
+            continue
+        return write_text_atomic(path, text)

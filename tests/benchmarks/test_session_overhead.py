@@ -1,7 +1,7 @@
 """benchmarks/session_overhead.py: bad arguments stop before any work; a CPU smoke run trains
 the reference and the session's way in processes of their own and records both, with the
-chunks each compiled and where the evaluation was compiled; a record never replaces an
-earlier one."""
+chunks each compiled and where the evaluation was compiled (its file is written by
+``empirics.atomic.write_new_text``, which never replaces one)."""
 
 from __future__ import annotations
 
@@ -31,14 +31,6 @@ def test_bad_arguments_exit_2_before_any_work(tmp_path, capsys, extra, message, 
         bench.main([*TOY, "--out", str(tmp_path), *extra])
     assert stop.value.code == 2 and message in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
-
-
-def test_a_record_never_replaces_an_earlier_one(tmp_path, bench):
-    """Two records of one name go to two files, the first kept as written."""
-    rec = {"arena": "toy", "condition": "vq_k4", "seeds": 2, "device": "cpu:cpu x1"}
-    first = bench.write_record({**rec, "n": 1}, tmp_path)
-    second = bench.write_record({**rec, "n": 2}, tmp_path)
-    assert first != second and json.loads(first.read_text())["n"] == 1
 
 
 @pytest.mark.slow  # two fresh processes that each compile a toy trainer: about 60 s on 2 cores
