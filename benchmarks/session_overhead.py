@@ -140,8 +140,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("seeds", "num_envs", "rollout_len", "updates", "chunk"):
         if getattr(args, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1")
-    if not (args.save_every_s >= 0 and args.save_every_s < float("inf")):
-        p.error(f"--save-every-s must be a finite number of seconds >= 0, got {args.save_every_s}")
+    from empirics.ppo.commands import save_every_problem
+
+    if (problem := save_every_problem(args.save_every_s)) is not None:
+        p.error(problem)
     if args.chunk > args.updates:
         p.error(f"--chunk {args.chunk} is more than the run's {args.updates} updates")
     from empirics.arenas import names

@@ -164,7 +164,7 @@ def tail_slope(curve: Sequence[Sequence[float]], tail: float = TAIL) -> float | 
     the records' ``train_success_curve``) over its points in the last ``tail`` of its steps,
     in success per 10 M steps; None with fewer than three points there.
 
-    >>> tail_slope([[0, 0.0], [5e6, 0.5], [1e7, 0.6], [1.2e7, 0.7], [1.5e7, 0.85]])
+    >>> round(tail_slope([[0, 0.0], [5e6, 0.5], [1e7, 0.6], [1.2e7, 0.7], [1.5e7, 0.85]]), 9)
     0.5
     >>> tail_slope([[0, 0.0], [1.5e7, 0.9]]) is None
     True
@@ -179,7 +179,7 @@ def tail_slope(curve: Sequence[Sequence[float]], tail: float = TAIL) -> float | 
         return None
     x = np.array([p[0] for p in keep]) / 1e7
     y = np.array([p[1] for p in keep])
-    return round(float(np.polyfit(x, y, 1)[0]), 12)
+    return float(np.polyfit(x, y, 1)[0])
 
 
 def _row_slopes(row: Row, records: Sequence[Mapping[str, Any]]) -> dict[str, stats.MeanCI]:

@@ -662,13 +662,11 @@ def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
 def _run(args, chunks: list[Chunk], ledger: Ledger) -> int:
 
     from empirics.experiments.runner import train_config
-    from empirics.ppo.commands import config_problem
+    from empirics.ppo.commands import config_problem, save_every_problem
 
     todo = chunks[: args.first] if args.first else chunks
-    if not (math.isfinite(args.save_every_s) and args.save_every_s >= 0):
-        raise ValueError(
-            f"--save-every-s must be a finite number of seconds >= 0, got {args.save_every_s}"
-        )
+    if (problem := save_every_problem(args.save_every_s)) is not None:
+        raise ValueError(problem)
     devices = None
     if args.devices is not None:  # the flags before the configurations (which import JAX)
         from empirics.experiments.workers import parse_devices

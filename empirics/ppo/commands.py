@@ -324,6 +324,19 @@ def hidden_widths(text: str) -> tuple[int, ...]:
     return widths
 
 
+def save_every_problem(seconds: float) -> str | None:
+    """Why ``--save-every-s`` cannot take ``seconds``, as a one-line message; or None.
+
+    >>> save_every_problem(60.0) is None, save_every_problem(0.0) is None
+    (True, True)
+    >>> save_every_problem(-1.0)
+    '--save-every-s must be a finite number of seconds >= 0, got -1.0'
+    """
+    if math.isfinite(seconds) and seconds >= 0:
+        return None
+    return f"--save-every-s must be a finite number of seconds >= 0, got {seconds}"
+
+
 def argument_problem(args: argparse.Namespace) -> str | None:
     """The first value of the command line no run can take, as a one-line message; or None.
 
@@ -349,9 +362,9 @@ def argument_problem(args: argparse.Namespace) -> str | None:
         return f"--seed-offset must be >= 0, got {args.seed_offset}"
     if args.max_wall_s is not None and not (math.isfinite(args.max_wall_s) and args.max_wall_s > 0):
         return f"--max-wall-s must be a finite number of seconds > 0, got {args.max_wall_s}"
-    every = getattr(args, "save_every_s", 0.0)
-    if not (math.isfinite(every) and every >= 0):
-        return f"--save-every-s must be a finite number of seconds >= 0, got {every}"
+    problem = save_every_problem(args.save_every_s)
+    if problem is not None:
+        return problem
     try:
         hidden_widths(args.hidden)
     except ValueError as err:
@@ -591,7 +604,7 @@ def run_cli(args: argparse.Namespace) -> int:
             device_name=args.device_name,
             layout=args.layout,
         )
-        session.save_every_s = getattr(args, "save_every_s", 0.0)
+        session.save_every_s = args.save_every_s
         return session
 
     def job_runs(session: Any) -> list[Any]:

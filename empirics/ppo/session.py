@@ -625,10 +625,8 @@ class TrainSession:
         fall after the last chunk (the ``finish`` phase); the program is the one
         :meth:`evaluate` would compile, lowered from the shapes, dtypes and placements of
         the state's arguments to it, so its results are the same. Off where
-        :attr:`compile_eval_ahead` is False or the trainer has no :meth:`eval_program`."""
+        :attr:`compile_eval_ahead` is False."""
         if not self.compile_eval_ahead or "_eval_ahead" in self.__dict__:
-            return
-        if not hasattr(self.trainer, "eval_program"):
             return
         program = self.trainer.eval_program()
         specs = jax.tree.map(_abstract, self.trainer.eval_args(self.state))
