@@ -90,6 +90,13 @@ def measure(args: argparse.Namespace, variant: str) -> dict:
     }
 
 
+def child_env(env: dict[str, str]) -> dict[str, str]:
+    """``env`` with the repository first on ``PYTHONPATH``, keeping what was there (on the
+    device machine, the unpacked wheels' folder)."""
+    path = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH", "")) if p)
+    return {**env, "PYTHONPATH": path}
+
+
 def bench(args: argparse.Namespace) -> dict:
     """Both variants, each in a process of its own, and the ratio of their wall seconds."""
     out = {}
@@ -97,7 +104,7 @@ def bench(args: argparse.Namespace) -> dict:
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / "r.json"
             cmd = [sys.executable, __file__, *args.argv, "--variant", variant, "--to", str(path)]
-            subprocess.run(cmd, check=True, env={**os.environ, "PYTHONPATH": str(REPO)})
+            subprocess.run(cmd, check=True, env=child_env(os.environ))
             out[variant] = json.loads(path.read_text())
             print(f"{variant}: {out[variant]['wall_s']:.1f} s", file=sys.stderr)
     ref, new = out["reference"], out["session"]

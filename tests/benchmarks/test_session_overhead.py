@@ -51,3 +51,11 @@ def test_cpu_smoke_run_records_both_variants(tmp_path, bench):
     assert rec["ratio_session_over_reference"] == pytest.approx(
         new["wall_s"] / ref["wall_s"], abs=1e-3
     )
+
+
+def test_child_env_puts_the_repository_first_and_keeps_the_path_there(bench):
+    """A variant's process must import this checkout and still find the device machine's
+    unpacked wheels: the repository goes first and whatever ``PYTHONPATH`` held stays."""
+    repo = str(SCRIPT.parents[1])
+    assert bench.child_env({"PYTHONPATH": "/tmp/site"})["PYTHONPATH"] == f"{repo}:/tmp/site"
+    assert bench.child_env({"HOME": "/h"}) == {"HOME": "/h", "PYTHONPATH": repo}
