@@ -35,7 +35,11 @@ points are separate training runs, hence independent. The uncertainty of ``D`` i
 propagated. The statement is made over the sweep's points when at least three have records;
 else over the knob's arena alone (the sweep's points with ``main``'s noise-free partial arena
 and its backdrivable construction, the knob's two ends), when at least three of those have
-records; else over every point with records; it names which.
+records; else over every point with records; it names which. A line is a summary only where
+the points lie on one: the fit's chi-square lack-of-fit test (:func:`trend`) says where they
+scatter about it by more than their standard errors allow, and every point's contrast is also
+compared with the least disclosing point's, seed by seed (:func:`against_least`), which
+assumes no shape and so shows a change confined to one end of the axis.
 
 The contrasts' parts are tabulated too (each condition's success at each point), and
 :func:`_silence_text` asks the question the contrasts hinge on: ``vq_k4 - silence`` falls
@@ -224,31 +228,74 @@ def evenly_spaced_knob(knob: Sequence[tuple[float, float]], intermediate: int) -
 
 
 def trend(xs: Sequence[float], means: Sequence[float], ses: Sequence[float]) -> dict[str, float]:
-    """The weighted least-squares slope of ``means`` on ``xs`` (module docstring): ``slope``,
-    ``se``, ``low``, ``high`` (normal 95%), ``n``. Points without a finite positive ``se`` are
-    left out; with fewer than two distinct ``xs`` the slope is NaN.
+    r"""The weighted least-squares slope of ``means`` on ``xs`` (module docstring): ``slope``,
+    ``se``, ``low``, ``high`` (normal 95%), ``n``, and whether a straight line fits at all:
+    ``chi2`` :math:`= \sum_i w_i (y_i - \hat y_i)^2` on ``df`` :math:`= n - 2` degrees of
+    freedom and its upper-tail ``fit_p`` (NaN with ``df = 0``). A small ``fit_p`` says the
+    points scatter about the line by more than their own standard errors allow -- a step
+    between two disclosures, say -- so the slope then summarises them poorly. Points without
+    a finite positive ``se`` are left out; with fewer than two distinct ``xs`` the slope is
+    NaN.
 
     >>> t = trend([0.0, 1.0, 2.0], [0.5, 0.3, 0.1], [0.05, 0.05, 0.05])
-    >>> round(t["slope"], 6), round(t["se"], 6), t["n"]
-    (-0.2, 0.035355, 3)
+    >>> round(t["slope"], 6), round(t["se"], 6), t["n"], round(t["chi2"], 9), t["df"]
+    (-0.2, 0.035355, 3, 0.0, 1)
     """
+    from scipy import stats as sps
+
     x, y, s = (np.asarray(v, float) for v in (xs, means, ses))
     ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(s) & (s > 0)
     x, y, w = x[ok], y[ok], 1.0 / s[ok] ** 2
     nan = {"slope": math.nan, "se": math.nan, "low": math.nan, "high": math.nan}
     if x.size < 2 or np.ptp(x) == 0:
-        return {**nan, "n": int(x.size)}
+        return {**nan, "n": int(x.size), "chi2": math.nan, "df": 0, "fit_p": math.nan}
     xb, yb = np.average(x, weights=w), np.average(y, weights=w)
     sxx = float(np.sum(w * (x - xb) ** 2))
     slope = float(np.sum(w * (x - xb) * (y - yb)) / sxx)
     se = 1.0 / math.sqrt(sxx)
+    chi2 = float(np.sum(w * (y - yb - slope * (x - xb)) ** 2))
+    df = int(x.size) - 2
     return {
         "slope": slope,
         "se": se,
         "low": slope - 1.96 * se,
         "high": slope + 1.96 * se,
         "n": int(x.size),
+        "chi2": chi2,
+        "df": df,
+        "fit_p": float(sps.chi2.sf(chi2, df)) if df > 0 else math.nan,
     }
+
+
+def against_least(
+    rows: Sequence[Mapping[str, Any]], minuend: str, subtrahend: str
+) -> list[tuple[Mapping[str, Any], stats.PairedContrast]]:
+    r"""Each point's contrast ``minuend - subtrahend`` against the least disclosing point's,
+    paired by seed: per seed ``s`` the difference in differences
+
+    .. math::
+
+        \Delta_s = (m_s - u_s)\big|_{\text{point}} - (m_s - u_s)\big|_{\text{least}},
+
+    with its mean and 95% t-interval over the seeds both points hold (every spec trains and
+    evaluates seed ``s`` from the same key). Unlike :func:`trend` it assumes no shape of the
+    curve, so it shows a change confined to one end. ``rows`` are sorted by disclosure
+    already; points with fewer than two seeds to pair are left out.
+    """
+
+    def per_seed(r: Mapping[str, Any]) -> dict[int, float]:
+        a, b = r["values"][minuend], r["values"][subtrahend]
+        return {s: a[s] - b[s] for s in a if s in b}
+
+    if not rows:
+        return []
+    base = per_seed(rows[0])
+    out = []
+    for r in rows[1:]:
+        c = contrast(per_seed(r), base)
+        if c is not None:
+            out.append((r, c))
+    return out
 
 
 def _se(c: stats.PairedContrast | stats.MeanCI) -> float:
@@ -404,6 +451,18 @@ def _verdict(t: Mapping[str, float]) -> str:
     return "shows no trend in disclosure distinguishable from flat"
 
 
+def _fit_note(t: Mapping[str, float]) -> str:
+    """A sentence where :func:`trend`'s line does not fit its points (``fit_p`` < 0.05), else
+    empty."""
+    if not t.get("fit_p", math.nan) < 0.05:
+        return ""
+    return (
+        f" A straight line does not fit these points (chi-square {number(t['chi2'], 1)} on "
+        f"{t['df']} df, p {t['fit_p']:.3g}), so the slope summarises them poorly; read the "
+        "points against the least disclosing one."
+    )
+
+
 def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str, Any]]:
     """The computed statement of what the committed points show (module docstring).
 
@@ -448,10 +507,25 @@ def _trend_text(rows: Sequence[Mapping[str, Any]]) -> tuple[list[str], dict[str,
             f"{number(c.mean, sign=True)}"
             for r, c in zip(use, cs)
         )
+        fit = _fit_note(t)
+        a, b = next((a, b) for n, a, b in CONTRASTS if n == name)
+        steps = against_least(use, a, b)
+        t["against_least"] = [(r["point"].label, c.mean, c.low, c.high) for r, c in steps]
+        pointwise = (
+            f" Each point against the least disclosing one ({use[0]['point'].short}), paired "
+            "by seed: "
+            + "; ".join(
+                f"{r['point'].short}: {interval(c.mean, c.low, c.high, sign=True)}"
+                for r, c in steps
+            )
+            + "."
+            if steps
+            else ""
+        )
         lines.append(
             f"`{name}` {verdict} over {over} ({t['n']} points): weighted slope "
             f"{number(t['slope'], sign=True)} per bit [{number(t['low'], sign=True)}, "
-            f"{number(t['high'], sign=True)}] (by disclosure: {along}).{left}"
+            f"{number(t['high'], sign=True)}] (by disclosure: {along}).{fit}{pointwise}{left}"
         )
     return lines, out
 
@@ -481,7 +555,9 @@ def _silence_text(
     the contact substitutes for the channel only where a learned silent receiver reads what
     it discloses. The fit is :func:`trend` of silence's mean success over the same choice of
     points as the contrasts (:func:`_trend_rows`), each with its t standard error; the sweep's
-    points are also compared seed by seed (:func:`same_outcome_seeds`).
+    points are also compared seed by seed (:func:`same_outcome_seeds`). Where either line does
+    not fit its points (``fit_p`` < 0.05), the reading is made point by point instead
+    (:func:`_read_together`).
     """
     have = [r for r in rows if r["disclosure"] is not None and r["success"]["silence"]]
     use, over = _trend_rows(have)
@@ -504,7 +580,7 @@ def _silence_text(
     lines.append(
         f"`silence` success {_verdict(t)} over {over} ({t['n']} points): weighted slope "
         f"{number(t['slope'], sign=True)} per bit [{number(t['low'], sign=True)}, "
-        f"{number(t['high'], sign=True)}] (by disclosure: {along})."
+        f"{number(t['high'], sign=True)}] (by disclosure: {along}).{_fit_note(t)}"
     )
     if same is not None:
         lines.append(
@@ -533,7 +609,10 @@ def _silence_text(
     gain = trends.get("vq_k4 - silence", {})
     if math.isfinite(gain.get("slope", math.nan)):
         code, quiet = _verdict(gain), _verdict(t)
-        if quiet.startswith("rises") and code.startswith("falls"):
+        lines_fit = not (gain.get("fit_p", 1.0) < 0.05 or t.get("fit_p", 1.0) < 0.05)
+        if not lines_fit:
+            lines.append(_read_together(use, gainers, gain.get("against_least", [])))
+        elif quiet.startswith("rises") and code.startswith("falls"):
             lines.append(
                 "Read together: the silent team gains with disclosure and the code's value "
                 "shrinks with it, the substitution of contact for channel that the paper's "
@@ -546,37 +625,80 @@ def _silence_text(
                 "channel's value is not the silent team's doing alone."
             )
         else:
-            unused = [r for r in use if r not in gainers]
-            top = max(r["disclosure"]["bits"] for r in unused)
-            where = (
-                ""
-                if not gainers
-                else " (silent success rises above the least-disclosing point only at "
-                + ", ".join(f"{r['point'].short}" for r in gainers)
-                + ")"
-            )
-            ones = [r["disclosure"]["one_step"] for r in unused if r["disclosure"]["one_step"]]
-            single = ""
-            if ones:
-                one = max(ones, key=lambda o: o["bits"])
-                single = (
-                    " Nor is the networks' lack of memory what stops it: there a single "
-                    f"observation under the meter's probes already carries up to "
-                    f"{interval(one['bits'], *one['ci95'])} bits (step {one['step']}, probe "
-                    f"{one['probe']}), what a memoryless receiver could act on."
-                    if one["ci95"][0] > 0
-                    else " A single observation there carries no bits distinguishable from "
-                    "zero, so a memoryless receiver could not act on the disclosure."
-                )
-            lines.append(
-                "Read together: at the points where the silent team does not gain, the "
-                f"disclosure the meter decodes (up to {number(top, 2)} bits) does not become "
-                f"silent success at this budget{where}, and the channel's value does not "
-                "fall with disclosure. Measured disclosure is what a probe decodes from the "
-                "contact, an upper bound on what coupling can replace, not what a learner "
-                f"takes.{single}"
-            )
+            lines.append(_read_together(use, gainers, gain.get("against_least", [])))
     return lines, t
+
+
+def _read_together(
+    use: Sequence[Mapping[str, Any]],
+    gainers: Sequence[Mapping[str, Any]],
+    steps: Sequence[tuple[str, float, float, float]],
+) -> str:
+    """The reading of silence beside ``vq_k4 - silence`` where neither slope says
+    substitution: per point, whether silence gained on the least disclosing point
+    (``gainers``) and whether the code's value moved from that point's (``steps``, the
+    :func:`against_least` comparisons of ``vq_k4 - silence`` by point label)."""
+    by_label = {label: (m, lo, hi) for label, m, lo, hi in steps}
+
+    def cells(rows):
+        return "; ".join(
+            f"{r['point'].short}: {interval(*by_label[r['point'].label], sign=True)}" for r in rows
+        )
+
+    out = []
+    stepped = [r for r in gainers if r["point"].label in by_label]
+    if stepped:
+        fell = [r for r in stepped if by_label[r["point"].label][2] < 0]
+        held = [r for r in stepped if r not in fell]
+        where = ", ".join(r["point"].short for r in stepped)
+        text = (
+            f"Read together: where silent success rises above the least disclosing point's "
+            f"({where}), `vq_k4 - silence`"
+        )
+        if fell:
+            text += (
+                f" is lower than that point's ({cells(fell)}): there the contact substitutes "
+                "for part of the channel, the substitution the paper's thesis predicts"
+            )
+        if held:
+            text += (
+                f"{'; it' if fell else ''} is not distinguishable from that point's "
+                f"({cells(held)}): there `vq_k4` gains about as much as silence"
+            )
+        out.append(text + ".")
+    unused = [r for r in use if r not in gainers]
+    top = max(r["disclosure"]["bits"] for r in unused)
+    moved = [r for r in unused[1:] if r["point"].label in by_label]
+    apart = [
+        r for r in moved if not by_label[r["point"].label][1] <= 0 <= by_label[r["point"].label][2]
+    ]
+    value = (
+        f"and the channel's value differs from the least disclosing point's at {cells(apart)}"
+        if apart
+        else "and the channel's value there is not distinguishable from the least disclosing "
+        "point's"
+    )
+    ones = [r["disclosure"]["one_step"] for r in unused if r["disclosure"]["one_step"]]
+    single = ""
+    if ones:
+        one = max(ones, key=lambda o: o["bits"])
+        single = (
+            " Nor is the networks' lack of memory what stops it: there a single "
+            f"observation under the meter's probes already carries up to "
+            f"{interval(one['bits'], *one['ci95'])} bits (step {one['step']}, probe "
+            f"{one['probe']}), what a memoryless receiver could act on."
+            if one["ci95"][0] > 0
+            else " A single observation there carries no bits distinguishable from "
+            "zero, so a memoryless receiver could not act on the disclosure."
+        )
+    lead = "At" if out else "Read together: at"
+    out.append(
+        f"{lead} the points where the silent team does not gain, the disclosure the meter "
+        f"decodes (up to {number(top, 2)} bits) does not become silent success at this "
+        f"budget, {value}. Measured disclosure is what a probe decodes from the contact, an "
+        f"upper bound on what coupling can replace, not what a learner takes.{single}"
+    )
+    return " ".join(out)
 
 
 def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:

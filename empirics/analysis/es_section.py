@@ -17,7 +17,10 @@ t-interval, n) and two paired contrasts, by seed:
 Whether a budget is long enough is read off the records' own training curves
 (:func:`tail_slope`): the slope of training success over the last third of each run's
 budget, per seed, averaged with a t-interval; a curve whose interval lies above 0 is still
-rising there, which is what chose the longer budget (:func:`_budget_lines`).
+rising there, which is what chose the longer budget (:func:`_budget_lines`). The uncoupled
+arena is the sanity row (:func:`_sanity_line`): there nothing is coupled, so ES minus PPO,
+paired by seed, measures the searches alone, which bounds how a gap between them on the
+coupled arenas can be read.
 
 All contrasts of the table form one Holm family. A learner's rows at a budget come from one
 ledger spec (:data:`ROWS`), so budgets are never mixed within a row; a row without records
@@ -354,6 +357,84 @@ def _learners_compared(rows: Sequence[Row]) -> str | None:
     )
 
 
+def _sanity_line(rows: Sequence[Row], records: Sequence[Mapping[str, Any]]) -> str | None:
+    """One computed sentence on the uncoupled arena (the sanity row) at the paper's budget:
+    per condition, ES's success minus PPO's, paired by seed, and whether ES reaches what PPO
+    does there, where no coupling is involved. Where it falls short the learners differ as
+    searches before any arena's coupling enters, which bounds how ES's rows elsewhere read;
+    the slope of ES's curves over the budget's end (:func:`tail_slope`) says whether the gap
+    is one of budget."""
+    arena = ARENAS[-1][0]
+    by = {(r.learner, r.spec): r for r in rows if r.arena == arena}
+    es, ppo = by.get(("ES", "es_main")), by.get(("PPO", "main"))
+    if es is None or ppo is None or es.steps != ppo.steps:
+        return None
+    cells, short, above = [], [], []
+    for cond in CONDITIONS:
+        a, b = es.success[cond], ppo.success[cond]
+        seeds = sorted(set(a) & set(b))
+        if len(seeds) < 2:
+            continue
+        c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
+        cells.append(f"{cond} {interval(c.mean, c.low, c.high, sign=True)} (n={c.n})")
+        (short if c.high < 0 else above if c.low > 0 else []).append(cond)
+    if not cells:
+        return None
+    text = (
+        f"The sanity row, {arena} at {es.steps / 1e6:g} M steps, ES minus PPO paired by seed: "
+        + "; ".join(cells)
+        + ". "
+    )
+    if not short and not above:
+        return text + "ES reaches about what PPO does where nothing is coupled, as expected."
+    parts = []
+    if short:
+        parts.append(
+            f"ES falls short of PPO at {_joined(short)} where nothing is coupled, so at this "
+            "budget it is the weaker search before any coupling enters; its rows on the "
+            "coupled arenas measure that search, and a gap between the learners there is not "
+            "a property of the arena or the channel alone"
+        )
+    if above:
+        parts.append(f"ES exceeds PPO at {_joined(above)}")
+    slopes = _row_slopes(es, records)
+    rising = [c for c in short if c in slopes and slopes[c].low > 0]
+    flat = [c for c in short if c in slopes and slopes[c].low <= 0]
+    tail = ""
+    if rising or flat:
+        tail = (
+            f" ES's curves over the last {TAIL:.0%} of the budget, per 10 M steps: "
+            + "; ".join(
+                f"{c} {interval(m.mean, m.low, m.high, sign=True)}"
+                for c in short
+                if c in slopes
+                for m in (slopes[c],)
+            )
+            + "."
+            + (
+                f" At {_joined(rising)} the curve still rises: that part of the gap is budget."
+                if rising
+                else ""
+            )
+            + (
+                f" At {_joined(flat)} the curve's end does not rise distinguishably from "
+                "flat, so a longer budget at the rate reached is not what closes that gap."
+                if flat
+                else ""
+            )
+        )
+    return text + "; ".join(parts) + "." + tail
+
+
+def _joined(conditions: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return (
+        conditions[0]
+        if len(conditions) == 1
+        else f"{', '.join(conditions[:-1])} and {conditions[-1]}"
+    )
+
+
 def es_section(
     records: Sequence[Mapping[str, Any]], results_root: Path | None = None, n_boot: int = 5_000
 ) -> tuple[list[str], dict]:
@@ -427,6 +508,9 @@ def es_section(
     versus = _learners_compared(rows)
     if versus:
         lines += [versus, ""]
+    sanity = _sanity_line(rows, records)
+    if sanity:
+        lines += [sanity, ""]
     throughput = _throughput_lines(root)
     if throughput:
         lines += ["Throughput, both learners timed in one run on one device:", "", *throughput, ""]

@@ -28,6 +28,9 @@ from typing import Any
 import jax
 from jax.extend.core import Jaxpr, JaxprEqn, Literal
 
+#: the scan parameters the rule reads; a JAX that names them otherwise is refused by name
+SCAN_PARAMS: tuple[str, ...] = ("num_consts", "num_carry", "length", "jaxpr")
+
 
 def live_inputs(jaxpr: Jaxpr, live_out: Sequence[bool]) -> list[bool]:
     """Per input variable of ``jaxpr``: whether an output marked in ``live_out`` (or an
@@ -63,6 +66,12 @@ def _scan_live_inputs(eqn: JaxprEqn, out: list[bool]) -> list[bool]:
     """A scan's live inputs ``(consts, initial carry, xs)``: the fixed point of the module
     docstring."""
     p = eqn.params
+    missing = [k for k in SCAN_PARAMS if k not in p]
+    if missing:
+        raise ValueError(
+            f"a scan equation without {', '.join(missing)} (jax {jax.__version__}); "
+            f"its parameters: {', '.join(sorted(p))}"
+        )
     n_consts, n_carry = p["num_consts"], p["num_carry"]
     carry_out, ys = out[:n_carry], out[n_carry:]
     n_xs = len(eqn.invars) - n_consts - n_carry

@@ -476,7 +476,7 @@ class TrainSession:
             # the rule only shrinks the file: without it every leaf is stored, and the run goes on
             if not self._warned_resume_rule:
                 print(
-                    f"warning: checkpoint stores every leaf: the resume rule failed ({err!r:.200})",
+                    f"warning: checkpoint stores every leaf: the resume rule failed ({err!r:.400})",
                     file=sys.stderr,
                 )
                 self._warned_resume_rule = True

@@ -128,6 +128,79 @@ def test_trend_is_the_weighted_least_squares_slope():
     assert np.isnan(C.trend([1.0, 1.0], [0.1, 0.2], [0.1, 0.1])["slope"])
 
 
+def test_trend_lack_of_fit_is_the_weighted_residual_chi_square():
+    """``chi2`` is the weighted sum of squared residuals about the fitted line, on n - 2
+    degrees of freedom, with its chi-square upper tail as ``fit_p``: points on a line fit
+    (chi2 0, p 1), a step at one end does not."""
+    x = np.array([0.0, 0.7, 1.3, 2.0])
+    se = np.array([0.01, 0.02, 0.015, 0.05])
+    y = np.array([0.42, 0.39, 0.45, 0.21])
+    t = C.trend(x, y, se)
+    fit = np.polyval(np.polyfit(x, y, 1, w=1 / se), x)
+    assert t["chi2"] == pytest.approx(float(np.sum(((y - fit) / se) ** 2)), rel=1e-9)
+    assert t["df"] == 2 and t["fit_p"] == pytest.approx(sps.chi2.sf(t["chi2"], 2), rel=1e-12)
+    assert t["fit_p"] < 1e-3
+    line = C.trend(x, 0.5 - 0.1 * x, se)
+    assert line["chi2"] == pytest.approx(0.0, abs=1e-18) and line["fit_p"] == pytest.approx(1.0)
+    assert np.isnan(C.trend([0.0, 1.0], [0.1, 0.2], [0.1, 0.1])["fit_p"])
+
+
+def test_against_least_is_the_seed_paired_difference_in_differences():
+    """Each later point's per-seed ``vq_k4 - silence`` minus the first point's, paired by
+    seed: a planted shift of the code at one point is recovered there, zero elsewhere."""
+    rng = np.random.default_rng(5)
+
+    def row(label, shift):
+        sil = {s: float(v) for s, v in enumerate(rng.uniform(0.3, 0.6, 25))}
+        wobble = rng.normal(0, 0.01, 25)
+        wobble -= wobble.mean()  # a per-point wobble of mean zero: the shift is the mean
+        vq = {s: sil[s] + 0.4 + shift + wobble[s] for s in sil}
+        point = C.Point(label, label, S.PARTIAL, (), True, label)
+        return {"point": point, "values": {"silence": sil, "vq_k4": vq}}
+
+    rows = [row("a", 0.0), row("b", 0.0), row("c", -0.2)]
+    (b, cb), (c, cc) = C.against_least(rows, "vq_k4", "silence")
+    assert (b["point"].label, c["point"].label) == ("b", "c")
+    assert cb.n == cc.n == 25
+    assert cb.mean == pytest.approx(0.0, abs=1e-12) and cc.mean == pytest.approx(-0.2)
+    assert cb.low < 0 < cb.high and cc.high < 0
+
+
+# below the top the points repeat the same records, so their differences in differences are
+# zero up to rounding: a t-test of near-identical data
+@pytest.mark.filterwarnings("ignore:Precision loss:RuntimeWarning")
+def test_a_step_at_the_top_reads_as_substitution_there_and_nowhere_else(tmp_path):
+    """Planted: silence and vq_k4 - silence the same at every sweep point but the most
+    disclosing, where silence gains 0.25 and the code's value falls by as much. Both fits are
+    flagged as not fitting a line, the code's pointwise comparison finds the fall at that
+    point alone, and the reading names substitution there and none below it."""
+    root = _root(tmp_path, _bits)
+    top = max(S.COUPLING_BACKDRIVE)
+    quiet = _records("x", S.PARTIAL, {"silence": 0.5}, seed0=1)
+    code = _records("x", S.PARTIAL, {"vq_k4": 0.9, "engineered": 1.0}, seed0=2)
+    recs = []
+    for b in S.COUPLING_BACKDRIVE:
+        up = (lambda s: 0.25 + 0.02 * np.sin(s)) if b == top else (lambda s: 0.0)
+        name = S.coupling_spec_name(b)
+        recs += [dict(r, spec=name, success=r["success"] + up(r["seed"])) for r in quiet]
+        recs += [dict(r, spec=name) for r in code]
+    lines, tables = C.coupling_section(recs, root)
+    gain = tables["trend"]["vq_k4 - silence"]
+    steps = {label: m for label, m, _, _ in gain["against_least"]}
+    (top_label,) = [
+        r["point"].label for r in tables["points"] if r["point"].spec == S.coupling_spec_name(top)
+    ]
+    assert steps.pop(top_label) == pytest.approx(-0.25 - 0.02 * np.mean(np.sin(SEEDS)))
+    assert all(m == pytest.approx(0.0, abs=1e-9) for m in steps.values())
+    statement = next(x for x in lines if x.startswith("**What the committed points show.**"))
+    assert "A straight line does not fit these points" in statement
+    text = _silence_statement(lines)
+    assert tables["trend"]["silence"]["fit_p"] < 0.05
+    assert "`vq_k4 - silence` is lower than that point's" in text
+    assert "the substitution the paper's thesis predicts" in text
+    assert "the channel's value there is not distinguishable from the least disclosing" in text
+
+
 @pytest.mark.parametrize(
     "gain, verdict",
     [
@@ -341,7 +414,11 @@ def test_silence_flat_but_one_end_names_where_the_disclosure_goes_unused(tmp_pat
     assert "25 of 25 seeds reach the same evaluated success at every point" in text
     top = max(_bits(b) for b in interior)
     assert f"(up to {top:.2f} bits) does not become silent success" in text
-    assert "only at backdrivable" in text
+    assert (
+        "where silent success rises above the least disclosing point's (backdrivable), "
+        "`vq_k4 - silence` is not distinguishable from that point's (backdrivable: +0.000"
+    ) in text
+    assert "there `vq_k4` gains about as much as silence" in text
     assert "a single observation under the meter's probes already carries up to 0.900" in text
     table = "\n".join(lines)
     assert "| 0.900 [0.700, 1.100] (step 6, still) |" in table and "not measured" in table

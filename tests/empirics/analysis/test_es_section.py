@@ -178,3 +178,27 @@ def test_a_curve_still_rising_at_the_paper_budget_is_what_chooses_the_longer_one
     (text,) = [line for line in lines if line.startswith("How long is long enough")]
     assert "At 60 M, no ES curve still rises" in text
     assert "PPO at 15 M: engineered" in text  # main's own row reads its own curve
+
+
+def test_the_sanity_row_says_whether_es_reaches_ppo_where_nothing_is_coupled(tmp_path):
+    """On uav_ugv at the paper's budget, ES minus PPO paired by seed per condition: equal
+    successes read as reaching what PPO does; ES below PPO at one condition names that
+    condition, the gap as the search's before any coupling, and reads its curve's end: flat
+    there says a longer budget is not what closes it, rising says part of it is budget."""
+    ppo = [0.5, 0.6, 0.7, 0.8, 0.9, 0.5, 0.6, 0.7, 0.8, 0.9]
+    recs = _records("main", "uav_ugv", "vq_k4", ppo)
+    same = recs + _records(
+        "es_main", "uav_ugv", "vq_k4", [v + d for v, d in zip(ppo, [0.01, -0.01] * 5)]
+    )
+    lines, _ = es_section(same, tmp_path)
+    (hit,) = [line for line in lines if line.startswith("The sanity row")]
+    assert "ES reaches about what PPO does where nothing is coupled" in hit
+    below = [v - 0.3 + 0.01 * (-1) ** i for i, v in enumerate(ppo)]
+    for rise, phrase in [(0.0, "does not rise distinguishably"), (0.2, "still rises")]:
+        es = _curved(_records("es_main", "uav_ugv", "vq_k4", below), rise)
+        lines, _ = es_section(recs + es, tmp_path)
+        (hit,) = [line for line in lines if line.startswith("The sanity row")]
+        c = stats.paired_contrast(below, ppo)
+        assert f"vq_k4 {c.mean:+.3f} [{c.low:+.3f}, {c.high:+.3f}] (n=10)" in hit
+        assert "ES falls short of PPO at vq_k4 where nothing is coupled" in hit
+        assert phrase in hit

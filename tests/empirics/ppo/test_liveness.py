@@ -6,6 +6,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from empirics.ppo.liveness import read_leaves
 
@@ -87,3 +88,16 @@ def test_an_unread_leaf_may_hold_anything():
     nan = jax.tree.map(lambda v, r: v if r else jnp.full_like(v, jnp.nan), s, read)
     for a, b in zip(jax.tree_util.tree_leaves(f(s, xs)), jax.tree_util.tree_leaves(f(nan, xs))):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_a_scan_named_otherwise_is_refused_by_name():
+    """A JAX whose scan equations lack a parameter the rule reads (the GPU machine's jax
+    0.11.2 raised ``KeyError('num_consts')``) gets an error that names the missing ones and
+    the parameters the equation has, so the device log says what to read instead."""
+    from types import SimpleNamespace
+
+    from empirics.ppo import liveness
+
+    eqn = SimpleNamespace(params={"num_carry": 1, "length": 3, "jaxpr": None, "consts_n": 2})
+    with pytest.raises(ValueError, match="without num_consts .*parameters: consts_n, jaxpr"):
+        liveness._scan_live_inputs(eqn, [True])
