@@ -98,6 +98,9 @@ fi
 R=${WORK:-/tmp/r}; rm -rf "$R"; mkdir -p "$R/logs"
 cp results/ledger.jsonl "$R/ledger.jsonl"
 nvidia-smi -L > "$R/gpu.txt" 2>&1 || echo "no nvidia-smi" > "$R/gpu.txt"
+# the jax the jobs run under (the machine's own, not this project's pin): its jaxprs are what
+# the checkpoint's liveness rule reads
+"$PYTHON" -c 'import jax; print("jax", jax.__version__)' >> "$R/gpu.txt" 2>&1 || true
 # pin the version every job records, and say it, so a stale git view there shows at once
 RATEBOUND_CODE_VERSION=$("$PYTHON" -c 'from empirics.provenance import code_version
 print(code_version())') || exit 1

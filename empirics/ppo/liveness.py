@@ -12,7 +12,9 @@ inner jaxprs are handled by rule:
   ``carry_reads(S)`` the carry inputs the body reads for outputs ``S``) over-approximates
   what every iteration must produce, so the initial carry is read iff the body reads it for
   ``N ∪ Y``. A carry the body overwrites before reading is thus not read, one it passes
-  through is; ``length == 0`` hands the initial carry straight out;
+  through is; ``length == 0`` hands the initial carry straight out. The counts are the
+  equation's parameters, or where a JAX does not name them, derived from its avals
+  (:func:`scan_layout`);
 * every other primitive (``while``, ``cond``, custom derivatives, ...): all inputs live once
   any output is.
 
@@ -27,9 +29,6 @@ from typing import Any
 
 import jax
 from jax.extend.core import Jaxpr, JaxprEqn, Literal
-
-#: the scan parameters the rule reads; a JAX that names them otherwise is refused by name
-SCAN_PARAMS: tuple[str, ...] = ("num_consts", "num_carry", "length", "jaxpr")
 
 
 def live_inputs(jaxpr: Jaxpr, live_out: Sequence[bool]) -> list[bool]:
@@ -62,22 +61,68 @@ def _eqn_live_inputs(eqn: JaxprEqn, out: list[bool]) -> list[bool]:
     return [True] * len(eqn.invars)
 
 
+def scan_layout(eqn: JaxprEqn, *, from_params: bool = True) -> tuple[int, int, int, Jaxpr]:
+    """``(n_consts, n_carry, length, body)`` of a scan equation over ``(consts, carry, xs)
+    -> (carry', ys)``.
+
+    Read from the equation's parameters where this JAX names them (``from_params``);
+    otherwise derived from the abstract values, which fix both counts. A const or a carry
+    enters the body with the aval it has outside, an ``xs`` one loses its leading axis of
+    ``length``; a carry leaves the body with its own aval, a ``ys`` gains that axis. So
+    ``n_consts + n_carry`` is the number of leading inputs whose aval the body keeps, and
+    ``n_carry`` the number of leading outputs whose aval it keeps; the derivation is checked
+    against the rest (every later input and output stacked over one ``length``, every carry's
+    aval the same in and out) and refused, naming the parameters, where it does not hold.
+    """
+    p = eqn.params
+    body = p.get("jaxpr")
+    body = getattr(body, "jaxpr", body)
+
+    def refuse(why: str) -> ValueError:
+        return ValueError(
+            f"a scan equation {why} (jax {jax.__version__}); its parameters: {', '.join(sorted(p))}"
+        )
+
+    if not isinstance(body, Jaxpr):
+        raise refuse("without a body jaxpr")
+    if from_params and all(k in p for k in ("num_consts", "num_carry", "length")):
+        return int(p["num_consts"]), int(p["num_carry"]), int(p["length"]), body
+    ins, outs = list(eqn.invars), list(eqn.outvars)
+    if len(body.invars) != len(ins) or len(body.outvars) != len(outs):
+        raise refuse("whose body's inputs or outputs do not match its own")
+
+    def kept(a, b) -> bool:
+        return a.aval.shape == b.aval.shape and a.aval.dtype == b.aval.dtype
+
+    lead = next((i for i, (a, b) in enumerate(zip(ins, body.invars)) if not kept(a, b)), len(ins))
+    n_carry = next(
+        (j for j, (a, b) in enumerate(zip(outs, body.outvars)) if not kept(a, b)), len(outs)
+    )
+    n_consts = lead - n_carry
+    stacked = list(zip(ins[lead:], body.invars[lead:])) + list(
+        zip(outs[n_carry:], body.outvars[n_carry:])
+    )
+    lengths = {a.aval.shape[0] for a, _ in stacked if a.aval.shape}
+    length = p.get("length", next(iter(lengths)) if len(lengths) == 1 else None)
+    if length is None:
+        raise refuse("whose length cannot be read")
+    ok = n_consts >= 0 and all(
+        a.aval.shape == (length, *b.aval.shape) and a.aval.dtype == b.aval.dtype for a, b in stacked
+    )
+    carries = body.invars[n_consts:lead], body.outvars[:n_carry]
+    if not ok or not all(kept(a, b) for a, b in zip(*carries, strict=True)):
+        raise refuse("whose consts, carry and xs cannot be told apart by their avals")
+    return n_consts, n_carry, int(length), body
+
+
 def _scan_live_inputs(eqn: JaxprEqn, out: list[bool]) -> list[bool]:
     """A scan's live inputs ``(consts, initial carry, xs)``: the fixed point of the module
-    docstring."""
-    p = eqn.params
-    missing = [k for k in SCAN_PARAMS if k not in p]
-    if missing:
-        raise ValueError(
-            f"a scan equation without {', '.join(missing)} (jax {jax.__version__}); "
-            f"its parameters: {', '.join(sorted(p))}"
-        )
-    n_consts, n_carry = p["num_consts"], p["num_carry"]
+    docstring, over the layout :func:`scan_layout` reads."""
+    n_consts, n_carry, length, body = scan_layout(eqn)
     carry_out, ys = out[:n_carry], out[n_carry:]
     n_xs = len(eqn.invars) - n_consts - n_carry
-    if p["length"] == 0:
+    if length == 0:
         return [False] * n_consts + list(carry_out) + [False] * n_xs
-    body = p["jaxpr"].jaxpr
     need = list(carry_out)
     while True:
         used = live_inputs(body, need + ys)

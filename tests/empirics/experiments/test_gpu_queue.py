@@ -281,11 +281,12 @@ def test_slimming_refuses_what_is_not_a_wheel(tmp_path, capsys):
 def test_an_es_job_is_priced_from_the_es_records(tmp_path):
     """With ``--learner es`` in TRAIN_ARGS a job is priced from the ES records of its arena
     (10 seeds x 15 M on bimanual_pc), below the PPO price of the same job; an arena without
-    ES records falls back on its physics' assumed seconds."""
+    ES records, its own or its physics twin's (bihumanoid), falls back on the queue's assumed
+    seconds for contact-rich physics."""
     from empirics.experiments.commands import job_seconds
     from empirics.experiments.ledger import Ledger
 
-    jobs = ["bimanual_pc:vq_k4", "uav_ugv:vq_k4"]
+    jobs = ["bimanual_pc:vq_k4", "bihumanoid:vq_k4"]
     more = dict(SEEDS="10", STEPS="15000000", TRAIN_ARGS="--learner es")
     proc = _run_queue(tmp_path, " ".join(jobs), 100, **more)
     assert proc.returncode == 0, proc.stderr
@@ -294,8 +295,8 @@ def test_an_es_job_is_priced_from_the_es_records(tmp_path):
     es = job_seconds(ledger, "bimanual_pc", 10, 15_000_000, "es")
     assert int(skipped["bimanual_pc:vq_k4"]) == round(es)
     assert es < job_seconds(ledger, "bimanual_pc", 10, 15_000_000)
-    assert job_seconds(ledger, "uav_ugv", 10, 15_000_000, "es") is None
-    assert skipped["uav_ugv:vq_k4"] == "150"
+    assert job_seconds(ledger, "bihumanoid", 10, 15_000_000, "es") is None
+    assert skipped["bihumanoid:vq_k4"] == "380"
 
 
 def test_a_packed_job_is_assumed_the_time_of_its_larger_program(tmp_path):

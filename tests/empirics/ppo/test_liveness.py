@@ -90,14 +90,77 @@ def test_an_unread_leaf_may_hold_anything():
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
-def test_a_scan_named_otherwise_is_refused_by_name():
-    """A JAX whose scan equations lack a parameter the rule reads (the GPU machine's jax
-    0.11.2 raised ``KeyError('num_consts')``) gets an error that names the missing ones and
-    the parameters the equation has, so the device log says what to read instead."""
+def _scans(jaxpr):
+    """Every scan equation of ``jaxpr`` and of the jaxprs inside its equations."""
+    from jax.extend.core import ClosedJaxpr, Jaxpr
+
+    for eqn in jaxpr.eqns:
+        if eqn.primitive.name == "scan":
+            yield eqn
+        for v in eqn.params.values():
+            for inner in v if isinstance(v, tuple | list) else (v,):
+                if isinstance(inner, ClosedJaxpr | Jaxpr):
+                    yield from _scans(getattr(inner, "jaxpr", inner))
+
+
+def _with_consts_carry_xs(c, carry, xs):
+    def body(k, x):
+        a, b = k
+        return (a + x * c, b * 2.0), (a, x + c)
+
+    return jax.lax.scan(body, carry, xs)
+
+
+@pytest.mark.parametrize("arena", ["toy", "uav_ugv"])
+def test_the_scan_layout_read_off_the_avals_is_the_one_the_parameters_name(arena):
+    """On the JAX here, which names ``num_consts``, ``num_carry`` and ``length``, the layout
+    derived from the avals alone equals the named one at every scan of a trainer's update
+    (rollout, epochs, minibatches) and of a scan with consts, a two-part carry, xs and ys;
+    a machine whose JAX stops naming them (the GPU's 0.11.2 raised ``KeyError('num_consts')``)
+    then reads the same layout."""
+    from empirics.ppo import liveness
+    from empirics.ppo.train import Trainer, seed_keys
+    from tests.empirics.ppo.test_session import tiny
+
+    trainer = Trainer(tiny(arena))
+    state = jax.eval_shape(jax.vmap(trainer.init_one), seed_keys([0]))
+    one = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape[1:], x.dtype), state)
+    toy = jax.make_jaxpr(_with_consts_carry_xs)(jnp.ones(3), (jnp.ones(3), 1.0), jnp.ones((5, 3)))
+    scans = [*_scans(jax.make_jaxpr(trainer.update_one)(one).jaxpr), *_scans(toy.jaxpr)]
+    assert len(scans) >= 4
+    for eqn in scans:
+        named = liveness.scan_layout(eqn)
+        assert liveness.scan_layout(eqn, from_params=False) == named
+        assert named[:3] == (
+            eqn.params["num_consts"],
+            eqn.params["num_carry"],
+            eqn.params["length"],
+        )
+
+
+def test_a_scan_without_its_count_parameters_has_the_same_live_inputs():
+    """The same scan equation with ``num_consts``, ``num_carry`` and ``length`` removed from
+    its parameters gives the same live inputs, for every choice of live outputs; one
+    without a body jaxpr is refused with an error naming the parameters it has."""
     from types import SimpleNamespace
 
     from empirics.ppo import liveness
 
-    eqn = SimpleNamespace(params={"num_carry": 1, "length": 3, "jaxpr": None, "consts_n": 2})
-    with pytest.raises(ValueError, match="without num_consts .*parameters: consts_n, jaxpr"):
+    closed = jax.make_jaxpr(_with_consts_carry_xs)(
+        jnp.ones(3), (jnp.ones(3), 1.0), jnp.ones((5, 3))
+    )
+    (eqn,) = list(_scans(closed.jaxpr))
+    bare = eqn.replace(
+        params={
+            k: v for k, v in eqn.params.items() if k not in ("num_consts", "num_carry", "length")
+        }
+    )
+    n_out = len(eqn.outvars)
+    for mask in range(1, 2**n_out):
+        out = [bool(mask >> j & 1) for j in range(n_out)]
+        assert liveness._scan_live_inputs(bare, out) == liveness._scan_live_inputs(eqn, out)
+    eqn = SimpleNamespace(
+        params={"num_carry": 1, "length": 3, "consts_n": 2}, invars=[], outvars=[]
+    )
+    with pytest.raises(ValueError, match="without a body jaxpr .*parameters: consts_n, length"):
         liveness._scan_live_inputs(eqn, [True])
