@@ -87,6 +87,9 @@ from empirics.overrides import field_value_argument
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
 QUEUE_SEEDS, QUEUE_STEPS = 25, 15_000_000
+#: how many of an arena's latest programs price the time a command spends outside its chunks
+#: (:func:`measured_overhead`)
+RECENT_PROGRAMS = 3
 
 
 def configure_cli(parser: argparse.ArgumentParser) -> None:
@@ -144,8 +147,9 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 type=float,
                 default=None,
                 help="seconds a chunk's command spends outside its training chunks (default: "
-                f"per arena, the median the ledger records plus {PROCESS_START_S:g} s of "
-                f"start-up, else {DEFAULT_OVERHEAD_S:g})",
+                f"per arena, the median over the latest {RECENT_PROGRAMS} programs the "
+                f"ledger records, plus {PROCESS_START_S:g} s of start-up, else "
+                f"{DEFAULT_OVERHEAD_S:g})",
             )
             p.add_argument("--max-seeds", type=int, default=25)
             p.add_argument("--budget-s", type=float, default=COMMAND_BUDGET_S)
@@ -466,25 +470,33 @@ def measured_overhead(records: Sequence[Mapping], field: str = RATE_FIELD["ppo"]
     (``n`` the program's seeds, ``steps`` each seed's ``steps_trained``), counted where a
     record has all four.
     A program's records (packed jobs' too) share its ``wall_s`` and ``overhead_s``, so each
-    program counts once.
+    program counts once. The median is over the latest :data:`RECENT_PROGRAMS` programs in
+    the records' order (the ledger appends, so that is the order they ran in): the time
+    outside the chunks follows the session's mechanics, which change with the code (chunk
+    rule, checkpoint cadence, evaluation compiled ahead), so older programs would price a
+    command the code no longer runs.
 
     >>> rows = [{"overhead_s": 130.0, "wall_s": 300.0}] * 25 + [{"wall_s": 280.0}]
     >>> measured_overhead(rows + [{"overhead_s": 100.0, "wall_s": 290.0}])
     125.0
+    >>> ran = [{"overhead_s": o, "wall_s": 300.0 + o} for o in (130, 120, 20, 25, 30)]
+    >>> measured_overhead(ran)  # the latest three: 20, 25 and 30
+    35.0
     >>> run = {"overhead_s": 90.0, "wall_s": 311.0, "n_seeds_program": 25}
     >>> measured_overhead([{**run, "steps_trained": 15_000_000, "throughput_steps_per_s": 1.5e6}])
     161.0
     >>> measured_overhead([{"wall_s": 280.0}]) == DEFAULT_OVERHEAD_S
     True
     """
-    per_program = {
+    per_program = dict.fromkeys(
         (r.get("wall_s"), r["overhead_s"], _compile_s(r, field))
         for r in records
         if isinstance(r.get("overhead_s"), int | float) and math.isfinite(r["overhead_s"])
-    }
+    )
     if not per_program:
         return DEFAULT_OVERHEAD_S
-    return statistics.median(o + c for _, o, c in per_program) + PROCESS_START_S
+    latest = list(per_program)[-RECENT_PROGRAMS:]
+    return statistics.median(o + c for _, o, c in latest) + PROCESS_START_S
 
 
 def _compile_s(record: Mapping, field: str = RATE_FIELD["ppo"]) -> float:

@@ -597,3 +597,21 @@ def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, ca
     assert f"{PARTIAL} 4 seeds" in captured.err and "checkpoint_sizes.json" in captured.err
     partial = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
     assert max(len(c["seeds"]) for c in partial) == 4
+
+
+def test_a_commands_overhead_is_priced_from_the_latest_programs():
+    """The time outside the chunks follows the code's session mechanics, so the price reads
+    the arena's latest programs in ledger order: three cheap programs recorded after twenty
+    expensive ones set it (their median plus the process start), whatever came before, and
+    a program's 25 records count once."""
+    from empirics.experiments.commands import RECENT_PROGRAMS, measured_overhead
+    from empirics.experiments.sweep import PROCESS_START_S
+
+    def program(overhead, wall):
+        return [{"overhead_s": overhead, "wall_s": wall, "seed": s} for s in range(25)]
+
+    old = [r for i in range(20) for r in program(130.0 + i, 400.0 + i)]
+    new = [r for o in (18.0, 25.0, 15.0) for r in program(o, 300.0 + o)]
+    assert RECENT_PROGRAMS == 3
+    assert measured_overhead(old + new) == 18.0 + PROCESS_START_S
+    assert measured_overhead(new + old) == 148.0 + PROCESS_START_S
