@@ -16,9 +16,14 @@ Both copy only the stored leaves off the device at a checkpoint; each reports pe
 seconds of that copy and of the files. Per variant: the wall seconds from building the
 session to the end of ``finish()``, the chunks' seconds (``train_wall_s``) and their steady
 part (``compute_s``, the first chunk left out), every phase outside the chunks and the
-checkpoints' parts; then ``ratio_session_over_reference`` of the wall seconds. The defaults
-(30 updates in chunks of 8: a last chunk of 6 for the reference, chunks of 6 for the session)
-cost about three minutes on one GPU for 25 seeds of ``bimanual_pc``.
+checkpoints' parts and a SHA-256 of the trained state (:func:`state_digest`); then
+``ratio_session_over_reference`` of the wall seconds and whether the two states agree bit for
+bit (``same_state``: the CPU tests show chunk length changes nothing there; on a GPU two scan
+lengths are two programs). ``--repeat`` trains the session's way once more in a third
+process: ``repeat_same_state`` says whether one program on one device reproduces its own
+state, the premise of comparing GPU records bit for bit. The defaults (30 updates in chunks of
+8: a last chunk of 6 for the reference, chunks of 6 for the session) cost about three minutes
+on one GPU for 25 seeds of ``bimanual_pc``, and ``--repeat`` about one more.
 
 Prints one JSON record and writes it under ``results/benchmarks/`` (or ``--out``) as a new
 file named by arena, condition, seeds and device; an existing file is never overwritten.
@@ -43,6 +48,24 @@ sys.path.insert(0, str(REPO))
 from empirics.atomic import write_new_text  # noqa: E402
 
 VARIANTS = ("reference", "session")
+#: the session's way again, in a process of its own (``--repeat``): the same program twice
+REPEAT = "session_repeat"
+
+
+def state_digest(state) -> str:
+    """SHA-256 over every leaf of a training state, its dtype, shape and bytes in tree
+    order: equal digests are the same state bit for bit."""
+    import hashlib
+
+    import jax
+    import numpy as np
+
+    h = hashlib.sha256()
+    for leaf in jax.tree_util.tree_leaves(state):
+        a = np.asarray(leaf)
+        h.update(f"{a.dtype}{a.shape}".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 
 def measure(args: argparse.Namespace, variant: str) -> dict:
@@ -69,6 +92,7 @@ def measure(args: argparse.Namespace, variant: str) -> dict:
             s.save_every_s = args.save_every_s
         assert s.train()
         t_train = time.perf_counter()
+        digest = state_digest(s.state)
         records = s.finish()
         t1 = time.perf_counter()
     ahead = s.__dict__.get("_eval_ahead")
@@ -87,6 +111,7 @@ def measure(args: argparse.Namespace, variant: str) -> dict:
         "checkpoints": {k: round(v, 3) for k, v in s.checkpoint_seconds().items()},
         "eval_compiled_ahead_s": None if ahead is None else round(ahead[1].get("seconds", 0), 3),
         "success": [r["success"] for r in records],
+        "state_sha256": digest,
     }
 
 
@@ -100,10 +125,11 @@ def child_env(env: dict[str, str]) -> dict[str, str]:
 def bench(args: argparse.Namespace) -> dict:
     """Both variants, each in a process of its own, and the ratio of their wall seconds."""
     out = {}
-    for variant in VARIANTS:
+    for variant in (*VARIANTS, *((REPEAT,) if args.repeat else ())):
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / "r.json"
-            cmd = [sys.executable, __file__, *args.argv, "--variant", variant, "--to", str(path)]
+            run_as = "session" if variant == REPEAT else variant
+            cmd = [sys.executable, __file__, *args.argv, "--variant", run_as, "--to", str(path)]
             subprocess.run(cmd, check=True, env=child_env(os.environ))
             out[variant] = json.loads(path.read_text())
             print(f"{variant}: {out[variant]['wall_s']:.1f} s", file=sys.stderr)
@@ -116,6 +142,12 @@ def bench(args: argparse.Namespace) -> dict:
         "num_envs": args.num_envs,
         "device": new["device"],
         "same_success": ref["success"] == new["success"],
+        "same_state": ref["state_sha256"] == new["state_sha256"],
+        **(
+            {"repeat_same_state": out[REPEAT]["state_sha256"] == new["state_sha256"]}
+            if REPEAT in out
+            else {}
+        ),
         "ratio_session_over_reference": round(new["wall_s"] / ref["wall_s"], 4),
         **out,
     }
@@ -140,6 +172,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--updates", type=int, default=30, help="updates of the run")
     p.add_argument("--chunk", type=int, default=8, help="the reference's updates per chunk")
     p.add_argument("--save-every-s", type=float, default=60.0, help="the session's checkpoints")
+    p.add_argument(
+        "--repeat",
+        action="store_true",
+        help="train the session's way a second time, in a fresh process, and say whether the "
+        "two final states agree bit for bit",
+    )
     p.add_argument("--out", type=Path, default=REPO / "results" / "benchmarks")
     p.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
     p.add_argument("--to", type=Path, help=argparse.SUPPRESS)
@@ -160,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.variant is not None:
         args.to.write_text(json.dumps(measure(args, args.variant)))
         return 0
-    args.argv = argv  # a variant's process reads the same arguments and writes no record
+    # a variant's process reads the same arguments and writes no record
+    args.argv = [a for a in argv if a != "--repeat"]
     rec = bench(args)
     print(json.dumps(rec, indent=1))
     print(f"wrote {write_record(rec, args.out)}", file=sys.stderr)
