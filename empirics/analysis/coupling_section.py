@@ -46,8 +46,11 @@ The contrasts' parts are tabulated too (each condition's success at each point),
 with disclosure, the paper's thesis, only where a learned silent receiver turns the disclosed
 bits into success. It fits silence's success on disclosure the same way, compares each
 point's silence with the least disclosing point's, paired by seed (every spec trains and
-evaluates seed ``s`` from the same key), and counts the seeds whose evaluated success is one
-value at every sweep point. Where ``results/listening.json`` measures a point
+evaluates seed ``s`` from the same key), counts the seeds whose evaluated success is one
+value at every sweep point and, where ``results/held_out_targets.json`` holds the seeds'
+held-out counts, classes each point's silent seeds by the targets they solve
+(:func:`_silent_targets_text`), which tells a mean that rises on every seed from one that
+rises on some. Where ``results/listening.json`` measures a point
 (:mod:`empirics.analysis.listening`: a scripted team without a channel whose receiver acts on
 one decoded observation of the contact), its held-out success is set beside learned
 silence's (:func:`_listening_text`): an achieved silent success above PPO's says the disclosure
@@ -65,7 +68,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -701,6 +704,111 @@ def _read_together(
     return " ".join(out)
 
 
+def _silent_targets_text(
+    rows: Sequence[Mapping[str, Any]], records: Sequence[Mapping[str, Any]], root: Path
+) -> tuple[list[str], dict[str, Any]]:
+    """How many targets each learned silent seed solves at each sweep point.
+
+    On these arenas a seed's held-out success is the episode share of the set of targets its
+    team solves (:mod:`empirics.analysis.targets`, from ``results/held_out_targets.json``), so
+    a point's silent seeds fall into classes by that set. A mean that rises can then be told
+    apart: every seed solving a little more, or some seeds solving every target (a receiver
+    acting on the contact) while the rest keep what a parked receiver reaches.
+    """
+    from empirics.analysis.targets import read_counts, summarise_conditions
+
+    doc = read_counts(root / "held_out_targets.json")
+    sweep = [r for r in rows if r["point"].sweep and r["values"]["silence"]]
+    if not doc or not sweep:
+        return [], {}
+    cells, out = [], {}
+    for r in sorted(sweep, key=lambda r: (r["disclosure"] or {"bits": math.nan})["bits"]):
+        p = r["point"]
+        mine = [
+            rec
+            for rec in records
+            if rec["spec"] == p.spec
+            and rec["arena"] == p.arena
+            and rec["condition"] == "silence"
+            and int(rec["seed"]) in r["values"]["silence"]
+            and int(rec["steps"]) == _spec_steps(p.spec)
+        ]
+        sm = summarise_conditions(doc, mine).get((p.spec, p.arena, "silence"))
+        if sm is None:
+            continue
+        by_size = _seeds_by_size(sm["per_seed"].values())
+        out[p.label] = {"n": sm["n"], "by_size": by_size}
+        parts = []
+        for size, (n, named) in sorted(by_size.items(), key=lambda kv: -kv[0]):
+            if size < 0:
+                parts.append(f"{n} solve a number of targets their success leaves open")
+                continue
+            what = "every target" if size == 4 else f"{_NUMBERS.get(size, str(size))}"
+            top = max(named.items(), key=lambda kv: kv[1], default=None)
+            also = (
+                f" ({'all' if top[1] == n else f'{top[1]} of them'} {_target_set(top[0])})"
+                if top is not None and 0 < size < 4
+                else ""
+            )
+            parts.append(f"{n} solve {what}{also}")
+            parked = (r["pivot"] or {}).get("reached")
+            if top is not None and parked and top[0] == tuple(parked):
+                parts[-1] += ", the targets a parked receiver reaches there"
+        cells.append(f"{p.short}: " + ", ".join(parts))
+    if not cells:
+        return [], out
+    return [
+        "Seed by seed, the targets each learned silent team solves (`results/held_out_targets"
+        ".json`; a seed's held-out success is the episode share of the targets it solves): "
+        + "; ".join(cells)
+        + "."
+    ], out
+
+
+_NUMBERS = {0: "none", 1: "one", 2: "two", 3: "three"}
+
+
+def _seeds_by_size(
+    per_seed: Iterable[Sequence[Sequence[int]]],
+) -> dict[int, tuple[int, dict[tuple[int, ...], int]]]:
+    """Seeds grouped by how many targets they solve: ``size -> (seeds, {set: seeds whose
+    only consistent set it is})``; ``-1`` collects seeds whose consistent sets differ in
+    size (or that none explains).
+
+    >>> _seeds_by_size([[[2, 3]], [[2, 3]], [[0, 3], [1, 2]], [[0, 1, 2, 3]], [[0], [1, 2]]])
+    {2: (3, {(2, 3): 2}), 4: (1, {(0, 1, 2, 3): 1}), -1: (1, {})}
+    """
+    out: dict[int, tuple[int, dict[tuple[int, ...], int]]] = {}
+    for options in per_seed:
+        sizes = {len(o) for o in options}
+        size = sizes.pop() if len(sizes) == 1 else -1
+        n, named = out.get(size, (0, {}))
+        if size >= 0 and len(options) == 1:
+            key = tuple(options[0])
+            named = {**named, key: named.get(key, 0) + 1}
+        out[size] = (n + 1, named)
+    return out
+
+
+def _target_set(targets: Sequence[int]) -> str:
+    """``targets 0, 1`` / ``every target`` / ``none``."""
+    if not targets:
+        return "none"
+    if len(targets) == 4:
+        return "every target"
+    return (
+        "target " + str(targets[0])
+        if len(targets) == 1
+        else "targets " + ", ".join(map(str, targets))
+    )
+
+
+def _spec_steps(spec: str) -> int:
+    from empirics.experiments.specs import SPECS
+
+    return SPECS[spec].steps
+
+
 def _listening_text(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """What a silent scripted team that reads the contact reaches, against learned silence.
 
@@ -1043,6 +1151,8 @@ def coupling_section(
         ],
     )
     quiet, trends["silence"] = _silence_text(rows, trends)
+    by_seed, trends["silent_targets"] = _silent_targets_text(rows, records, root)
+    quiet += by_seed
     quiet += _listening_text(rows)
     quiet += _pivot_text(rows)
     lines += ["**Does the silent team read the disclosure?** " + " ".join(quiet), ""]

@@ -566,3 +566,36 @@ def test_a_tour_team_marks_shortfalls_and_points_where_the_task_needs_no_informa
     fig = C.coupling_figure(tables)  # the success panel draws the tour team, dash-dotted
     drawn = {c.get_label(): c.lines[0] for c in fig.axes[2].containers}
     assert list(drawn["tour team (scripted)"].get_ydata()) == pytest.approx([0.32, 0.99])
+
+
+def test_silent_seeds_are_classed_by_the_targets_they_solve(tmp_path):
+    """With every seed's held-out counts stored (subsets of distinct sums, so a success names
+    its set), silence solving targets 2 and 3 on every seed below the top knob value and every
+    target on 14 seeds at the top (targets 0 and 1 on the other 11) is reported so, point by
+    point, in order of disclosure."""
+    root = _root(tmp_path, _bits)
+    counts = [31, 46, 25, 26]
+    (root / "held_out_targets.json").write_text(
+        json.dumps({S.PARTIAL: {"128": {str(s): counts for s in SEEDS}}})
+    )
+    top = max(S.COUPLING_BACKDRIVE)
+
+    def share(targets):
+        return sum(counts[t] for t in targets) / 128
+
+    recs = []
+    for b in S.COUPLING_BACKDRIVE:
+        for s in SEEDS:
+            solved = ((0, 1, 2, 3) if s < 14 else (0, 1)) if b == top else (2, 3)
+            recs.append(dict(spec=S.coupling_spec_name(b), arena=S.PARTIAL, condition="silence",
+                             seed=s, steps=STEPS, success=share(solved), eval_episodes=128,
+                             **{"return": 0.0}))  # fmt: skip
+    lines, tables = C.coupling_section(recs, root)
+    text = _silence_statement(lines)
+    by_point = tables["trend"]["silent_targets"]
+    assert len(by_point) == len(S.COUPLING_BACKDRIVE)
+    below = [v for label, v in by_point.items() if "backdrive 1" not in label]
+    assert all(v["by_size"] == {2: (25, {(2, 3): 25})} for v in below)
+    assert "25 solve two (all targets 2, 3)" in text
+    assert text.rstrip().count("25 solve two (all targets 2, 3)") == len(below)
+    assert "14 solve every target, 11 solve two (all targets 0, 1)" in text
