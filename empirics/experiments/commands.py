@@ -83,6 +83,7 @@ from empirics.experiments.sweep import (
     status_rows,
     throughput_source,
 )
+from empirics.experiments.travel import RESUME_DIR, travel
 from empirics.overrides import field_value_argument
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
@@ -156,9 +157,11 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
             p.add_argument(
                 "--carry-mib",
                 type=float,
-                default=CARRY_MIB,
+                default=None,
                 help="most MiB of packed checkpoint a run of several commands carries between "
-                "them (sizes its chunks from results/benchmarks/checkpoint_sizes.json)",
+                "them (sizes its chunks from results/benchmarks/checkpoint_sizes.json; default: "
+                "the room this checkout's travelling tree leaves, at most the "
+                f"{RETURN_FILE_MIB:g} MiB of a returned file)",
             )
             p.add_argument("--json", action="store_true", help="machine-readable output")
         if name in ("plan", "run"):
@@ -378,8 +381,9 @@ def _print_commands(chunks: list[Chunk], budget_s: float, ledger: Ledger) -> Non
             if cmd[0].segments > 1:
                 print(
                     f"      (run this line {cmd[0].segments} times, one command each: each "
-                    "pauses at its deadline and returns $OUT/ck_<run>.tgz; keep it in a folder "
-                    "carried to the next call (.ck) and add CK_IN=../.ck)"
+                    "pauses at its deadline and returns $OUT/ck_<run>.tgz; commit it under "
+                    f"{RESUME_DIR}/ at once, where it travels with the tree, and add "
+                    f"CK_IN=../{RESUME_DIR} from the snapshot)"
                 )
         else:
             print("      (not a queue job: ratebound sweep run)")
@@ -564,11 +568,27 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
     return chunks if args.no_pack else pack_chunks(chunks, budget_s=args.budget_s)
 
 
-#: what a paused run's checkpoint may weigh packed, MiB: a returned file holds 16 MiB, and the
-#: tree that travels to the next command (64 MiB) has about 13 MiB left beside the tracked
-#: files, the wheels and the snapshot
+#: what a paused run's checkpoint may weigh packed where the checkout's travelling tree cannot
+#: be measured (no git checkout), MiB
 CARRY_MIB = 12.0
+#: the most one file returned from a device command may weigh, MiB
+RETURN_FILE_MIB = 16.0
 CHECKPOINT_SIZES = "checkpoint_sizes.json"
+
+
+def carry_mib(root: Path | None = None) -> tuple[float, str]:
+    """The MiB a paused checkpoint may weigh packed, and where that came from: the room the
+    travelling tree of the checkout ``root`` (default: this project's) leaves beside its
+    tracked files, the wheels and the code snapshot (:func:`empirics.experiments.travel.travel`),
+    at most a returned file's :data:`RETURN_FILE_MIB`; :data:`CARRY_MIB` where ``root`` is no
+    git checkout."""
+    root = default_ledger_path().parent.parent if root is None else root
+    try:
+        t = travel(root)
+    except (RuntimeError, OSError) as exc:
+        return CARRY_MIB, f"assumed, the travelling tree not measured ({exc})"
+    room = max(0.0, t.room / 2**20)
+    return min(room, RETURN_FILE_MIB), t.describe()
 
 
 def _results_dirs(ledger: Ledger) -> tuple[Path, ...]:
@@ -582,14 +602,29 @@ def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
     """Per arena, the most seeds of a chunk of several segments (``sweep.carry_limits`` over
     the committed ``benchmarks/checkpoint_sizes.json`` beside the ledger, else the project's,
     at ``--carry-mib``); said on stderr. Empty, with a note, where no sizes were measured."""
-    mib = getattr(args, "carry_mib", CARRY_MIB)
+    mib, source = getattr(args, "carry_mib", None), "--carry-mib"
+    if mib is None:
+        mib, source = carry_mib()
     for parent in _results_dirs(ledger):
         path = parent / "benchmarks" / CHECKPOINT_SIZES
         if path.is_file():
             sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
             limits = carry_limits(sizes, mib * 2**20)
+            short = sorted(
+                a
+                for a, conds in sizes.items()
+                if max(float(c["gzip_bytes_per_seed"]) for c in conds.values()) > mib * 2**20
+            )
+            if short:
+                print(
+                    f"note: {mib:.1f} MiB of room holds not one seed's checkpoint of "
+                    f"{', '.join(short)}: such a run cannot resume in a later command until the "
+                    "travelling tree is smaller",
+                    file=sys.stderr,
+                )
             print(
-                f"a chunk of several segments carries at most {mib:g} MiB of checkpoint: "
+                f"a chunk of several segments carries at most {mib:.1f} MiB of checkpoint "
+                f"({source}): "
                 + ", ".join(f"{a} {n} seeds" for a, n in sorted(limits.items()))
                 + f" ({path.name})",
                 file=sys.stderr,

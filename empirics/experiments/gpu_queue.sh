@@ -40,9 +40,11 @@
 # 1.0 KB on uav_ugv_balanced, 1.2 KB on bimanual_pc, 1.8 KB on bihumanoid (the whole state: 3.5,
 # 4.0, 6.5, 10.4 KB). Before compression that is 1.4, 1.5, 1.6 and 1.9 MB a seed of 512
 # environments, so a file carries at least 12, 11, 10 and 8 seeds (the full state: 6, 5, 3, 2)
-# and the ~14 MiB the 64 MiB tree has left for CK_IN 10, 9, 9 and 7; the parameters dominate.
-# Keep those files in a folder carried to the next call (e.g. .ck) and pass CK_IN=../.ck there:
-# they are unpacked into $CK before any job, so the same JOBS line resumes them, bit for bit.
+# and the room the 64 MiB tree leaves (`ratebound sweep plan` prints it) fewer; the parameters
+# dominate. Commit those files under results/resume/ as soon as they are back (a cut session
+# keeps them; tracked, they travel with the tree) and pass CK_IN=../results/resume (from the
+# snapshot) there: they are unpacked into $CK before any job, so the same JOBS line resumes
+# them, bit for bit.
 # Set NEED to what a chunk needs (not the whole run), so a resumable job is started at all.
 set -u
 T0=$(date +%s)

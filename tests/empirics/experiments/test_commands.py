@@ -447,7 +447,7 @@ def test_plan_commands_of_a_longer_budget_say_steps_need_and_segments(tmp_path, 
     # one seed alone (600 s at 1e5 steps/s) outlasts a command's 0.8 x 600 - 90 = 390 s, so
     # all 10 seeds train as one chunk: 6000 s in ceil(6000 / 390) = 16 segments of 90 + 375 s
     assert all("NEED=470 " in x for x in lines)
-    assert out.count("run this line 16 times") == 4 and "CK_IN=../.ck" in out
+    assert out.count("run this line 16 times") == 4 and "CK_IN=../results/resume" in out
 
 
 def test_adopt_appends_a_run_folder_once(tmp_path, capsys, finished_run):
@@ -592,11 +592,35 @@ def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, ca
     sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": 3 * 2**20}}}}
     (tmp_path / "benchmarks" / "checkpoint_sizes.json").write_text(json.dumps(sizes))
     argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--json"]
-    assert main([*argv, "--steps-per-s", "1e5"]) == 0
+    assert main([*argv, "--steps-per-s", "1e5", "--carry-mib", "12"]) == 0
     captured = capsys.readouterr()
     assert f"{PARTIAL} 4 seeds" in captured.err and "checkpoint_sizes.json" in captured.err
     partial = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
     assert max(len(c["seeds"]) for c in partial) == 4
+    # 2 MiB of room holds no 3 MiB seed: the plan still cuts chunks of one, and says so
+    assert main([*argv, "--steps-per-s", "1e5", "--carry-mib", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "holds not one seed's checkpoint of " + LEGACY_PARTIAL in captured.err
+    partial = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
+    assert max(len(c["seeds"]) for c in partial) == 1
+
+
+def test_the_default_carry_is_the_room_the_travelling_tree_leaves(tmp_path):
+    """Without --carry-mib the plan's carry is what the checkout's tree leaves of the 64 MiB,
+    capped at a returned file's 16 MiB; where no git checkout is found it is the assumed
+    12 MiB, and says so."""
+    import subprocess
+
+    from empirics.experiments.commands import CARRY_MIB, RETURN_FILE_MIB, carry_mib
+
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    (tmp_path / "a.bin").write_bytes(bytes(40 * 2**20))
+    assert carry_mib(tmp_path)[0] == RETURN_FILE_MIB  # 24 MiB of room, one file's worth
+    (tmp_path / "b.bin").write_bytes(bytes(13 * 2**20))
+    mib, line = carry_mib(tmp_path)
+    assert mib == 11.0 and "11.0 MiB left" in line
+    mib, line = carry_mib(tmp_path / "nowhere")
+    assert mib == CARRY_MIB and "assumed" in line
 
 
 def test_a_commands_overhead_is_priced_from_the_latest_programs():

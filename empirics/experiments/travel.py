@@ -1,0 +1,142 @@
+"""What travels to the accelerator machine, and the room it leaves for a paused checkpoint.
+
+A device command runs on a copy of the checkout: every tracked file, every untracked file git
+does not ignore, and the ignored paths the call carries (the MuJoCo wheels ``.whl``, the code
+snapshot ``.gpu_tree``), together at most :data:`TREE_LIMIT_BYTES`. A run longer than one
+command resumes from its paused checkpoint, which must travel too, so the room left is
+
+    room = TREE_LIMIT_BYTES - (tracked + untracked-not-ignored + carried bytes),
+
+and a paused checkpoint committed under :data:`RESUME_DIR` is already inside the tracked
+term. The planner (``ratebound sweep plan``) sizes a chunk of several segments to that room,
+so a run is never started whose checkpoint could not travel back to its next segment.
+
+The code snapshot is ``git archive`` of :data:`SNAPSHOT_PATHS` at the commit that runs, with
+``results`` linked to the checkout's (a link travels as a link): it freezes the code a call
+runs while results are committed between calls. Where no snapshot exists yet, its bytes are
+those paths' tracked bytes (:func:`snapshot_bytes`).
+"""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = [
+    "CARRIED",
+    "RESUME_DIR",
+    "SNAPSHOT_DIR",
+    "SNAPSHOT_PATHS",
+    "TREE_LIMIT_BYTES",
+    "Travel",
+    "path_bytes",
+    "snapshot_bytes",
+    "travel",
+    "travelling_files",
+]
+
+#: the most bytes a device command's working tree may hold (tracked, untracked-not-ignored,
+#: carried), 64 MiB
+TREE_LIMIT_BYTES = 64 * 2**20
+#: the folder, relative to the checkout, that the device recipe snapshots the code into
+SNAPSHOT_DIR = ".gpu_tree"
+#: what the snapshot holds: the code the queue imports and runs (``results`` is linked)
+SNAPSHOT_PATHS = (
+    "empirics",
+    "theory",
+    "enumerate",
+    "proofs_checks",
+    "benchmarks",
+    "pyproject.toml",
+)
+#: the ignored paths a device command carries besides the tree
+CARRIED = (".whl", SNAPSHOT_DIR)
+#: where a paused run's checkpoint (``ck_<run>.tgz``) is committed until its run completes,
+#: so that a cut session keeps it; it travels as a tracked file (``CK_IN=results/resume``)
+RESUME_DIR = "results/resume"
+
+
+def _git(root: Path, *args: str) -> bytes:
+    """The output of ``git args`` in ``root``; RuntimeError naming the command if it fails."""
+    proc = subprocess.run(["git", *args], cwd=root, capture_output=True, check=False)
+    if proc.returncode != 0:
+        msg = proc.stderr.decode(errors="replace").strip().splitlines()
+        raise RuntimeError(f"git {' '.join(args)} failed in {root}: {msg[-1] if msg else ''}")
+    return proc.stdout
+
+
+def travelling_files(root: Path) -> list[Path]:
+    """The files of the checkout at ``root`` that a device command copies: tracked files
+    that exist (a deleted one does not travel) and untracked files git does not ignore."""
+    out = _git(root, "ls-files", "-z", "--cached", "--others", "--exclude-standard")
+    names = dict.fromkeys(n for n in out.decode().split("\0") if n)
+    return [root / n for n in names if (root / n).is_file() or (root / n).is_symlink()]
+
+
+def path_bytes(path: Path) -> int:
+    """Bytes of the file or folder ``path`` as it would travel: a file's size, a folder's
+    files summed, a symbolic link its own few bytes (what it points to stays behind); 0 for
+    a path that does not exist."""
+    if path.is_symlink():
+        return len(str(path.readlink()))
+    if path.is_file():
+        return path.stat().st_size
+    if path.is_dir():
+        return sum(path_bytes(p) for p in path.iterdir())
+    return 0
+
+
+def snapshot_bytes(root: Path, paths: Iterable[str] = SNAPSHOT_PATHS) -> int:
+    """The bytes of a code snapshot not made yet: the tracked files under ``paths``."""
+    out = _git(root, "ls-files", "-z", "--", *paths)
+    return sum(path_bytes(root / n) for n in out.decode().split("\0") if n)
+
+
+@dataclass(frozen=True)
+class Travel:
+    """What a device command from one checkout would carry, in bytes."""
+
+    tree: int
+    carried: dict[str, int]
+    limit: int = TREE_LIMIT_BYTES
+
+    @property
+    def total(self) -> int:
+        return self.tree + sum(self.carried.values())
+
+    @property
+    def room(self) -> int:
+        """Bytes a checkpoint (or anything else) may still add: ``limit - total``, which is
+        negative where the command would already be refused."""
+        return self.limit - self.total
+
+    def describe(self) -> str:
+        """One line: the parts, the total and the room, in MiB.
+
+        >>> Travel(40 * 2**20, {".whl": 10 * 2**20}).describe()
+        'tree 40.0 MiB + .whl 10.0 MiB = 50.0 of 64 MiB: 14.0 MiB left'
+        """
+        mib = 2**20
+        parts = " + ".join(
+            [f"tree {self.tree / mib:.1f} MiB"]
+            + [f"{k} {v / mib:.1f} MiB" for k, v in self.carried.items()]
+        )
+        return (
+            f"{parts} = {self.total / mib:.1f} of {self.limit / mib:g} MiB: "
+            f"{self.room / mib:.1f} MiB left"
+        )
+
+
+def travel(root: Path, carry: Sequence[str] = CARRIED) -> Travel:
+    """What a device command from the checkout at ``root`` carrying ``carry`` would hold: the
+    travelling files, plus each carried path as it is, except the snapshot folder, which is
+    priced by :func:`snapshot_bytes` where it does not exist yet (every call carries one)."""
+    root = Path(root)
+    tree = sum(path_bytes(p) for p in travelling_files(root))
+    carried = {}
+    for c in carry:
+        p = root / c
+        carried[c] = path_bytes(p) if p.exists() or c != SNAPSHOT_DIR else snapshot_bytes(root)
+    return Travel(tree, carried)

@@ -1,0 +1,77 @@
+"""What travels to the device machine: the claims of ``empirics.experiments.travel``."""
+
+import subprocess
+
+from empirics.experiments.travel import (
+    SNAPSHOT_DIR,
+    TREE_LIMIT_BYTES,
+    path_bytes,
+    snapshot_bytes,
+    travel,
+    travelling_files,
+)
+
+
+def _git(root, *args):
+    subprocess.run(["git", *args], cwd=root, check=True, capture_output=True)
+
+
+def _checkout(tmp_path):
+    """A checkout with a tracked file, an untracked one, an ignored one and a deleted one."""
+    _git(tmp_path, "init", "-q")
+    _git(tmp_path, "config", "user.email", "t@t")
+    _git(tmp_path, "config", "user.name", "t")
+    (tmp_path / ".gitignore").write_text("/.whl/\n/.gpu_tree/\nignored.bin\n")
+    (tmp_path / "empirics").mkdir()
+    (tmp_path / "empirics" / "code.py").write_bytes(bytes(1000))
+    (tmp_path / "gone.bin").write_bytes(bytes(500))
+    _git(tmp_path, "add", ".")
+    _git(tmp_path, "commit", "-q", "-m", "x")
+    (tmp_path / "gone.bin").unlink()
+    (tmp_path / "new.bin").write_bytes(bytes(300))
+    (tmp_path / "ignored.bin").write_bytes(bytes(7000))
+    return tmp_path
+
+
+def test_the_tree_is_tracked_files_that_exist_and_untracked_ones_not_ignored(tmp_path):
+    """Tracked files travel, a deleted tracked file does not, an untracked file does, an
+    ignored one does not."""
+    root = _checkout(tmp_path)
+    names = sorted(p.name for p in travelling_files(root))
+    assert names == [".gitignore", "code.py", "new.bin"]
+    assert travel(root, carry=()).tree == (root / ".gitignore").stat().st_size + 1300
+
+
+def test_carried_paths_count_as_they_are_and_a_missing_snapshot_at_its_code(tmp_path):
+    """A carried folder counts its files; the snapshot, not made yet, counts the tracked
+    bytes of the code it would hold; once made, its own files, and a link in it only the
+    link's few bytes (what it points to stays behind)."""
+    root = _checkout(tmp_path)
+    (root / ".whl").mkdir()
+    (root / ".whl" / "w.whl").write_bytes(bytes(2000))
+    t = travel(root)
+    assert (
+        t.carried
+        == {".whl": 2000, SNAPSHOT_DIR: 1000}
+        == {".whl": 2000, SNAPSHOT_DIR: snapshot_bytes(root)}
+    )
+    snap = root / SNAPSHOT_DIR
+    (snap / "empirics").mkdir(parents=True)
+    (snap / "empirics" / "code.py").write_bytes(bytes(1000))
+    (snap / "results").symlink_to("../empirics")
+    assert travel(root).carried[SNAPSHOT_DIR] == 1000 + len("../empirics")
+    assert travel(root).room == TREE_LIMIT_BYTES - travel(root).total
+
+
+def test_a_path_that_does_not_exist_weighs_nothing(tmp_path):
+    assert path_bytes(tmp_path / "none") == 0
+
+
+def test_the_modules_examples_hold():
+    """The docstring examples of ``travel`` (``Travel.describe``'s line) are checked."""
+    import doctest
+
+    from empirics.experiments import travel as module
+
+    result = doctest.testmod(module)
+    assert result.attempted > 0 and result.failed == 0
