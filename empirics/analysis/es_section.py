@@ -96,7 +96,16 @@ class Row:
     spec: str
     steps: int
     success: Mapping[str, Mapping[int, float]]
-    borrowed: tuple[str, ...] = ()
+    #: ``(condition, lending spec)`` of each condition the row takes from another spec
+    borrowed: tuple[tuple[str, str], ...] = ()
+
+    def borrowed_text(self) -> list[str]:
+        """Each borrowed condition as ``"condition <- lender"``, the table's and JSON's form.
+
+        >>> Row("a", "PPO", "long", 1, {}, (("engineered", "main"),)).borrowed_text()
+        ['engineered <- main']
+        """
+        return [f"{c} <- {lender}" for c, lender in self.borrowed]
 
 
 def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
@@ -135,7 +144,7 @@ def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
                             and r["condition"] == c
                             and int(r["steps"]) == steps_lender
                         }
-                        borrowed.append(f"{c} <- {lender}")
+                        borrowed.append((c, lender))
                 out.append(Row(arena, learner, spec, steps, success, tuple(borrowed)))
     return out
 
@@ -189,7 +198,7 @@ def _row_slopes(row: Row, records: Sequence[Mapping[str, Any]]) -> dict[str, sta
     """Per condition the row trains itself (not one it borrows), the mean over seeds of
     :func:`tail_slope` with its t-interval; conditions with under two seeds' curves left
     out."""
-    lent = {b.split(" <- ")[0] for b in row.borrowed}
+    lent = {c for c, _ in row.borrowed}
     out = {}
     for c in CONDITIONS:
         if c in lent:
@@ -468,7 +477,8 @@ def es_section(
     header = ["arena", "learner", "steps", *CONDITIONS, *(n for n, _, _ in CONTRASTS)]
     cell_rows, table = [], []
     for i, row in enumerate(rows):
-        steps = f"{row.steps / 1e6:g} M" + (f" ({', '.join(row.borrowed)})" if row.borrowed else "")
+        lent = f" ({', '.join(row.borrowed_text())})" if row.borrowed else ""
+        steps = f"{row.steps / 1e6:g} M" + lent
         cells = [row.arena, row.learner, steps]
         cells += [_success_cell(row.success[c]) for c in CONDITIONS]
         entry: dict[str, Any] = {
@@ -477,7 +487,7 @@ def es_section(
             "spec": row.spec,
             "steps": row.steps,
             "success": {c: dict(row.success[c]) for c in CONDITIONS},
-            "borrowed": list(row.borrowed),
+            "borrowed": row.borrowed_text(),
         }
         for name, _, _ in CONTRASTS:
             c = contrasts.get((i, name))

@@ -121,6 +121,10 @@ class Channel:
     listening_coef = 0.0
     #: the sender's message head feeds the channel differentiably (DIAL-style)
     differentiable = False
+    #: fields that choose only the channel's initial parameters (``init``), never what its
+    #: traced ``encode`` computes: jobs that differ in them alone share one program
+    #: (``empirics.ppo.packing``), each seed starting from its own job's ``init``
+    INIT_FIELDS: tuple[str, ...] = ()
 
     @property
     def rate_bits(self) -> float | None:

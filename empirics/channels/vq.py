@@ -75,6 +75,7 @@ class VQ(Channel):
     init_codebook: str = "normal"
 
     differentiable = True
+    INIT_FIELDS = ("init_codebook", "init_scale")
 
     def __post_init__(self) -> None:
         if self.init_codebook not in CODEBOOK_INITS:

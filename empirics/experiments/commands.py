@@ -83,7 +83,7 @@ from empirics.experiments.sweep import (
     status_rows,
     throughput_source,
 )
-from empirics.experiments.travel import RESUME_DIR, travel
+from empirics.experiments.travel import RESUME_DIR, finished_resume_files, travel
 from empirics.overrides import field_value_argument
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
@@ -844,8 +844,15 @@ def run_cli(args) -> int:
                 )
             return 0
         if args.action == "merge":
-            added = Ledger(args.ledger, must_exist=True).merge(args.source)
+            target = Ledger(args.ledger, must_exist=True)
+            added = target.merge(args.source)
             print(f"merged {added} new records from {args.source} into {args.ledger}")
+            resume = Path(args.ledger).resolve().parent / "resume"
+            for done in finished_resume_files(resume, target.has):
+                print(
+                    f"note: {done} is the checkpoint of a run the ledger now holds whole; "
+                    f"git rm it ({done.stat().st_size / 2**20:.1f} MiB of the travelling tree)"
+                )
             return 0
         if args.action == "adopt":
             from empirics.experiments.runner import adopt_run_records

@@ -10,8 +10,9 @@
 # (SPEC defaults to main; each job is SEEDS=25 seeds x STEPS=15 M steps, the paper's
 # configuration. SPEC may be SPEC1+SPEC2+...: the same arena and condition under each spec,
 # trained as one program -- `ratebound train --spec SPEC1 --pack SPEC2 ...`, specs whose
-# arena overrides differ only in packable fields, such as the coupling knob's values; each
-# spec's records are its own, as if run alone. `ratebound sweep plan --commands` writes these
+# arena overrides differ only in packable fields, such as the coupling knob's values, or
+# warm starts from one source that differ in their first state, such as the warm-start
+# controls (SPEC1's source is every job's); each spec's records are its own, as if run alone. `ratebound sweep plan --commands` writes these
 # where packing pays.) Carry
 # `.whl` (the MuJoCo wheels for CPython 3.12, slimmed by `python3 -m
 # empirics.experiments.slim_wheels .whl`; see ../shared/device.md). Jobs run one process at a

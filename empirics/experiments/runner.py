@@ -204,22 +204,26 @@ def pack_refusal(jobs: Sequence[Job], overrides: Mapping[str, Any] | None = None
     """Why the groups of ``jobs`` cannot be trained as one program, as a one-line message;
     None where they can, or where the jobs are one group.
 
-    A packed program trains cold starts only, so no group may warm-start; and the groups'
+    A packed program has one rule for its first state, so the groups all start cold or all
+    warm-start from one source (each taking fresh the parts its spec names); and the groups'
     training configurations (:func:`train_config` under ``overrides``) may differ only in
-    packable arena fields (:func:`empirics.ppo.packing.pack_problem`). Imports the trainer's
-    configuration (not JAX's backend) where there are several groups.
+    packable arena fields and in channel fields that set only its initial parameters
+    (:func:`empirics.ppo.packing.pack_problem`). Imports the trainer's configuration (not
+    JAX's backend) where there are several groups.
     """
     groups = job_groups(jobs)
     if len(groups) < 2:
         return None
     names = "+".join(f"{g[0].spec}/{g[0].condition}" for g in groups)
-    for g in groups:
-        source = dict(g[0].trainer).get("warm_start")
-        if source:
-            return (
-                f"chunk {names} on {g[0].arena}: {g[0].spec} warm-starts from {source}, and a "
-                "program of several jobs trains cold starts only; give it a chunk of its own"
-            )
+    sources = {
+        f"{g[0].spec}/{g[0].condition}": dict(g[0].trainer).get("warm_start") for g in groups
+    }
+    if len(set(sources.values())) > 1:
+        starts = ", ".join(f"{k} from {v or 'a cold start'}" for k, v in sources.items())
+        return (
+            f"chunk {names} on {groups[0][0].arena}: the jobs of one program start cold or "
+            f"from one warm-start source, and these start {starts}; give each a chunk of its own"
+        )
     from empirics.ppo.packing import pack_problem
 
     try:
@@ -276,18 +280,28 @@ def run_chunk(
 
         session_factory = TrainSession
     groups = job_groups(jobs)
-    warm_parts = warm_start_dirs(jobs, ledger, finals) if len(groups) == 1 else None
-    # (warm start, the groups of one program)
-    parts = [(None, groups)] if warm_parts is None else [(w, [p]) for w, p in warm_parts.items()]
+    warm_parts = warm_start_dirs(jobs, ledger, finals)
+    if warm_parts is not None and len(groups) > 1 and len(warm_parts) > 1:
+        raise ValueError(
+            f"a packed chunk on {jobs[0].arena} would warm-start from {len(warm_parts)} "
+            f"source runs ({', '.join(map(str, warm_parts))}); plan it unpacked (--no-pack)"
+        )
+    # (warm start, the groups of one program): a group split over several source runs
+    # trains each part as a program of its own
+    if warm_parts is None:
+        parts = [(None, groups)]
+    elif len(groups) > 1:
+        parts = [(next(iter(warm_parts)), groups)]
+    else:
+        parts = [(w, [p]) for w, p in warm_parts.items()]
     t0 = time.perf_counter()
     for warm, members in parts:
         left = None if max_wall_s is None else max_wall_s - (time.perf_counter() - t0)
         if left is not None and left <= 0:
             return EXIT_PAUSED
-        head = members[0][0]
         program = [
             PackedJob(train_config(g[0], overrides), tuple(j.seed for j in g), g[0].spec,
-                      g[0].condition)
+                      g[0].condition, tuple(dict(g[0].trainer).get("warm_fresh", ())))
             for g in members
         ]  # fmt: skip
         session = packed_session(
@@ -296,7 +310,7 @@ def run_chunk(
             checkpoint_dir=Path(checkpoint_dir),
             chunk=checkpoint_every,
             warm_start=warm,
-            warm_fresh=tuple(dict(head.trainer).get("warm_fresh", ())),
+            warm_fresh=program[0].warm_fresh,
             device_name=device_name,
         )
         session.save_every_s = save_every_s

@@ -443,15 +443,23 @@ def plan_chunks(
     return chunks
 
 
+#: trainer options that set only a job's first state, which a packed program takes per job:
+#: the parts of a warm start taken fresh and the channel's overrides (of which
+#: ``empirics.ppo.packing.pack_problem`` lets through only those that set its initial
+#: parameters)
+_FIRST_STATE_OPTIONS = ("warm_fresh", "channel_overrides")
+
+
 def _pack_key(chunk: Chunk) -> tuple | None:
-    """Chunks with one key may share a program if their arena overrides pack; None: a chunk
-    that packs with nothing (several segments, a warm start, or already packed)."""
+    """Chunks with one key may share a program if their configurations pack (``jobs_pack``):
+    one arena, condition, budget, seeds, warm-start source and trainer options but those of
+    :data:`_FIRST_STATE_OPTIONS`; None: a chunk that packs with nothing (several segments,
+    or already packed)."""
     j = chunk.head
     if chunk.segments != 1 or len(chunk.groups) != 1 or chunk.throughput is None:
         return None
-    if dict(j.trainer).get("warm_start"):  # a packed session trains cold starts only
-        return None
-    return (j.arena, j.condition, j.steps, j.trainer, chunk.seeds)
+    program = tuple((k, v) for k, v in j.trainer if k not in _FIRST_STATE_OPTIONS)
+    return (j.arena, j.condition, j.steps, program, chunk.seeds)
 
 
 def jobs_pack(jobs: Sequence[Job]) -> bool:

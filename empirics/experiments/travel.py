@@ -19,13 +19,18 @@ those paths' tracked bytes (:func:`snapshot_bytes`).
 
 from __future__ import annotations
 
+import io
+import json
 import subprocess
-from collections.abc import Iterable, Sequence
+import tarfile
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = [
     "CARRIED",
+    "finished_resume_files",
+    "resume_keys",
     "RESUME_DIR",
     "SNAPSHOT_DIR",
     "SNAPSHOT_PATHS",
@@ -140,3 +145,43 @@ def travel(root: Path, carry: Sequence[str] = CARRIED) -> Travel:
         p = root / c
         carried[c] = path_bytes(p) if p.exists() or c != SNAPSHOT_DIR else snapshot_bytes(root)
     return Travel(tree, carried)
+
+
+def resume_keys(tgz: Path) -> list[tuple[str, str, str, int, int]] | None:
+    """The ledger keys ``(spec, arena, condition, seed, steps)`` of every seed the paused
+    checkpoint ``tgz`` (``ck_<run>.tgz``: a run folder with ``state.npz``) trains, each job of
+    a packed program by its own spec and label; None where the file holds no readable state
+    metadata (then nothing is said of it)."""
+    try:
+        with tarfile.open(tgz, "r:gz") as tar:
+            member = next((m for m in tar.getmembers() if m.name.endswith("/state.npz")), None)
+            if member is None:
+                return None
+            data = tar.extractfile(member).read()
+        import numpy as np
+
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            meta = json.loads(str(npz["__meta__"]))
+        arena, steps = meta["config"]["arena"], int(meta["config"]["total_steps"])
+        jobs = meta.get("pack") or [
+            {"spec": meta["spec"], "label": meta["label"], "seeds": meta["seeds"]}
+        ]
+        return [
+            (str(j["spec"]), str(arena), str(j["label"]), int(s), steps)
+            for j in jobs
+            for s in j["seeds"]
+        ]
+    except (OSError, KeyError, ValueError, TypeError, tarfile.TarError):
+        return None
+
+
+def finished_resume_files(resume_dir: Path, has: Callable[[tuple], bool]) -> list[Path]:
+    """The paused checkpoints under ``resume_dir`` whose every seed the ledger now records
+    (``has(key)``, e.g. ``Ledger.has``): their runs have finished, so the files only take
+    room in the travelling tree and may be removed (git keeps them)."""
+    out = []
+    for tgz in sorted(Path(resume_dir).glob("ck_*.tgz")):
+        keys = resume_keys(tgz)
+        if keys and all(has(k) for k in keys):
+            out.append(tgz)
+    return out

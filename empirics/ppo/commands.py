@@ -30,9 +30,12 @@ needs a spec of its own. ``--ledger`` names the ledger; without it the repositor
 command under spec ``SPEC`` (a paper spec brings its own arena overrides, as under ``--spec``)
 with the arena fields ``F=V`` set on top of ``--arena-set``. Packed jobs may differ only in
 packable arena fields (:mod:`empirics.ppo.packing`; for example the bimanual arenas'
-``backdrive`` below 1), and each keeps its seeds' keys, configuration hash, run folder and
-ledger records as if run alone; the records add ``n_jobs_program``. Every job is checked as
-the command's own is, before anything is compiled.
+``backdrive`` below 1), in channel fields that set only its first parameters (``vq``'s
+``init_codebook``) and, all starting from the one ``--warm-start``, in the parts each spec
+takes fresh (the warm-start controls); each keeps its seeds' keys, first state,
+configuration hash, run folder and ledger records as if run alone; the records add
+``n_jobs_program``. Every job is checked as the command's own is, before anything is
+compiled.
 
 Two identical commands on one machine share a run folder: the second waits for the first
 (an exclusive lock on the folder) and then finds its seeds recorded. A run whose keys another
@@ -371,11 +374,8 @@ def argument_problem(args: argparse.Namespace) -> str | None:
         return str(err)
     if args.warm_fresh and not args.warm_start:
         return "--warm-fresh names parts of a warm start; pass --warm-start too"
-    if getattr(args, "pack", None):
-        if args.warm_start:
-            return "--pack trains cold starts only; drop --warm-start or --pack"
-        if getattr(args, "learner", "ppo") != "ppo":
-            return "--pack packs jobs of the PPO trainer; drop --pack or --learner"
+    if getattr(args, "pack", None) and getattr(args, "learner", "ppo") != "ppo":
+        return "--pack packs jobs of the PPO trainer; drop --pack or --learner"
     return None
 
 
@@ -383,8 +383,10 @@ def pack_job_args(args: argparse.Namespace) -> tuple[list[argparse.Namespace], s
     """The command line of every job of the program, the command's own first, each with its
     spec's settings folded in (:func:`apply_spec`): ``--pack SPEC:F=V`` is the command under
     ``--spec SPEC`` with ``F=V`` added to ``--arena-set`` (replacing a value set there).
-    Returns ``(jobs, None)`` or ``([], the first job's problem)``. Call it before
-    :func:`apply_spec` has changed ``args``."""
+    Every job starts from ``--warm-start`` where one is given (each takes fresh the parts its
+    spec names; a spec without a warm start is refused by :func:`apply_spec`). Returns
+    ``(jobs, None)`` or ``([], the first job's problem)``. Call it before :func:`apply_spec`
+    has changed ``args``."""
     jobs = []
     for spec, sets in [(args.spec, ())] + list(args.pack):
         job = copy.copy(args)
@@ -581,8 +583,10 @@ def run_cli(args: argparse.Namespace) -> int:
             from empirics.ppo.session import TrainSession as session_class
 
             config = config_from_args(args)
-        # every job's (spec, configuration); the command's own first
-        jobs = [(args.spec, config)] + [(j.spec, config_from_args(j)) for j in job_args[1:]]
+        # every job's (spec, configuration, parts of the warm start taken fresh); its own first
+        jobs = [(args.spec, config, tuple(args.warm_fresh or ()))] + [
+            (j.spec, config_from_args(j), tuple(j.warm_fresh or ())) for j in job_args[1:]
+        ]
         ledger = None if args.no_ledger else Ledger(ledger_for_writing(args.ledger))
     except (ValueError, TypeError) as err:  # a bad setting, or no ledger named (LedgerError)
         return _refuse(str(err))
@@ -594,9 +598,13 @@ def run_cli(args: argparse.Namespace) -> int:
         from empirics.ppo.session import PackedJob
 
         warm = warm_start or (Path(args.warm_start) if args.warm_start else None)
+        program = [
+            PackedJob(c, tuple(s), sp, label, fresh)
+            for (sp, c, fresh), s in zip(jobs, todo, strict=True)
+        ]
         session = packed_session(
             session_class,
-            [PackedJob(c, tuple(s), sp, label) for (sp, c), s in zip(jobs, todo, strict=True)],
+            program,
             checkpoint_dir=Path(args.checkpoint_dir),
             chunk=args.checkpoint_every,
             warm_start=warm,
@@ -626,9 +634,10 @@ def run_cli(args: argparse.Namespace) -> int:
     for j, job in enumerate(job_runs(session)):
         job_keys = {s: record_key(planned_record(session, s, job)) for s in seeds}
         recorded = {s: held[k] for s, k in job_keys.items() if k in held}
-        owner = session if j == 0 else job  # only the command's own job may warm-start
         clash = configuration_clash(
-            recorded, owner, lambda path: session_for([seeds[:1]], path).config_hash
+            recorded,
+            job,
+            lambda path, j=j: session_for([seeds[:1]] * len(jobs), path).jobs[j].config_hash,
         )
         if clash is not None:
             return _refuse(clash)
@@ -640,11 +649,11 @@ def run_cli(args: argparse.Namespace) -> int:
     if not keys:
         print("nothing to do: every seed is recorded")
         return 0
-    problem = warm_start_problem(args.warm_start, todo[0])
+    problem = warm_start_problem(args.warm_start, sorted({s for t in todo for s in t}))
     if problem is not None:
         return _refuse(problem)
     if args.check:
-        print(check_line(args, [(sp, t) for (sp, _), t in zip(jobs, todo, strict=True)]))
+        print(check_line(args, [(sp, t) for (sp, _, _), t in zip(jobs, todo, strict=True)]))
         return 0
     if todo != [seeds] * len(jobs):
         try:

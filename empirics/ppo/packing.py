@@ -42,6 +42,8 @@ __all__ = [
     "arena_config",
     "arena_params",
     "bind",
+    "init_fields",
+    "program_overrides",
     "pack_problem",
     "packable_fields",
     "packed_session",
@@ -95,7 +97,8 @@ def pack_problem(configs: Sequence[Any]) -> str | None:
     """Why the training configurations ``configs`` (``TrainConfig``) cannot be trained as one
     program, as a one-line message; None where they can.
 
-    They must agree on every trainer field but ``arena_overrides``, build arena
+    They must agree on every trainer field but ``arena_overrides`` and the channel overrides
+    that set only its initial parameters (:func:`program_overrides`), build arena
     configurations of one class, and differ only in fields that every one of them declares
     packable (:func:`packable_fields`). ValueError for an unknown arena or field.
     """
@@ -104,7 +107,15 @@ def pack_problem(configs: Sequence[Any]) -> str | None:
     first = configs[0]
     for cfg in configs[1:]:
         for f in dataclasses.fields(first):
-            if f.name != "arena_overrides" and getattr(cfg, f.name) != getattr(first, f.name):
+            if f.name == "channel_overrides" and cfg.condition == first.condition:
+                mine, theirs = program_overrides(first), program_overrides(cfg)
+                if mine != theirs:
+                    return (
+                        "jobs packed into one program may differ in the channel only in "
+                        f"fields that set its initial parameters ({list(init_fields(first))}); "
+                        f"they differ in channel_overrides ({list(mine)} and {list(theirs)})"
+                    )
+            elif f.name != "arena_overrides" and getattr(cfg, f.name) != getattr(first, f.name):
                 return (
                     f"jobs packed into one program must share every training setting but the "
                     f"arena's fields; they differ in {f.name} ({getattr(first, f.name)!r} and "
@@ -122,6 +133,33 @@ def pack_problem(configs: Sequence[Any]) -> str | None:
                     f"{getattr(a, field)!r}); they differ in {field}"
                 )
     return None
+
+
+def init_fields(config: Any) -> tuple[str, ...]:
+    """The channel fields of the training configuration ``config`` that set only the
+    channel's initial parameters (its class's ``INIT_FIELDS``); ValueError for an unknown
+    condition.
+
+    >>> from empirics.ppo.train import TrainConfig
+    >>> init_fields(TrainConfig(condition="vq_k4")), init_fields(TrainConfig(condition="silence"))
+    (('init_codebook', 'init_scale'), ())
+    """
+    from empirics.channels import load as load_channel
+
+    return tuple(type(load_channel(config.condition)).INIT_FIELDS)
+
+
+def program_overrides(config: Any) -> tuple[tuple[str, Any], ...]:
+    """The channel overrides of ``config`` that enter the compiled program: all but those of
+    :func:`init_fields`, which a packed program takes per job at initialisation.
+
+    >>> from empirics.ppo.train import TrainConfig
+    >>> over = (("beta", 0.5), ("init_codebook", "letters"))
+    >>> program_overrides(TrainConfig(condition="vq_k4", channel_overrides=over))
+    (('beta', 0.5),)
+    """
+    skip = set(init_fields(config))
+    return tuple((k, v) for k, v in config.channel_overrides if k not in skip)
 
 
 def arena_params(arena: Any, fields: Sequence[str]) -> dict[str, Any]:

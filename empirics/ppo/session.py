@@ -17,10 +17,12 @@ fresh state, and reads a full ``state.npz`` as well.
 records.
 
 A session may train several *jobs* in its one program (``pack``: :class:`PackedJob`), jobs
-that differ only in packable arena fields (:mod:`empirics.ppo.packing`). Each job keeps what
-it has alone: its seeds' keys, its configuration hash, its run directory (final parameters
-and ``records.json`` go there) and its records, which add ``n_jobs_program``. The program's
-own state and history are checkpointed in a directory of the pack.
+that differ only in packable arena fields and in channel fields that set only its initial
+parameters (:mod:`empirics.ppo.packing`), and, under one warm-start source, in the parts each
+takes fresh. Each job keeps what it has alone: its seeds' keys, its first state, its
+configuration hash, its run directory (final parameters and ``records.json`` go there) and
+its records, which add ``n_jobs_program``. The program's own state and history are
+checkpointed in a directory of the pack.
 """
 
 from __future__ import annotations
@@ -114,7 +116,13 @@ def mix_agents(warm: Any, fresh: Any, parts: tuple[str, ...]) -> Any:
     return jax.tree_util.tree_map_with_path(pick, warm, fresh)
 
 
-def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tuple[str, ...] = ()):
+def warm_start_state(
+    trainer: Trainer,
+    source: Path,
+    seeds: list[int],
+    fresh: tuple[str, ...] = (),
+    arena_params: Any = None,
+):
     """The initial state of a warm start: every seed's agents from ``source``'s
     ``final_seed<s>.npz``, the channel fresh from the seed's own key (``Trainer.init_one``).
 
@@ -124,7 +132,9 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
 
     This is exactly the state a :class:`TrainSession` with ``warm_start=source`` (and
     ``warm_fresh=fresh``) begins from (same keys, codebook and held-out episodes), so
-    evaluating it reads the first point of that run's learning curve.
+    evaluating it reads the first point of that run's learning curve. ``arena_params``: the
+    seeds' packed arena parameters (:func:`packing.stack_params`), where a packed program's
+    jobs differ in arena fields.
 
     Raises
     ------
@@ -147,19 +157,22 @@ def warm_start_state(trainer: Trainer, source: Path, seeds: list[int], fresh: tu
     warm = jax.tree.map(lambda *xs: jnp.stack(xs), *per_seed)
     if fresh:
         warm = mix_agents(warm, agents_t, fresh)
-    return trainer.init(keys, warm_agents=warm)
+    return trainer.init(keys, warm_agents=warm, arena_params=arena_params)
 
 
 @dataclasses.dataclass(frozen=True)
 class PackedJob:
     """One more job a :class:`TrainSession` trains in its program: a configuration that
-    differs from the session's only in packable arena fields, its seeds, and the ``spec``
-    and ``label`` (ledger condition; default the channel condition) it is recorded under."""
+    differs from the session's only in packable arena fields and in channel fields that set
+    only its initial parameters, its seeds, the ``spec`` and ``label`` (ledger condition;
+    default the channel condition) it is recorded under, and the parts of the session's warm
+    start it takes fresh (``warm_fresh``; a packed program has one warm-start source)."""
 
     config: TrainConfig
     seeds: tuple[int, ...]
     spec: str = "main"
     label: str | None = None
+    warm_fresh: tuple[str, ...] = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -172,6 +185,8 @@ class JobRun:
     label: str
     config_hash: str
     run_dir: Path
+    warm_start: Path | None = None
+    warm_fresh: tuple[str, ...] = ()
 
 
 def job_run(
@@ -197,7 +212,9 @@ def job_run(
     digest = config_hash(hashed)
     seeds_txt = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"{seeds[0]}"
     name = f"{spec}_{config.arena}_{label}_seeds{seeds_txt}_{config.total_steps}_{digest[:8]}"
-    return JobRun(config, seeds, spec, label, digest, Path(checkpoint_dir) / name)
+    run_dir = Path(checkpoint_dir) / name
+    warm = Path(warm_start) if warm_start else None
+    return JobRun(config, seeds, spec, label, digest, run_dir, warm, tuple(warm_fresh))
 
 
 def pack_jobs_problem(jobs: Sequence[JobRun]) -> str | None:
@@ -285,8 +302,10 @@ class TrainSession:
         self._warned_resume_rule = False
         if self.warm_fresh and self.warm_start is None:
             raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
-        if pack and self.warm_start is not None:
-            raise ValueError("a packed session trains cold starts only; drop the warm start")
+        for j in pack:
+            check_warm_fresh(j.warm_fresh)
+            if j.warm_fresh and self.warm_start is None:
+                raise ValueError(f"warm_fresh {list(j.warm_fresh)} needs a warm start")
         checkpoint_dir = Path(checkpoint_dir)
         #: every job of the program, this session's own first
         own = job_run(
@@ -294,7 +313,18 @@ class TrainSession:
         )
         self._jobs: tuple[JobRun, ...] = (
             own,
-            *(job_run(j.config, j.seeds, j.spec, j.label, checkpoint_dir) for j in pack),
+            *(
+                job_run(
+                    j.config,
+                    j.seeds,
+                    j.spec,
+                    j.label,
+                    checkpoint_dir,
+                    self.warm_start,
+                    check_warm_fresh(j.warm_fresh),
+                )
+                for j in pack
+            ),
         )
         problem = pack_jobs_problem(self.jobs)
         if problem is not None:
@@ -337,9 +367,13 @@ class TrainSession:
         jobs = self.__dict__.get("_jobs")
         if jobs is None:
             seeds = tuple(self.seeds)
-            return (
-                JobRun(self.config, seeds, self.spec, self.label, self.config_hash, self.run_dir),
-            )
+            warm = getattr(self, "warm_start", None)
+            fresh = tuple(getattr(self, "warm_fresh", ()))
+            job = JobRun(
+                self.config, seeds, self.spec, self.label, self.config_hash, self.run_dir,
+                warm, fresh,
+            )  # fmt: skip
+            return (job,)
         return jobs
 
     @property
@@ -380,10 +414,45 @@ class TrainSession:
         return packing.stack_params(per_job, [len(j.seeds) for j in self.jobs])
 
     def _fresh_state(self):
+        if len(self.jobs) > 1 and (self.warm_start is not None or self._first_states_differ()):
+            return self._packed_first_state()
         if self.warm_start is None:
             keys, params = seed_keys(self.program_seeds), self.arena_params()
             return self.trainer.init(keys, None, params) if params else self.trainer.init(keys)
         return warm_start_state(self.trainer, self.warm_start, self.seeds, self.warm_fresh)
+
+    def _first_states_differ(self) -> bool:
+        """Whether some packed job's channel overrides (those that set only its initial
+        parameters, :func:`packing.program_overrides`) differ from the session's own, so that
+        its seeds cannot start from the session's trainer."""
+        return any(j.config.channel_overrides != self.config.channel_overrides for j in self.jobs)
+
+    def _packed_first_state(self):
+        """The first state of a packed program whose jobs start differently (a warm start,
+        or channel fields that set only its initial parameters): job by job, the state that
+        job's session alone begins from, under the job's own trainer (so its channel starts
+        from its own ``init``), with its fresh parts and its packed arena values,
+        concatenated on the seed axis in job order."""
+        params = self.arena_params()
+        states, at = [], 0
+        for job in self.jobs:
+            n = len(job.seeds)
+            trainer = (
+                self.trainer
+                if job.config == self.config
+                else Trainer.for_config(job.config, self.layout)
+            )
+            mine = jax.tree.map(lambda x, at=at, n=n: x[at : at + n], params) if params else None
+            if self.warm_start is None:
+                state = trainer.init(seed_keys(list(job.seeds)), None, mine)
+            else:
+                state = warm_start_state(
+                    trainer, self.warm_start, list(job.seeds), job.warm_fresh, mine
+                )
+            states.append(state)
+            at += n
+        state = jax.tree.map(lambda *xs: jnp.concatenate(xs), *states)
+        return self.trainer.shard_state(state, len(self.program_seeds))
 
     def _meta(self, job: JobRun | None = None) -> dict[str, Any]:
         """The metadata of the program's checkpoint, or with ``job`` of that job's files
@@ -397,7 +466,7 @@ class TrainSession:
             "spec": job.spec,
             "label": job.label,
             "warm_start": str(self.warm_start or ""),
-            "warm_fresh": list(self.warm_fresh),
+            "warm_fresh": list(job.warm_fresh if alone else self.warm_fresh),  # alone: its own
             "layout": self.layout.label,
             "updates_done": self.updates_done,
             "train_wall_s": self.train_wall_s,
@@ -407,6 +476,7 @@ class TrainSession:
         if len(self.jobs) > 1:
             meta["pack"] = [
                 {"spec": j.spec, "label": j.label, "hash": j.config_hash, "seeds": list(j.seeds)}
+                | ({"warm_fresh": list(j.warm_fresh)} if j.warm_fresh else {})
                 for j in self.jobs
             ]
         return meta
@@ -751,8 +821,8 @@ class TrainSession:
         }
         if len(self.jobs) > 1:
             rec["n_jobs_program"] = len(self.jobs)
-        if self.warm_fresh:
-            rec["warm_fresh"] = list(self.warm_fresh)
+        if job.warm_fresh:
+            rec["warm_fresh"] = list(job.warm_fresh)
         if tput is not None:
             rec["throughput_steps_per_s"] = round(tput, 1)
         if "perplexity" in ev:

@@ -116,7 +116,8 @@ def test_longer_budget_borrows_engineered_from_the_paper_budget(tmp_path):
     )
     rows = rows_of(recs)
     long_row = next(r for r in rows if r.spec == "long")
-    assert long_row.borrowed == ("engineered <- main",)
+    assert long_row.borrowed == (("engineered", "main"),)
+    assert long_row.borrowed_text() == ["engineered <- main"]
     assert sorted(long_row.success["engineered"]) == list(range(10))
     _, tables = es_section(recs, tmp_path)
     entry = next(r for r in tables["rows"] if r["spec"] == "long")
@@ -202,3 +203,13 @@ def test_the_sanity_row_says_whether_es_reaches_ppo_where_nothing_is_coupled(tmp
         assert f"vq_k4 {c.mean:+.3f} [{c.low:+.3f}, {c.high:+.3f}] (n=10)" in hit
         assert "ES falls short of PPO at vq_k4 where nothing is coupled" in hit
         assert phrase in hit
+
+
+def test_the_modules_examples_hold():
+    """The docstring examples of ``es_section`` (a borrowed condition's display form) hold."""
+    import doctest
+
+    from empirics.analysis import es_section
+
+    result = doctest.testmod(es_section)
+    assert result.attempted > 0 and result.failed == 0

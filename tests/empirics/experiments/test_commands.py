@@ -158,6 +158,37 @@ def test_merge_appends_new_and_refuses_conflicts(tmp_path, capsys):
     assert len(Ledger(dst)) == 3
 
 
+def test_merge_names_a_paused_checkpoint_whose_run_it_completes(tmp_path, capsys):
+    """Once a merge makes the ledger hold every seed of a paused run whose file sits in
+    ``resume/`` beside it, the merge says to remove that file, and not before."""
+    import tarfile
+
+    import numpy as np
+
+    from empirics.ppo import checkpoint
+
+    jobs = SPECS["warmstart"].jobs()[:2]
+    meta = {
+        "config": {"arena": jobs[0].arena, "total_steps": jobs[0].steps},
+        "spec": jobs[0].spec, "label": jobs[0].condition, "seeds": [j.seed for j in jobs],
+    }  # fmt: skip
+    run = tmp_path / "ck" / "run"
+    run.mkdir(parents=True)
+    checkpoint.save(run / "state.npz", {"w": np.zeros(2, np.float32)}, meta)
+    (tmp_path / "results" / "resume").mkdir(parents=True)
+    paused = tmp_path / "results" / "resume" / "ck_run.tgz"
+    with tarfile.open(paused, "w:gz") as tar:
+        tar.add(run, arcname="run")
+    dst = tmp_path / "results" / "ledger.jsonl"
+    dst.touch()
+    for n in (1, 2):
+        src = Ledger(tmp_path / f"gpu{n}.jsonl")
+        src.extend([_record(j) for j in jobs[:n]])
+        assert main(["sweep", "merge", str(src.path), "--ledger", str(dst)]) == 0
+        out = capsys.readouterr().out
+        assert ("git rm it" in out) == (n == 2) and (str(paused) in out) == (n == 2)
+
+
 def test_plan_uses_measured_throughput(tmp_path, capsys):
     """Without --steps-per-s the plan uses the ledger's recorded throughput per arena, over
     records trained on an accelerator (CPU pilots, however many, do not count); records that

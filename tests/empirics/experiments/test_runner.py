@@ -145,6 +145,39 @@ def test_a_specs_fresh_parts_reach_the_session(tmp_path):
     assert [s.warm_fresh for s in FakeSession.made] == [("receiver",), ()]
 
 
+def test_the_warm_start_controls_train_as_one_program_of_their_jobs(tmp_path, monkeypatch):
+    """The warm start and its letters control (one source; the codebook's start is a channel
+    field that sets only the first parameters) become one session: the warm start its own
+    job, the letters control packed with its channel override, both from the source's
+    folder; the fresh-receiver and fresh-sender controls one session whose jobs carry their
+    own fresh parts. Every seed is recorded once, under its own spec."""
+    monkeypatch.undo()  # the real train_config and pack_problem
+    led = Ledger(tmp_path / "l.jsonl")
+    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
+    run = _finals(tmp_path / "run", range(25))
+    for j in eng:
+        led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
+    FakeSession.made.clear()
+    pairs = (
+        ("warmstart", "warmstart_letters"),
+        ("warmstart_fresh_receiver", "warmstart_fresh_sender"),
+    )
+    for a, b in pairs:
+        jobs = SPECS[a].jobs()[:2] + SPECS[b].jobs()[:2]
+        assert runner.run_chunk(jobs, led, session_factory=FakeSession, finals=()) == 0
+    first, second = FakeSession.made
+    assert first.warm_start == second.warm_start == run
+    assert (first.spec, first.warm_fresh) == ("warmstart", ())
+    (letters,) = first.pack
+    assert letters.spec == "warmstart_letters" and letters.warm_fresh == ()
+    assert dict(letters.config.channel_overrides) == {"init_codebook": "letters"}
+    assert (second.spec, second.warm_fresh) == ("warmstart_fresh_receiver", ("receiver",))
+    assert [(p.spec, p.warm_fresh) for p in second.pack] == [
+        ("warmstart_fresh_sender", ("sender",))
+    ]
+    assert len(led) == 25 + 8
+
+
 def test_warm_start_falls_back_to_the_committed_folder(tmp_path):
     """A source recorded at another machine's path is found by its folder name under finals."""
     led = Ledger(tmp_path / "l.jsonl")
@@ -261,13 +294,14 @@ def test_a_paused_packed_chunk_records_nothing(tmp_path, monkeypatch):
         (lambda: _knob_jobs(specs=("coupling_b0", "coupling_b1")),
          "they differ in backdrive"),
         (lambda: SPECS["main"].jobs()[:1] + SPECS["warmstart"].jobs()[:1],
-         "warmstart warm-starts from main/engineered, and a program of several jobs trains "
-         "cold starts only"),
+         "the jobs of one program start cold or from one warm-start source, and these start "
+         "main/oracle from a cold start, warmstart/vq_k4 from main/engineered"),
     ],
 )  # fmt: skip
 def test_groups_that_cannot_share_a_program_are_refused(tmp_path, monkeypatch, jobs, message):
-    """A chunk of several groups that differ in more than packable arena fields, or one of
-    which warm-starts, is refused with a one-line message before any session is built."""
+    """A chunk of several groups that differ in more than packable arena fields, or that
+    do not all start alike (cold, or warm from one source), is refused with a one-line
+    message before any session is built."""
     monkeypatch.undo()
     led = Ledger(tmp_path / "l.jsonl")
     with pytest.raises(ValueError) as err:

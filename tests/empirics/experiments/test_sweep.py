@@ -227,7 +227,8 @@ def test_knob_values_are_packed_two_to_a_program_where_they_fit():
 
 def test_only_jobs_that_can_share_a_program_are_packed():
     """Values of a non-packable field (the episode horizon) stay in programs of their own, as
-    do backdrive 1 (MJX's own step) beside 0, a warm start, and chunks of other seeds."""
+    do backdrive 1 (MJX's own step) beside 0, a warm start beside a cold start, and chunks
+    of other seeds; warm starts from one source pack as cold starts do."""
     tp = W.Throughput(2.99e6, overhead_s=90.0, max_seeds=25, half_seeds=26.7)
 
     def packed_specs(specs, seeds=None):
@@ -237,10 +238,33 @@ def test_only_jobs_that_can_share_a_program_are_packed():
     assert packed_specs(_knob_specs(120, 60, field="horizon")) == [("knob0",), ("knob1",)]
     assert packed_specs(_knob_specs(0.0, 1.0)) == [("knob0",), ("knob1",)]
     warm = _knob_specs(0.0, 0.2, trainer=(("warm_start", "main/engineered"),))
-    assert packed_specs(warm) == [("knob0",), ("knob1",)]
+    assert packed_specs(warm) == [("knob0", "knob1")]
+    (cold,) = _knob_specs(0.2)
+    assert packed_specs([warm[0], cold]) == [("knob0",), ("knob0",)]
     a, b = _knob_specs(0.0, 0.2)
     jobs = a.jobs(tuple(range(10))) + b.jobs(tuple(range(10, 20)))
     assert [c.specs for c in W.pack_chunks(W.plan_chunks(jobs, tp))] == [("knob0",), ("knob1",)]
+
+
+def test_the_warm_start_controls_are_planned_two_to_a_program():
+    """On the partial arena's fitted curve the four warm-start specs (one source; they differ
+    in the parts taken fresh and the codebook's start) pack in pairs, each pair a program of
+    50 seeds that takes less than its two jobs one after the other."""
+    jobs = [
+        j
+        for name in ("warmstart", "warmstart_letters", "warmstart_fresh_receiver",
+                     "warmstart_fresh_sender")
+        for j in SPECS[name].jobs()
+        if j.arena == PARTIAL
+    ]  # fmt: skip
+    alone = W.plan_chunks(jobs, PARTIAL_TP)
+    chunks = W.pack_chunks(alone)
+    assert [c.specs for c in chunks] == [
+        ("warmstart", "warmstart_letters"),
+        ("warmstart_fresh_receiver", "warmstart_fresh_sender"),
+    ]
+    one = alone[0].seconds_per_segment
+    assert all(c.n_seeds == 50 and one < c.seconds_per_segment < 2 * one for c in chunks)
 
 
 def test_a_chunk_of_several_segments_holds_no_more_seeds_than_its_checkpoint_carries():

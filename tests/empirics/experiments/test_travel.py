@@ -75,3 +75,49 @@ def test_the_modules_examples_hold():
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0
+
+
+def _paused(tmp_path, name, meta):
+    """A ``ck_<name>.tgz`` as the queue returns it: the run folder with its ``state.npz``."""
+    import tarfile
+
+    import numpy as np
+
+    from empirics.ppo import checkpoint
+
+    run = tmp_path / "ck" / name
+    run.mkdir(parents=True)
+    checkpoint.save(run / "state.npz", {"w": np.zeros(3, np.float32)}, meta)
+    out = tmp_path / "resume" / f"ck_{name}.tgz"
+    out.parent.mkdir(exist_ok=True)
+    with tarfile.open(out, "w:gz") as tar:
+        tar.add(run, arcname=name)
+    return out
+
+
+def test_a_paused_checkpoint_is_finished_once_the_ledger_holds_every_seed(tmp_path):
+    """A paused run's file names the ledger keys of its seeds (each packed job by its own
+    spec and label); it is finished when every key is recorded, not before; a file with no
+    readable state is never called finished."""
+    from empirics.experiments.travel import finished_resume_files, resume_keys
+
+    config = {"arena": "toy", "total_steps": 96}
+    one = _paused(tmp_path, "a", {"config": config, "spec": "s", "label": "vq_k4", "seeds": [0, 1]})
+    pack = [
+        {"spec": "p", "label": "vq_k4", "seeds": [0]},
+        {"spec": "q", "label": "vq_k4", "seeds": [0]},
+    ]
+    two = _paused(
+        tmp_path,
+        "b",
+        {"config": config, "spec": "p", "label": "vq_k4", "seeds": [0, 0], "pack": pack},
+    )
+    (tmp_path / "resume" / "ck_junk.tgz").write_bytes(b"not a tar")
+    assert resume_keys(one) == [("s", "toy", "vq_k4", 0, 96), ("s", "toy", "vq_k4", 1, 96)]
+    assert resume_keys(two) == [("p", "toy", "vq_k4", 0, 96), ("q", "toy", "vq_k4", 0, 96)]
+    held = {("s", "toy", "vq_k4", 0, 96), ("p", "toy", "vq_k4", 0, 96)}
+    assert finished_resume_files(tmp_path / "resume", held.__contains__) == []
+    held |= {("s", "toy", "vq_k4", 1, 96)}
+    assert finished_resume_files(tmp_path / "resume", held.__contains__) == [one]
+    held |= {("q", "toy", "vq_k4", 0, 96)}
+    assert finished_resume_files(tmp_path / "resume", held.__contains__) == [one, two]

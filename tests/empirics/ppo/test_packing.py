@@ -140,7 +140,7 @@ def _argv(tmp_path, *extra: str) -> list[str]:
         (("--spec", "pa", "--pack", "pb:horizon=8"), "differ in horizon"),
         (("--spec", "pa", "--pack", "pb:nosuch=1"), "unknown config field"),
         (("--spec", "pa", "--pack", "main"), "--pack main: spec 'main' trains the arenas"),
-        (("--spec", "pa", "--pack", "pb", "--warm-start", "d"), "cold starts only"),
+        (("--spec", "pa", "--pack", "pb", "--warm-start", "d"), "--warm-start d: no such folder"),
     ],
 )
 def test_train_refuses_a_bad_pack_before_any_work(tmp_path, capsys, extra, message):
@@ -250,3 +250,101 @@ def test_module_doctests():
 
     result = doctest.testmod(packing)
     assert result.attempted > 0 and result.failed == 0
+
+
+# ------------------------------------------------------------------------ warm starts
+def _leaves(tree) -> list[np.ndarray]:
+    return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
+
+
+def test_a_cold_job_whose_codebook_starts_elsewhere_starts_as_alone(tmp_path):
+    """Two cold jobs that differ only in where the codebook starts share a program; each
+    seed's first parameters are its session's alone (the letters job's codebook at the
+    one-hot letters, the other's from its key), bit for bit."""
+    letters = TrainConfig(channel_overrides=(("init_codebook", "letters"),), **TINY)
+    packed = TrainSession(
+        tiny(), [0, 1], spec="sa", checkpoint_dir=tmp_path, pack=[PackedJob(letters, (0, 1), "sb")]
+    )
+    packed.load_or_init()
+    for i, (config, spec) in enumerate(((tiny(), "sa"), (letters, "sb"))):
+        alone = TrainSession(config, [0, 1], spec=spec, checkpoint_dir=tmp_path / "alone")
+        alone.load_or_init()
+        mine = jax.tree.map(lambda x, i=i: x[2 * i : 2 * i + 2], packed.state.params)
+        for x, y in zip(_leaves(mine), _leaves(alone.state.params), strict=True):
+            np.testing.assert_array_equal(x, y)
+    book = np.asarray(packed.state.params["channel"]["codebook"])
+    np.testing.assert_array_equal(book[2], np.eye(*book.shape[1:], dtype=np.float32))
+    assert not np.allclose(book[0], book[2])
+
+
+@pytest.mark.slow
+def test_packed_warm_starts_equal_separate_runs_seed_by_seed(tmp_path):
+    """Three warm-start jobs from one source share one program: the warm start itself, one
+    that takes the receiver fresh, one whose codebook starts at the engineered letters (a
+    channel field that sets only the first parameters). Each job's first state is the one its
+    session alone begins from; its records carry its own hash, ``warm_fresh`` and success,
+    and its final parameters equal the separate run's to float tolerance."""
+    source = TrainSession(tiny(), [0, 1], spec="src", checkpoint_dir=tmp_path / "src")
+    assert source.train()
+    source.finish()
+    src = source.run_dir
+    letters = TrainConfig(channel_overrides=(("init_codebook", "letters"),), **TINY)
+    jobs = [
+        ("wa", tiny(), ()),
+        ("wb", tiny(), ("receiver",)),
+        ("wc", letters, ()),
+    ]
+    assert packing.pack_problem([c for _, c, _ in jobs]) is None
+
+    def alone(spec, config, fresh):
+        return TrainSession(
+            config, [0, 1], spec=spec, checkpoint_dir=tmp_path / "s", warm_start=src,
+            warm_fresh=fresh,
+        )  # fmt: skip
+
+    (s0, c0, f0), *rest = jobs
+    packed = TrainSession(
+        c0, [0, 1], spec=s0, checkpoint_dir=tmp_path / "p", warm_start=src, warm_fresh=f0,
+        pack=[PackedJob(c, (0, 1), sp, warm_fresh=f) for sp, c, f in rest],
+    )  # fmt: skip
+    separate = [alone(*j) for j in jobs]
+    assert [j.config_hash for j in packed.jobs] == [s.config_hash for s in separate]
+    packed.load_or_init()
+    for i, s in enumerate(separate):
+        s.load_or_init()
+        mine = jax.tree.map(lambda x, i=i: x[2 * i : 2 * i + 2], packed.state.params)
+        for x, y in zip(_leaves(mine), _leaves(s.state.params), strict=True):
+            np.testing.assert_array_equal(x, y)
+    # the letters job's codebook starts at the one-hot letters, the others' from their keys
+    book = np.asarray(packed.state.params["channel"]["codebook"])
+    np.testing.assert_array_equal(book[4], np.eye(*book.shape[1:], dtype=np.float32))
+    assert not np.allclose(book[0], book[4])
+    assert packed.train()
+    got = packed.finish()
+    want = []
+    for s in separate:
+        assert s.train()
+        want.extend(s.finish())
+    assert [(r["spec"], r["seed"]) for r in got] == [(r["spec"], r["seed"]) for r in want]
+    for g, w in zip(got, want, strict=True):
+        assert g["config_hash"] == w["config_hash"] and g["warm_start"] == str(src)
+        assert g.get("warm_fresh") == w.get("warm_fresh") and g["n_jobs_program"] == 3
+        np.testing.assert_allclose(g["success"], w["success"], atol=1e-6)
+        np.testing.assert_allclose(g["return"], w["return"], rtol=1e-5, atol=1e-6)
+        for x, y in zip(_finals(g), _finals(w), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-6)
+    assert got[2]["warm_fresh"] == ["receiver"] and "warm_fresh" not in got[0]
+
+
+def test_a_warm_start_packed_with_a_cold_start_is_refused_before_any_work(tmp_path, capsys):
+    """A program has one first-state rule: the warm start packed with the main spec's cold
+    start is one line on stderr naming the cold spec, exit 2, nothing written."""
+    argv = [
+        "--arena", "bimanual_pc", "--condition", "vq_k4", "--seeds", "1", "--steps", "96",
+        "--spec", "warmstart", "--pack", "main", "--warm-start", str(tmp_path / "src"),
+        "--checkpoint-dir", str(tmp_path / "ck"), "--ledger", str(tmp_path / "l.jsonl"),
+    ]  # fmt: skip
+    assert train_commands.run_cli(_parser().parse_args(argv)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--pack main: spec 'main' is not a warm start" in err[0]
+    assert not (tmp_path / "ck").exists() and not (tmp_path / "l.jsonl").exists()
