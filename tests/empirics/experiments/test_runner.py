@@ -131,14 +131,21 @@ def test_warm_start_found_through_source_checkpoints(tmp_path):
     assert got == {run_a: list(range(10)), run_b: list(range(10, 15))}
 
 
-def test_a_specs_fresh_parts_reach_the_session(tmp_path):
-    """Under warmstart_fresh_receiver every session is built with warm_fresh=("receiver",);
-    under the plain warm start with none."""
-    led = Ledger(tmp_path / "l.jsonl")
+def _engineered_source(tmp_path: Path, led: Ledger) -> Path:
+    """The warm start's source on the partial arena: 25 recorded engineered seeds whose
+    (empty) final parameters are in one run folder, which is returned."""
     eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
     run = _finals(tmp_path / "run", range(25))
     for j in eng:
         led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
+    return run
+
+
+def test_a_specs_fresh_parts_reach_the_session(tmp_path):
+    """Under warmstart_fresh_receiver every session is built with warm_fresh=("receiver",);
+    under the plain warm start with none."""
+    led = Ledger(tmp_path / "l.jsonl")
+    _engineered_source(tmp_path, led)
     FakeSession.made.clear()
     for spec in ("warmstart_fresh_receiver", "warmstart"):
         runner.run_chunk(SPECS[spec].jobs()[:2], led, session_factory=FakeSession, finals=())
@@ -153,10 +160,7 @@ def test_the_warm_start_controls_train_as_one_program_of_their_jobs(tmp_path, mo
     own fresh parts. Every seed is recorded once, under its own spec."""
     monkeypatch.undo()  # the real train_config and pack_problem
     led = Ledger(tmp_path / "l.jsonl")
-    eng = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL and j.condition == "engineered"]
-    run = _finals(tmp_path / "run", range(25))
-    for j in eng:
-        led.append(_record(j, checkpoint=f"{run}/final_seed{j.seed}.npz"))
+    run = _engineered_source(tmp_path, led)
     FakeSession.made.clear()
     pairs = (
         ("warmstart", "warmstart_letters"),

@@ -257,6 +257,18 @@ def _leaves(tree) -> list[np.ndarray]:
     return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
 
 
+def _assert_starts_as_alone(packed: TrainSession, alone: list[TrainSession]) -> None:
+    """Each job's seeds of ``packed`` begin from the parameters of its session ``alone``,
+    bit for bit (jobs in order, the same number of seeds each)."""
+    packed.load_or_init()
+    n = len(packed.seeds)
+    for i, s in enumerate(alone):
+        s.load_or_init()
+        mine = jax.tree.map(lambda x, i=i: x[n * i : n * (i + 1)], packed.state.params)
+        for x, y in zip(_leaves(mine), _leaves(s.state.params), strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
 def test_a_cold_job_whose_codebook_starts_elsewhere_starts_as_alone(tmp_path):
     """Two cold jobs that differ only in where the codebook starts share a program; each
     seed's first parameters are its session's alone (the letters job's codebook at the
@@ -265,13 +277,11 @@ def test_a_cold_job_whose_codebook_starts_elsewhere_starts_as_alone(tmp_path):
     packed = TrainSession(
         tiny(), [0, 1], spec="sa", checkpoint_dir=tmp_path, pack=[PackedJob(letters, (0, 1), "sb")]
     )
-    packed.load_or_init()
-    for i, (config, spec) in enumerate(((tiny(), "sa"), (letters, "sb"))):
-        alone = TrainSession(config, [0, 1], spec=spec, checkpoint_dir=tmp_path / "alone")
-        alone.load_or_init()
-        mine = jax.tree.map(lambda x, i=i: x[2 * i : 2 * i + 2], packed.state.params)
-        for x, y in zip(_leaves(mine), _leaves(alone.state.params), strict=True):
-            np.testing.assert_array_equal(x, y)
+    alone = [
+        TrainSession(config, [0, 1], spec=spec, checkpoint_dir=tmp_path / "alone")
+        for config, spec in ((tiny(), "sa"), (letters, "sb"))
+    ]
+    _assert_starts_as_alone(packed, alone)
     book = np.asarray(packed.state.params["channel"]["codebook"])
     np.testing.assert_array_equal(book[2], np.eye(*book.shape[1:], dtype=np.float32))
     assert not np.allclose(book[0], book[2])
@@ -309,12 +319,7 @@ def test_packed_warm_starts_equal_separate_runs_seed_by_seed(tmp_path):
     )  # fmt: skip
     separate = [alone(*j) for j in jobs]
     assert [j.config_hash for j in packed.jobs] == [s.config_hash for s in separate]
-    packed.load_or_init()
-    for i, s in enumerate(separate):
-        s.load_or_init()
-        mine = jax.tree.map(lambda x, i=i: x[2 * i : 2 * i + 2], packed.state.params)
-        for x, y in zip(_leaves(mine), _leaves(s.state.params), strict=True):
-            np.testing.assert_array_equal(x, y)
+    _assert_starts_as_alone(packed, separate)
     # the letters job's codebook starts at the one-hot letters, the others' from their keys
     book = np.asarray(packed.state.params["channel"]["codebook"])
     np.testing.assert_array_equal(book[4], np.eye(*book.shape[1:], dtype=np.float32))
