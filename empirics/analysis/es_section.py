@@ -108,21 +108,38 @@ class Row:
         return [f"{c} <- {lender}" for c, lender in self.borrowed]
 
 
+def spec_borrows(spec: str) -> dict[str, tuple[str, int]]:
+    """Per condition the spec ``spec`` borrows, the lending spec and its budget in steps:
+    a paper spec's ``Spec.borrows``, and an ES run's spec ``es_<name>`` borrows as ``name``
+    does, from the lender's ES runs (ES's engineered sender at the paper's budget is as much
+    at its ceiling as PPO's); {} for any other spec.
+
+    >>> spec_borrows("long"), spec_borrows("es_long"), spec_borrows("main")
+    ({'engineered': ('main', 15000000)}, {'engineered': ('es_main', 15000000)}, {})
+    """
+    from empirics.experiments.specs import SPECS
+
+    name = spec.removeprefix("es_")
+    if name not in SPECS:
+        return {}
+    prefix = spec[: len(spec) - len(name)]
+    return {c: (prefix + lender, SPECS[lender].steps) for c, lender in SPECS[name].borrows}
+
+
 def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
     """The table's rows with any record, in :data:`ARENAS` x :data:`ROWS` order; a spec's
     records at several budgets give one row per budget (largest budget last).
 
-    A condition the row's spec borrows (``Spec.borrows``: the longer budget takes the engineered
-    sender's paper-budget run, already at its ceiling) comes from the lender's records of the
-    same arena and seeds, and is listed in :attr:`Row.borrowed`.
+    A condition the row's spec borrows (:func:`spec_borrows`: the longer budget takes the
+    engineered sender's paper-budget run of the same learner, already at its ceiling) comes
+    from the lender's records of the same arena and seeds, and is listed in
+    :attr:`Row.borrowed`.
     """
-    from empirics.experiments.specs import SPECS
-
     out = []
     for arena, _ in ARENAS:
         for learner, spec in ROWS:
             mine = [r for r in records if r["spec"] == spec and r["arena"] == arena]
-            lent = dict(SPECS[spec].borrows) if spec in SPECS else {}
+            lent = spec_borrows(spec)
             for steps in sorted({int(r["steps"]) for r in mine}):
                 success = {
                     c: {
@@ -133,9 +150,8 @@ def rows_of(records: Sequence[Mapping[str, Any]]) -> list[Row]:
                     for c in CONDITIONS
                 }
                 borrowed = []
-                for c, lender in lent.items():
+                for c, (lender, steps_lender) in lent.items():
                     if c in success and not success[c]:
-                        steps_lender = SPECS[lender].steps
                         success[c] = {
                             int(r["seed"]): float(r["success"])
                             for r in records

@@ -128,6 +128,19 @@ def test_longer_budget_borrows_engineered_from_the_paper_budget(tmp_path):
     assert main_row.borrowed == ()  # main trains engineered itself
 
 
+def test_es_longer_budget_borrows_from_es_runs_not_ppo_ones():
+    """ES's `long` runs (spec es_long) take the engineered sender from ES's paper-budget runs
+    (es_main), never from PPO's: with both on record, the row pairs ES's own seeds."""
+    recs = (
+        _records("main", "bimanual_pc", "engineered", [0.0] * 10)
+        + _records("es_main", "bimanual_pc", "engineered", ENG)
+        + _records("es_long", "bimanual_pc", "vq_k4", VQ, steps=60_000_000)
+    )
+    es_long = next(r for r in rows_of(recs) if r.spec == "es_long")
+    assert es_long.borrowed == (("engineered", "es_main"),)
+    assert [es_long.success["engineered"][s] for s in range(10)] == ENG
+
+
 @pytest.mark.parametrize(
     ("es_values", "phrase"),
     [([0.2] * 5 + [0.3] * 5, "finds less"), ([1.0] * 10, "finds more"), (None, "not distinguish")],
