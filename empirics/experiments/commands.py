@@ -83,7 +83,7 @@ from empirics.experiments.sweep import (
     status_rows,
     throughput_source,
 )
-from empirics.experiments.travel import RESUME_DIR, finished_resume_files, travel
+from empirics.experiments.travel import RESUME_DIR, finished_resume_files, make_snapshot, travel
 from empirics.overrides import field_value_argument
 
 #: what one job of empirics/experiments/gpu_queue.sh trains (its SEEDS and STEPS defaults)
@@ -103,6 +103,11 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
     a = sub.add_parser("adopt", help="append a finished run folder's records to the ledger")
     a.add_argument("run_dir", help="folder with records.json and final_seed<s>.npz files")
     a.add_argument("--ledger", default=str(default_ledger_path()), help="ledger (must exist)")
+    snap = sub.add_parser(
+        "snapshot",
+        help="write the code snapshot a device command runs (.gpu_tree) and say what travels",
+    )
+    snap.add_argument("--rev", default="HEAD", help="the commit to snapshot (default HEAD)")
     c = sub.add_parser("compact", help="drop the critics from a run folder's final parameters")
     c.add_argument("run_dir", help="folder with final_seed<s>.npz files")
     r = sub.add_parser(
@@ -865,6 +870,15 @@ def run_cli(args) -> int:
                 f"adopted {added} new of {len(records)} records from {args.run_dir} into "
                 f"{args.ledger}; diverged seeds: {diverged or 'none'}"
             )
+            return 0
+        if args.action == "snapshot":
+            root = default_ledger_path().parent.parent
+            try:
+                dest = make_snapshot(root, args.rev)
+            except RuntimeError as err:
+                print(f"ratebound sweep snapshot: error: {err}", file=sys.stderr)
+                return 2
+            print(f"snapshot of {args.rev} in {dest}; {travel(root).describe()}")
             return 0
         if args.action == "compact":
             from empirics.experiments.finals import compact_run

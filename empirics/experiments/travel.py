@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import io
 import json
+import shutil
 import subprocess
 import tarfile
 from collections.abc import Callable, Iterable, Sequence
@@ -30,6 +31,7 @@ from pathlib import Path
 __all__ = [
     "CARRIED",
     "finished_resume_files",
+    "make_snapshot",
     "resume_keys",
     "RESUME_DIR",
     "SNAPSHOT_DIR",
@@ -97,6 +99,38 @@ def snapshot_bytes(root: Path, paths: Iterable[str] = SNAPSHOT_PATHS) -> int:
     """The bytes of a code snapshot not made yet: the tracked files under ``paths``."""
     out = _git(root, "ls-files", "-z", "--", *paths)
     return sum(path_bytes(root / n) for n in out.decode().split("\0") if n)
+
+
+def make_snapshot(root: Path, rev: str = "HEAD") -> Path:
+    """Write the code snapshot of commit ``rev`` to ``root/``:data:`SNAPSHOT_DIR`, replacing
+    one there: ``git archive`` of :data:`SNAPSHOT_PATHS` (the tracked files at ``rev``, not
+    the working tree's), with ``results`` a link to the checkout's. Returns its folder.
+
+    Raises
+    ------
+    RuntimeError
+        ``rev`` names no commit, or git fails.
+    """
+    root = Path(root)
+    dest = root / SNAPSHOT_DIR
+    archive = _git(root, "archive", "--format=tar", rev, "--", *_present(root, rev))
+    if dest.is_symlink() or dest.is_file():
+        dest.unlink()
+    elif dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir()
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(dest, filter="data")
+    (dest / "results").symlink_to(Path("..") / "results")
+    return dest
+
+
+def _present(root: Path, rev: str) -> list[str]:
+    """The :data:`SNAPSHOT_PATHS` that commit ``rev`` holds (``git archive`` refuses a path
+    it lacks)."""
+    out = _git(root, "ls-tree", "--name-only", rev, "--", *SNAPSHOT_PATHS)
+    names = set(out.decode().split())
+    return [p for p in SNAPSHOT_PATHS if p in names]
 
 
 @dataclass(frozen=True)

@@ -121,3 +121,32 @@ def test_a_paused_checkpoint_is_finished_once_the_ledger_holds_every_seed(tmp_pa
     assert finished_resume_files(tmp_path / "resume", held.__contains__) == [one]
     held |= {("q", "toy", "vq_k4", 0, 96)}
     assert finished_resume_files(tmp_path / "resume", held.__contains__) == [one, two]
+
+
+def test_the_snapshot_holds_the_commits_code_and_links_results(tmp_path):
+    """The snapshot is the code of the commit, not the working tree's edits; it replaces an
+    older snapshot, links ``results`` to the checkout's, and is what ``travel`` then counts."""
+    from empirics.experiments.travel import make_snapshot
+
+    root = _checkout(tmp_path)
+    (root / "results").mkdir()
+    (root / "results" / "ledger.jsonl").write_text("{}\n")
+    _git(root, "add", "results")
+    _git(root, "commit", "-q", "-m", "results")
+    (root / "empirics" / "code.py").write_bytes(bytes(10))  # an edit not committed
+    (root / SNAPSHOT_DIR / "stale").mkdir(parents=True)
+    snap = make_snapshot(root)
+    assert sorted(p.name for p in snap.iterdir()) == ["empirics", "results"]
+    assert (snap / "empirics" / "code.py").stat().st_size == 1000
+    assert (snap / "results").is_symlink() and (snap / "results" / "ledger.jsonl").is_file()
+    assert travel(root).carried[SNAPSHOT_DIR] == 1000 + len("../results")
+
+
+def test_a_snapshot_of_no_commit_is_refused_in_one_line(capsys):
+    """`sweep snapshot --rev` of a name that is no commit: one line on stderr, exit 2, and
+    the checkout's snapshot folder is not touched."""
+    from empirics.cli import main
+
+    assert main(["sweep", "snapshot", "--rev", "no-such-commit-xyz"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ratebound sweep snapshot: error: git ls-tree")
