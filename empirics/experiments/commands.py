@@ -80,6 +80,7 @@ from empirics.experiments.sweep import (
     pack_commands,
     pending,
     plan_chunks,
+    seed_bytes,
     status_rows,
     throughput_source,
 )
@@ -581,13 +582,18 @@ RETURN_FILE_MIB = 16.0
 CHECKPOINT_SIZES = "checkpoint_sizes.json"
 
 
+def _project_root() -> Path:
+    """The checkout this project's ledger lives in (what a device command carries)."""
+    return default_ledger_path().parent.parent
+
+
 def carry_mib(root: Path | None = None) -> tuple[float, str]:
     """The MiB a paused checkpoint may weigh packed, and where that came from: the room the
     travelling tree of the checkout ``root`` (default: this project's) leaves beside its
     tracked files, the wheels and the code snapshot (:func:`empirics.experiments.travel.travel`),
     at most a returned file's :data:`RETURN_FILE_MIB`; :data:`CARRY_MIB` where ``root`` is no
     git checkout."""
-    root = default_ledger_path().parent.parent if root is None else root
+    root = _project_root() if root is None else root
     try:
         t = travel(root)
     except (RuntimeError, OSError) as exc:
@@ -615,11 +621,7 @@ def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
         if path.is_file():
             sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
             limits = carry_limits(sizes, mib * 2**20)
-            short = sorted(
-                a
-                for a, conds in sizes.items()
-                if max(float(c["gzip_bytes_per_seed"]) for c in conds.values()) > mib * 2**20
-            )
+            short = sorted(a for a, b in seed_bytes(sizes).items() if b > mib * 2**20)
             if short:
                 print(
                     f"note: {mib:.1f} MiB of room holds not one seed's checkpoint of "
@@ -852,7 +854,7 @@ def run_cli(args) -> int:
             target = Ledger(args.ledger, must_exist=True)
             added = target.merge(args.source)
             print(f"merged {added} new records from {args.source} into {args.ledger}")
-            resume = Path(args.ledger).resolve().parent / "resume"
+            resume = Path(args.ledger).resolve().parent / Path(RESUME_DIR).name
             for done in finished_resume_files(resume, target.has):
                 print(
                     f"note: {done} is the checkpoint of a run the ledger now holds whole; "
@@ -872,7 +874,7 @@ def run_cli(args) -> int:
             )
             return 0
         if args.action == "snapshot":
-            root = default_ledger_path().parent.parent
+            root = _project_root()
             try:
                 dest = make_snapshot(root, args.rev)
             except RuntimeError as err:

@@ -72,6 +72,7 @@ __all__ = [
     "pending",
     "status_rows",
     "carry_limits",
+    "seed_bytes",
     "plan_chunks",
     "pack_commands",
     "command_seconds",
@@ -354,6 +355,19 @@ def _check_safety(safety: float) -> None:
         raise ValueError(f"safety must be in (0, 1], got {safety}")
 
 
+def seed_bytes(sizes: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> dict[str, float]:
+    """Per arena of ``sizes`` (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``),
+    the packed bytes of one seed's paused checkpoint under its largest condition.
+
+    >>> seed_bytes({"a": {"x": {"gzip_bytes_per_seed": 3e6}, "y": {"gzip_bytes_per_seed": 4e6}}})
+    {'a': 4000000.0}
+    """
+    return {
+        arena: max(float(c["gzip_bytes_per_seed"]) for c in conds.values())
+        for arena, conds in sizes.items()
+    }
+
+
 def carry_limits(
     sizes: Mapping[str, Mapping[str, Mapping[str, Any]]],
     carry_bytes: float,
@@ -368,10 +382,7 @@ def carry_limits(
     ...              12e6, {"b": "a"})
     {'a': 3, 'b': 3}
     """
-    out = {}
-    for arena, conds in sizes.items():
-        worst = max(float(c["gzip_bytes_per_seed"]) for c in conds.values())
-        out[arena] = max(1, math.floor(carry_bytes / worst))
+    out = {a: max(1, math.floor(carry_bytes / worst)) for a, worst in seed_bytes(sizes).items()}
     for arena, twin in twins.items():
         if arena not in out and twin in out:
             out[arena] = out[twin]

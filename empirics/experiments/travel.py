@@ -20,7 +20,6 @@ those paths' tracked bytes (:func:`snapshot_bytes`).
 from __future__ import annotations
 
 import io
-import json
 import shutil
 import subprocess
 import tarfile
@@ -192,10 +191,9 @@ def resume_keys(tgz: Path) -> list[tuple[str, str, str, int, int]] | None:
             if member is None:
                 return None
             data = tar.extractfile(member).read()
-        import numpy as np
+        from empirics.ppo.checkpoint import read_meta
 
-        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-            meta = json.loads(str(npz["__meta__"]))
+        meta = read_meta(io.BytesIO(data))
         arena, steps = meta["config"]["arena"], int(meta["config"]["total_steps"])
         jobs = meta.get("pack") or [
             {"spec": meta["spec"], "label": meta["label"], "seeds": meta["seeds"]}

@@ -303,7 +303,6 @@ class TrainSession:
         if self.warm_fresh and self.warm_start is None:
             raise ValueError(f"warm_fresh {list(self.warm_fresh)} needs a warm start")
         for j in pack:
-            check_warm_fresh(j.warm_fresh)
             if j.warm_fresh and self.warm_start is None:
                 raise ValueError(f"warm_fresh {list(j.warm_fresh)} needs a warm start")
         checkpoint_dir = Path(checkpoint_dir)
@@ -422,9 +421,9 @@ class TrainSession:
         return warm_start_state(self.trainer, self.warm_start, self.seeds, self.warm_fresh)
 
     def _first_states_differ(self) -> bool:
-        """Whether some packed job's channel overrides (those that set only its initial
-        parameters, :func:`packing.program_overrides`) differ from the session's own, so that
-        its seeds cannot start from the session's trainer."""
+        """Whether some packed job's channel overrides differ from the session's own (by
+        :func:`packing.pack_problem`, only in fields that set the channel's initial
+        parameters), so that its seeds cannot start from the session's trainer."""
         return any(j.config.channel_overrides != self.config.channel_overrides for j in self.jobs)
 
     def _packed_first_state(self):
