@@ -344,6 +344,103 @@ def _reading(rows: Sequence[Row], contrasts: Mapping[tuple[int, str], Any], adj)
     return out
 
 
+#: learner -> (its paper-budget spec, its longer-budget spec)
+BUDGETS: dict[str, tuple[str, str]] = {"PPO": ("main", "long"), "ES": ("es_main", "es_long")}
+
+
+def _counts(diffs: Sequence[float], tol: float = 1e-12) -> str:
+    """``"3 higher, 2 lower, 5 unchanged"`` for per-seed differences."""
+    up = sum(d > tol for d in diffs)
+    down = sum(d < -tol for d in diffs)
+    return f"{up} higher, {down} lower, {len(diffs) - up - down} unchanged"
+
+
+def _budget_change(rows: Sequence[Row]) -> list[str]:
+    """Computed sentences, per arena and learner with both budgets, on what the longer
+    budget changes on the seeds trained at both.
+
+    A longer row usually has fewer seeds than the paper-budget row, so set beside it its
+    contrasts are wider for that alone. Here both budgets are read on the same seeds:
+    per condition the longer row trains, ``long - paper`` paired by seed (and how many seeds
+    rise, fall or stay), then the matched-rate contrast ``engineered - vq_k4`` at each budget
+    on those seeds, which says whether a reading that differs between the table's rows is
+    the budget's or the seeds'.
+    """
+    out = []
+    by = {(r.arena, r.spec): r for r in rows}
+    for arena, _ in ARENAS:
+        for learner, (paper_spec, long_spec) in BUDGETS.items():
+            paper, longer = by.get((arena, paper_spec)), by.get((arena, long_spec))
+            if paper is None or longer is None or longer.steps <= paper.steps:
+                continue
+            lent = {c for c, _ in longer.borrowed}
+            cells, moved = [], []
+            for cond in CONDITIONS:
+                if cond in lent:
+                    continue
+                a, b = longer.success[cond], paper.success[cond]
+                seeds = sorted(set(a) & set(b))
+                if len(seeds) < 2:
+                    continue
+                diffs = [a[k] - b[k] for k in seeds]
+                c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
+                cells.append(
+                    f"{cond} {interval(c.mean, c.low, c.high, sign=True)} (n={c.n}; "
+                    f"{_counts(diffs)})"
+                )
+                if c.low > 0 or c.high < 0:
+                    moved.append(cond)
+            if not cells:
+                continue
+            ratio = longer.steps / paper.steps
+            text = (
+                f"What the longer budget changes, {learner} on {arena}, "
+                f"{longer.steps / 1e6:g} M minus {paper.steps / 1e6:g} M on the seeds trained "
+                "at both (paired by seed): " + "; ".join(cells) + ". "
+            )
+            text += (
+                f"At {_joined(moved)} the {ratio:g} x budget moves held-out success "
+                "distinguishably from the paper budget's."
+                if moved
+                else f"No condition's held-out success moves distinguishably with a "
+                f"{ratio:g} x budget on these seeds."
+            )
+            shortfall = []
+            for row in (paper, longer):
+                eng, vq = row.success["engineered"], row.success["vq_k4"]
+                seeds = sorted(set(eng) & set(vq) & set(longer.success["vq_k4"]))
+                if len(seeds) < 2:
+                    break
+                c = stats.paired_contrast([eng[k] for k in seeds], [vq[k] for k in seeds])
+                shortfall.append((row, c))
+            if len(shortfall) == 2:
+                (_, c0), (_, c1) = shortfall
+                text += (
+                    f" Engineered − vq_k4 on the same {c1.n} seeds: "
+                    f"{interval(c0.mean, c0.low, c0.high, sign=True)} at "
+                    f"{paper.steps / 1e6:g} M, {interval(c1.mean, c1.low, c1.high, sign=True)} "
+                    f"at {longer.steps / 1e6:g} M"
+                )
+                n_paper = len(set(paper.success["engineered"]) & set(paper.success["vq_k4"]))
+                same_verdict = (c0.low > 0) == (c1.low > 0)
+                if same_verdict and n_paper > c1.n:
+                    text += (
+                        f"; on these seeds both budgets read alike, so where the table's "
+                        f"rows differ, that is their seeds (n={c1.n} against {n_paper}), not "
+                        "the budget."
+                    )
+                elif same_verdict:
+                    text += "; both budgets read alike."
+                else:
+                    text += (
+                        "; on these seeds the shortfall "
+                        + ("closes" if c0.low > 0 else "opens")
+                        + " with the longer budget."
+                    )
+            out.append(text)
+    return out
+
+
 def _learners_compared(rows: Sequence[Row]) -> str | None:
     """One computed sentence on the paper's arena at the paper's budget: ES's ``vq_k4`` minus
     PPO's, paired by seed, and what it says of the paper's reading that the matched-rate
@@ -531,6 +628,8 @@ def es_section(
     budget = _budget_lines(rows, records)
     if budget:
         lines += [*budget, ""]
+    for change in _budget_change(rows):
+        lines += [change, ""]
     versus = _learners_compared(rows)
     if versus:
         lines += [versus, ""]

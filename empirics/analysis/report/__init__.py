@@ -41,7 +41,12 @@ from empirics.analysis.report.build import (
 )
 from empirics.analysis.report.formatting import EARLIER_LABEL
 from empirics.analysis.report.learners import channel_rates
-from empirics.analysis.report.learning import CURVE_READINGS, curve_at
+from empirics.analysis.report.learning import (
+    CURVE_READINGS,
+    CURVE_TOLERANCE,
+    curve_at,
+    curve_near,
+)
 from empirics.analysis.report.output import (
     draw_figures,
     ledger_source,
@@ -76,7 +81,9 @@ __all__ = [
     "EARLIER_LABEL",
     "SECTION_PROVIDERS",
     "CURVE_READINGS",
+    "CURVE_TOLERANCE",
     "curve_at",
+    "curve_near",
     "contrast_history",
     "diverged_seeds",
     "nonsignificant",

@@ -15,8 +15,13 @@ from empirics.analysis.report.document import Heading, Paragraph, Section, Table
 from empirics.analysis.report.formatting import natural_key, number
 from empirics.experiments.specs import SPECS
 
-#: environment steps at which the learning-curve table reads each record's curves
-CURVE_READINGS: tuple[int, ...] = (1_000_000, 2_000_000, 5_000_000, 10_000_000, 15_000_000)
+#: environment steps at which the learning-curve table reads each record's curves (a column
+#: appears only where some run's budget reaches it)
+CURVE_READINGS: tuple[int, ...] = (
+    1_000_000, 2_000_000, 5_000_000, 10_000_000, 15_000_000, 30_000_000, 60_000_000
+)  # fmt: skip
+#: how far, as a share of the step count, the table's reading may lie from it
+CURVE_TOLERANCE = 0.25
 
 
 def curve_at(curve: Sequence[Sequence[float]], steps: int) -> float | None:
@@ -29,6 +34,37 @@ def curve_at(curve: Sequence[Sequence[float]], steps: int) -> float | None:
     """
     got = [v for s, v in curve if int(s) <= steps]
     return None if not got or got[-1] is None else float(got[-1])
+
+
+def curve_near(
+    curve: Sequence[Sequence[float]], steps: int, tolerance: float = CURVE_TOLERANCE
+) -> float | None:
+    """The reading of ``[[steps, value], ...]`` taken nearest ``steps``, provided it lies
+    within ``tolerance * steps`` of it (the earlier of two equally near); None otherwise.
+
+    Runs log their curves at intervals that scale with the budget (every ~1 M steps at 15 M,
+    every ~4 M at 60 M) and ES logs after a whole generation, so the last reading at or before
+    a step count can be far older than it: a 60 M run's reading "at 1 M" would be its first
+    point, at 16 k steps. Such a reading is no reading of that step count.
+
+    >>> curve_near([[16_384, 0.0], [4_014_080, 0.5]], 1_000_000) is None
+    True
+    >>> curve_near([[30_976, 0.0], [1_022_208, 0.6]], 1_000_000)
+    0.6
+    >>> curve_near([[8e6, 0.4], [12e6, 0.5]], 10_000_000)
+    0.4
+
+    A reading stored as None (non-finite: the seed diverged) reads as None.
+    """
+    near = [
+        (abs(int(s) - steps), int(s), v)
+        for s, v in curve
+        if abs(int(s) - steps) <= tolerance * steps
+    ]
+    if not near:
+        return None
+    _, _, v = min(near, key=lambda t: (t[0], t[1]))
+    return None if v is None else float(v)
 
 
 def learning_curves_section(records) -> Section:
@@ -45,6 +81,8 @@ def learning_curves_section(records) -> Section:
     out: dict[str, Any] = {}
     if not groups:
         return Section((head, Paragraph("No record carries a training curve yet.")), out)
+    budget = max(int(r["steps"]) for rs in groups.values() for r in rs)
+    readings = [s for s in CURVE_READINGS if s <= budget]
     rows = []
     for (spec, arena, cond), rs in sorted(groups.items(), key=lambda kv: natural_key(kv[0])):
         for name, field in (
@@ -54,23 +92,26 @@ def learning_curves_section(records) -> Section:
             if not any(r.get(field) for r in rs):
                 continue
             means = {}
-            for steps in CURVE_READINGS:
+            for steps in readings:
                 # a run is read only within its step budget
-                got = [curve_at(r.get(field) or [], steps) for r in rs if steps <= int(r["steps"])]
+                got = [
+                    curve_near(r.get(field) or [], steps) for r in rs if steps <= int(r["steps"])
+                ]
                 vals = [v for v in got if v is not None]
                 means[steps] = float(np.mean(vals)) if vals else None
             out.setdefault(f"{spec}/{arena}/{cond}", {})[name] = means
             cells = ["—" if m is None else number(m, 2) for m in means.values()]
             rows.append([spec, arena, cond, str(len(rs)), name, *cells])
     header = ["spec", "arena", "condition", "n", "reading"]
-    header += [f"{s / 1e6:g}M" for s in CURVE_READINGS]
+    header += [f"{s / 1e6:g}M" for s in readings]
     blocks = (
         head,
         Paragraph(
             "Mean over seeds of the training success (stochastic policy, channel in training "
             "mode) and, for codebook channels, the perplexity exp H(k) of the symbols sent, "
-            "each read at the last update at or before the step count, for runs whose budget "
-            "reaches it; `—` where none does. The held-out greedy score is in the tables above."
+            "each read at the logged update nearest the step count, for runs whose budget "
+            f"reaches it and that logged an update within {CURVE_TOLERANCE:.0%} of it; `—` "
+            "where none does. The held-out greedy score is in the tables above."
         ),
         Table.of(header, rows),
     )

@@ -226,3 +226,57 @@ def test_the_modules_examples_hold():
 
     result = doctest.testmod(es_section)
     assert result.attempted > 0 and result.failed == 0
+
+
+def _budget_paragraph(lines):
+    return next(line for line in lines if line.startswith("What the longer budget changes"))
+
+
+def test_the_longer_budget_is_read_against_the_paper_budget_on_the_same_seeds(tmp_path):
+    """Where the longer row repeats the paper row's first seeds, nothing moves, the
+    shortfall reads alike at both budgets on those seeds, and the section names the seeds
+    (10 against 25), not the budget, as what differs between the table's rows."""
+    vq = list(np.clip(0.7 + 0.2 * RNG.standard_normal(25), 0, 1))
+    sil = list(np.clip(0.5 + 0.1 * RNG.standard_normal(25), 0, 1))
+    recs = (
+        _records("main", "bimanual_pc", "engineered", [1.0] * 25)
+        + _records("main", "bimanual_pc", "vq_k4", vq)
+        + _records("main", "bimanual_pc", "silence", sil)
+        + _records("long", "bimanual_pc", "vq_k4", vq[:10], steps=60_000_000)
+        + _records("long", "bimanual_pc", "silence", sil[:10], steps=60_000_000)
+    )
+    lines, _ = es_section(recs, tmp_path)
+    text = _budget_paragraph(lines)
+    assert "PPO on bimanual_pc, 60 M minus 15 M" in text
+    assert "vq_k4 +0.000 [+0.000, +0.000] (n=10; 0 higher, 0 lower, 10 unchanged)" in text
+    changes = text.split("(paired by seed): ")[1].split(". ")[0]
+    assert changes.startswith("vq_k4 ") and "; silence " in changes
+    assert "engineered" not in changes  # borrowed from main, so not a change of budget
+    assert "No condition's held-out success moves distinguishably with a 4 x budget" in text
+    c = stats.paired_contrast([1.0] * 10, vq[:10])
+    assert f"on the same 10 seeds: {c.mean:+.3f}" in text
+    assert "that is their seeds (n=10 against 25), not the budget" in text
+
+
+def test_a_longer_budget_that_lifts_every_seed_closes_the_shortfall(tmp_path):
+    """Where the longer budget takes every seed's vq_k4 to the engineered sender's 1.0, the
+    paired change is above 0 and the shortfall on those seeds closes."""
+    vq = [0.5, 0.6, 0.7, 0.55, 0.65, 0.6, 0.75, 0.5, 0.7, 0.6]
+    recs = (
+        _records("main", "bimanual_pc", "engineered", ENG)
+        + _records("main", "bimanual_pc", "vq_k4", vq)
+        + _records("long", "bimanual_pc", "vq_k4", [1.0] * 10, steps=60_000_000)
+    )
+    text = _budget_paragraph(es_section(recs, tmp_path)[0])
+    assert f"vq_k4 {1 - np.mean(vq):+.3f}" in text and "10 higher, 0 lower, 0 unchanged" in text
+    assert "At vq_k4 the 4 x budget moves held-out success distinguishably" in text
+    assert "the shortfall closes with the longer budget" in text
+
+
+def test_no_budget_paragraph_without_both_budgets(tmp_path):
+    """A learner with only its paper budget gets no such paragraph."""
+    recs = _records("main", "bimanual_pc", "vq_k4", VQ) + _records(
+        "main", "bimanual_pc", "engineered", ENG
+    )
+    lines, _ = es_section(recs, tmp_path)
+    assert not any(line.startswith("What the longer budget changes") for line in lines)

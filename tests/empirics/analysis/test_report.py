@@ -409,24 +409,30 @@ def test_records_outside_the_tables_sort_codebook_sizes_by_number():
     assert at == sorted(at)
 
 
-def test_learning_curves_read_each_seed_at_or_before_the_step():
-    """The learning-curve table averages, over seeds, each record's last reading at or
-    before every step count; a curve that starts later reads '—' there."""
+def test_learning_curves_read_each_seed_at_the_logged_update_nearest_the_step():
+    """The learning-curve table averages, over seeds, each record's reading nearest every
+    step count, provided it lies within CURVE_TOLERANCE of it: a curve logged far from a step
+    count (a long run's first point, 16 k steps, is no reading at 1 M) reads '—' there, and
+    only step counts some budget reaches get a column."""
     recs = planted_ledger_records({("main", "uav_ugv", "vq_k4"): 1.0}, seeds=(0, 1))
-    recs[0] = {**recs[0], "train_success_curve": [[500_000, 0.2], [2_000_000, 0.6]],
-               "perplexity_curve": [[500_000, 1.0], [2_000_000, 3.0]]}  # fmt: skip
-    recs[1] = {**recs[1], "train_success_curve": [[1_500_000, 0.4]],
-               "perplexity_curve": [[1_500_000, 2.0]]}  # fmt: skip
+    recs[0] = {**recs[0],
+               "train_success_curve": [[16_384, 0.0], [1_100_000, 0.2], [2_000_000, 0.6]],
+               "perplexity_curve": [[16_384, 1.0], [1_100_000, 1.5], [2_000_000, 3.0]]}  # fmt: skip
+    recs[1] = {**recs[1], "train_success_curve": [[16_384, 0.0], [1_600_000, 0.4]],
+               "perplexity_curve": [[16_384, 1.0], [1_600_000, 2.0]]}  # fmt: skip
     rep = R.build_report(recs, n_boot=50)
     t = rep.tables["learning_curves"]["main/uav_ugv/vq_k4"]
-    assert t["train success"][1_000_000] == pytest.approx(0.2)
-    assert t["train success"][2_000_000] == pytest.approx(0.5)
-    assert t["perplexity"][15_000_000] == pytest.approx(2.5)
-    assert "| main | uav_ugv | vq_k4 | 2 | perplexity | 1.00 | 2.50 |" in rep.markdown
+    assert R.CURVE_TOLERANCE == 0.25
+    assert t["train success"][1_000_000] == pytest.approx(0.2)  # seed 1's 1.6 M is too far
+    assert t["train success"][2_000_000] == pytest.approx(0.5)  # 1.6 M is within 0.5 M
+    assert t["perplexity"][15_000_000] is None  # nothing logged near 15 M
+    assert "| main | uav_ugv | vq_k4 | 2 | perplexity | 1.50 | 2.50 | — | — | — |" in rep.markdown
+    assert "| 10M | 15M |" in rep.markdown and "30M" not in rep.markdown
     short = [{**r, "steps": 3_000_000} for r in recs]  # a 3M budget is not read at 5M+
-    t = R.build_report(short, n_boot=50).tables["learning_curves"]["main/uav_ugv/vq_k4"]
+    rep = R.build_report(short, n_boot=50)
+    t = rep.tables["learning_curves"]["main/uav_ugv/vq_k4"]
     assert t["perplexity"][2_000_000] == pytest.approx(2.5)
-    assert t["perplexity"][5_000_000] is None and t["train success"][15_000_000] is None
+    assert set(t["perplexity"]) == {1_000_000, 2_000_000}  # no column past the budget
     assert "No record carries a training curve" in R.build_report([], n_boot=10).markdown
 
 
