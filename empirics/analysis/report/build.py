@@ -30,7 +30,11 @@ from empirics.analysis.report.learners import (
     open_channel_section,
     rate_sweep_section,
 )
-from empirics.analysis.report.learning import learning_curves_section, targets_section
+from empirics.analysis.report.learning import (
+    forgetting_section,
+    learning_curves_section,
+    targets_section,
+)
 from empirics.analysis.report.main_table import main_section
 from empirics.analysis.report.scripted import (
     disclosure_section,
@@ -191,6 +195,7 @@ def build_report(
             add(name, Section((Markdown(tuple(lines)),), t))
     body.extend(render(upper_bounds_section(tables)))
     add("learning_curves", learning_curves_section(records))
+    add("forgetting", forgetting_section(records))
     body.extend(render(other_records_section(records)))
     body.extend(render(progress_section(records)))
     add("floor", floor_section(records, root, n_boot))

@@ -118,6 +118,104 @@ def learning_curves_section(records) -> Section:
     return Section(blocks, out)
 
 
+def forgetting_section(records) -> Section:
+    """Seeds whose training success fell well below its smoothed peak by the end of the
+    budget (:mod:`empirics.analysis.forgetting`), per GPU run, and what share of each
+    condition's missing held-out success they hold."""
+    from empirics.analysis.forgetting import MARGIN, WINDOW, by_group
+
+    head = Heading("Seeds that learn and then lose")
+    gpu = [r for r in records if str(r.get("device", "")).startswith("gpu")]
+    groups = by_group(gpu)
+    if not groups:
+        return Section((head, Paragraph("No GPU record carries a training curve yet.")), {})
+    rows, out = [], {}
+    for g in groups:
+        key = f"{g.spec}/{g.arena}/{g.condition}/{g.steps}"
+        share = g.shortfall_share
+        out[key] = {
+            "n": g.n,
+            "lost": sorted(g.lost),
+            "shortfall_share": share,
+            "success_lost": g.mean_success(True),
+            "success_kept": g.mean_success(False),
+        }
+        if not g.lost:
+            continue
+        peak = float(np.mean([t.peak for t in g.lost.values()]))
+        end = float(np.mean([t.end for t in g.lost.values()]))
+        kept = g.mean_success(False)
+        rows.append(
+            [g.spec, g.arena, g.condition, f"{g.steps / 1e6:g} M", str(g.n),
+             f"{len(g.lost)} ({', '.join(str(s) for s in sorted(g.lost))})",
+             f"{number(peak, 2)} → {number(end, 2)}",
+             number(g.mean_success(True)), "—" if kept is None else number(kept),
+             "—" if share is None else number(share, 2)]
+        )  # fmt: skip
+    quiet = sum(1 for g in groups if not g.lost)
+    blocks: list[Any] = [
+        head,
+        Paragraph(
+            "The held-out score is read from the final parameters only, so a seed that "
+            "trained well and then decayed scores like one that never got there. Each seed's "
+            f"training success curve is smoothed by the mean of {WINDOW} consecutive logged "
+            "updates (about a fifth of any run: runs log some sixteen); a seed counts as "
+            f"*lost* when its last window lies more than {MARGIN:g} below its highest. "
+            "*Share of shortfall* is the lost seeds' part of what the condition misses of a "
+            f"perfect held-out score, sum of 1 − success. GPU runs only; {quiet} of "
+            f"{len(groups)} groups lose no seed and are not listed."
+        ),
+    ]
+    if rows:
+        blocks.append(
+            Table.of(
+                (
+                    "spec",
+                    "arena",
+                    "condition",
+                    "steps",
+                    "n",
+                    "lost (seeds)",
+                    "training peak → end (lost)",
+                    "held-out success, lost",
+                    "held-out success, the rest",
+                    "share of shortfall",
+                ),
+                rows,
+            )  # fmt: skip
+        )
+    reading = _forgetting_reading(groups)
+    if reading:
+        blocks.append(Paragraph(reading))
+    return Section(tuple(blocks), out)
+
+
+def _forgetting_reading(groups) -> str | None:
+    """One computed sentence on the paper's arena: per PPO budget and condition, how many
+    seeds were lost and the share of the missing held-out success they hold."""
+    from empirics.experiments.specs import PAPER_STEPS, PARTIAL
+
+    parts = []
+    for spec in ("main", "long"):
+        cells = []
+        steps = SPECS[spec].steps
+        label = f"PPO at {steps / 1e6:g} M" + (
+            " (the paper's budget)" if steps == PAPER_STEPS else ""
+        )
+        for g in groups:
+            if g.spec != spec or g.arena != PARTIAL or g.steps != steps:
+                continue
+            cell = f"{g.condition} {len(g.lost)} of {g.n}"
+            if g.lost and g.shortfall_share is not None:
+                cell += f", holding {g.shortfall_share:.0%} of its shortfall"
+            cells.append(cell)
+        if cells:
+            parts.append(f"{label}, {'; '.join(cells)}")
+    if not parts:
+        return None
+    return f"On the paper's arena ({PARTIAL}), seeds lost: " + ". ".join(parts) + "."
+
+
 def targets_section(records, root: Path | None) -> Section:
     """Held-out success decomposed target by target (``results/held_out_targets.json``,
     written by ``ratebound targets``; :mod:`empirics.analysis.targets`)."""
