@@ -150,12 +150,17 @@ class Throughput:
         The most seeds one program may vmap (memory).
     half_seeds
         The seed count at which one program runs at half of ``steps_per_s`` (``h``).
+    measured_at
+        For a proportional estimate (``half_seeds = 0``), the seed count whose rate it is
+        (None: ``max_seeds``), which :func:`borrow_curve` keeps on a donor's curve. Where an
+        estimate comes from, not what it predicts, so equality ignores it.
     """
 
     steps_per_s: float
     overhead_s: float = 90.0
     max_seeds: int = 25
     half_seeds: float = 0.0
+    measured_at: int | None = dataclasses.field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if not (self.steps_per_s > 0 and math.isfinite(self.steps_per_s)):
@@ -230,7 +235,7 @@ def fit_throughput(
         (slope, intercept), _ = nnls(design, [n / r for n, r in zip(counts, medians)])
         if slope > 0:
             return Throughput(float(1 / slope), overhead_s, max_seeds, float(intercept / slope))
-    return Throughput(medians[-1], overhead_s, max_seeds)
+    return Throughput(medians[-1], overhead_s, max_seeds, measured_at=counts[-1])
 
 
 def curve_donor(
@@ -261,7 +266,8 @@ def curve_donor(
 
 
 def borrow_curve(own: Throughput, twin: Throughput, n_seeds: int) -> Throughput:
-    """``own``, a proportional estimate (``h = 0``: measured at one seed count, ``n_seeds``),
+    """``own``, a proportional estimate (``h = 0``: measured at one seed count,
+    ``own.measured_at`` or else ``n_seeds``),
     put on the saturation curve of its physics twin (:data:`THROUGHPUT_TWIN`): the twin's
     ``h`` and the ``R`` at which the rate at ``n_seeds`` stays the measured ``r``,
     ``R' = r (n + h) / n``. The same physics leaves the accelerator idle at the same seed
@@ -272,11 +278,15 @@ def borrow_curve(own: Throughput, twin: Throughput, n_seeds: int) -> Throughput:
     >>> tp = borrow_curve(Throughput(1.4e6), Throughput(3e6, half_seeds=25.0), 25)
     >>> round(tp.steps_per_s), tp.half_seeds, round(tp.rate(25))
     (2800000, 25.0, 1400000)
+    >>> at10 = borrow_curve(Throughput(8e5, measured_at=10), Throughput(3e6, half_seeds=25.0), 25)
+    >>> round(at10.rate(10))  # the rate stays where it was measured
+    800000
     """
     if own.half_seeds > 0 or twin.half_seeds <= 0:
         return own
     h = twin.half_seeds
-    rate = own.steps_per_s * (n_seeds + h) / n_seeds
+    n = own.measured_at or n_seeds
+    rate = own.steps_per_s * (n + h) / n
     return dataclasses.replace(own, steps_per_s=rate, half_seeds=h)
 
 

@@ -400,6 +400,42 @@ def test_an_arena_measured_at_one_seed_count_takes_its_twins_curve(tmp_path, cap
     assert f"{PARTIAL} 1,968,000 x n / (n + 16.0) (ledger, curve of {LEGACY_PARTIAL})" in err
 
 
+def test_a_longer_budget_at_one_seed_count_does_not_replace_the_fitted_curve(tmp_path):
+    """Records at the paper's budget at 8 and 24 seeds fit R = 2.4e6 and h = 16; records of a
+    4 x longer run at 10 seeds, on the same curve, are pooled with them rather than standing
+    alone (which would leave one seed count and a proportional estimate): R and h stay."""
+    from empirics.experiments.commands import measured_throughput
+
+    def rate(n):
+        return 2.4e6 * n / (n + 16)
+
+    jobs = [j for j in SPECS["main"].jobs() if j.arena == PARTIAL]
+    longer = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL][:10]
+    assert {j.steps for j in longer} == {60_000_000}
+    led = Ledger(tmp_path / "l.jsonl")
+    for job, n in zip(jobs[:10], [8] * 5 + [24] * 5):
+        led.append({**_record(job), "throughput_steps_per_s": rate(n), "n_seeds_program": n})
+    for job in longer:
+        led.append({**_record(job), "throughput_steps_per_s": rate(10), "n_seeds_program": 10})
+    (tp,) = measured_throughput(led).values()
+    assert tp.steps_per_s == pytest.approx(2.4e6) and tp.half_seeds == pytest.approx(16.0)
+
+
+def test_an_arena_measured_at_ten_seeds_keeps_its_rate_there_on_a_borrowed_curve(tmp_path, capsys):
+    """bimanual_pc measured at 10 seeds only (not the plan's 25) is put on its twin's curve
+    through the rate at 10: R = 8e5 x (10 + 16) / 10 = 2,080,000, so r(10) stays 800,000."""
+    led = Ledger(tmp_path / "l.jsonl")
+    twin = [dataclasses.replace(j, arena=LEGACY_PARTIAL) for j in SPECS["warmstart"].jobs()]
+    for job, n in zip(twin[:10], [8] * 5 + [24] * 5):
+        rate = 2.4e6 * n / (n + 16)
+        led.append({**_record(job), "throughput_steps_per_s": rate, "n_seeds_program": n})
+    own = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL][0]
+    led.append({**_record(own), "throughput_steps_per_s": 8e5, "n_seeds_program": 10})
+    assert main(["sweep", "plan", "--ledger", str(led.path), "--spec", "main", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert f"{PARTIAL} 2,080,000 x n / (n + 16.0) (ledger, curve of {LEGACY_PARTIAL})" in err
+
+
 def test_plan_commands_prints_queue_jobs(tmp_path, capsys):
     """`sweep plan --commands` packs an uncoupled chunk beside a contact-rich one and prints
     the JOBS line gpu_queue.sh takes; the jobs cover exactly the pending conditions."""
