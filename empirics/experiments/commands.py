@@ -57,6 +57,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from empirics.es.config import es_spec
 from empirics.experiments.ledger import (
     Ledger,
     code_version,
@@ -187,6 +188,14 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 "it pays)",
             )
         if name == "plan":
+            p.add_argument(
+                "--learner",
+                choices=tuple(RATE_FIELD),
+                default="ppo",
+                help="the learner the plan is for: es plans the specs' jobs as ES runs "
+                "(records under es_<spec>, priced at the ES records' rates, trained one "
+                'program per job; the queue lines set TRAIN_ARGS="--learner es")',
+            )
             p.add_argument(
                 "--commands",
                 action="store_true",
@@ -362,7 +371,10 @@ def warm_start_notes(chunks: Sequence[Chunk], ledger: Ledger) -> list[str]:
     return notes
 
 
-def _print_commands(chunks: list[Chunk], budget_s: float, ledger: Ledger) -> None:
+def _print_commands(
+    chunks: list[Chunk], budget_s: float, ledger: Ledger, learner: str = "ppo"
+) -> None:
+    train_args = "" if learner == "ppo" else f'TRAIN_ARGS="--learner {learner}" '
     for line in warm_start_notes(chunks, ledger):
         print(line)
     commands = pack_commands(chunks, budget_s=budget_s)
@@ -383,7 +395,7 @@ def _print_commands(chunks: list[Chunk], budget_s: float, ledger: Ledger) -> Non
             print(f"      {c.describe()}")
         if jobs and seeds:
             settings = queue_settings(cmd, seeds)
-            print(f'      RATEBOUND_CODE_VERSION={version} {settings}JOBS="{jobs}"')
+            print(f'      RATEBOUND_CODE_VERSION={version} {train_args}{settings}JOBS="{jobs}"')
             if cmd[0].segments > 1:
                 print(
                     f"      (run this line {cmd[0].segments} times, one command each: each "
@@ -577,10 +589,6 @@ def benchmarked_throughput(directory: Path) -> dict[str, float]:
 
 
 def _plan(args, ledger: Ledger) -> list[Chunk]:
-    if args.steps_per_s:
-        tp = parse_throughput(args.steps_per_s, _overhead(args), args.max_seeds)
-    else:
-        tp = _recorded_throughput(ledger, args)
     everything: list[Job] = []
     for name in _specs(args.spec):
         everything.extend(SPECS[name].jobs())
@@ -588,10 +596,45 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
         from empirics.experiments.workers import parse_shard, shard_jobs
 
         everything = shard_jobs(everything, *parse_shard(args.shard))
-    jobs = pending(everything, ledger)
+    learner = getattr(args, "learner", "ppo")
+    if learner == "es":
+        refused = sorted({f"{j.spec} ({why})" for j in everything if (why := es_refusal(j))})
+        if refused:
+            raise ValueError(
+                f"--learner es cannot train these specs' jobs: {', '.join(refused)}; "
+                "plan them without --learner es"
+            )
+    if args.steps_per_s:
+        tp = parse_throughput(args.steps_per_s, _overhead(args), args.max_seeds)
+    else:
+        tp = _recorded_throughput(ledger, args)
+    jobs = pending(everything, ledger, record_spec=es_spec if learner == "es" else None)
     carry = _carry_seeds(ledger, args) if any(j.steps != QUEUE_STEPS for j in jobs) else {}
     chunks = plan_chunks(jobs, tp, budget_s=args.budget_s, carry_seeds=carry)
-    return chunks if args.no_pack else pack_chunks(chunks, budget_s=args.budget_s)
+    # the ES trainer runs one job per program: nothing to pack
+    if args.no_pack or learner != "ppo":
+        return chunks
+    return pack_chunks(chunks, budget_s=args.budget_s)
+
+
+def es_refusal(job: Job) -> str | None:
+    """Why the ES learner cannot train ``job`` as its spec sets it (a warm start, a critic
+    other than IPPO's, a PPO layout), or None; the plan's form of
+    :func:`empirics.es.commands.es_problem`.
+
+    >>> es_refusal(SPECS["long"].jobs()[0]) is None
+    True
+    >>> es_refusal(SPECS["mappo"].jobs()[0])
+    'a critic (mappo)'
+    """
+    opts = dict(job.trainer)
+    if opts.get("warm_start") or opts.get("warm_fresh"):
+        return "a warm start"
+    if opts.get("critic") not in (None, "ippo"):
+        return f"a critic ({opts['critic']})"
+    if opts.get("layout") is not None:
+        return "a PPO layout"
+    return None
 
 
 #: what a paused run's checkpoint may weigh packed where the checkout's travelling tree cannot
@@ -721,9 +764,11 @@ def job_seconds(
 def _recorded_throughput(ledger: Ledger, args) -> dict[str, Throughput]:
     """:func:`recorded_throughput` of every arena, a guess where it has none; the sources
     are printed on stderr."""
-    known, sources = recorded_throughput(ledger, args.overhead_s, args.max_seeds)
+    learner = getattr(args, "learner", "ppo")
+    known, sources = recorded_throughput(ledger, args.overhead_s, args.max_seeds, learner)
     print(
-        "throughput (steps/s of an n-seed program): "
+        ("ES " if learner == "es" else "")
+        + "throughput (steps/s of an n-seed program): "
         + ", ".join(sources)
         + ("; " if sources else "")
         + "100,000 assumed elsewhere (pass --steps-per-s)",
@@ -935,7 +980,7 @@ def run_cli(args) -> int:
             if args.json:
                 print(json.dumps([_chunk_json(c) for c in chunks], indent=1))
             elif args.commands:
-                _print_commands(chunks, args.budget_s, ledger)
+                _print_commands(chunks, args.budget_s, ledger, getattr(args, "learner", "ppo"))
             else:
                 total = sum(c.segments for c in chunks)
                 print(f"{len(chunks)} chunks, {total} accelerator commands")

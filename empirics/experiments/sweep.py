@@ -55,7 +55,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
-from collections.abc import Collection, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from typing import Any
 
 from empirics.experiments.ledger import Ledger
@@ -354,10 +354,16 @@ def _ranges(seeds: Sequence[int]) -> str:
     return ",".join(out)
 
 
-def pending(jobs: Iterable[Job], ledger: Ledger) -> list[Job]:
-    """The jobs whose key is not yet in ``ledger``, in their given order."""
+def pending(
+    jobs: Iterable[Job], ledger: Ledger, record_spec: Callable[[str], str] | None = None
+) -> list[Job]:
+    """The jobs whose key is not yet in ``ledger``, in their given order; ``record_spec``
+    maps a job's spec to the one its records carry where a learner files them under another
+    (ES: ``es_<spec>``, :func:`empirics.es.config.es_spec`)."""
     done = ledger.keys()
-    return [j for j in jobs if j.key not in done]
+    if record_spec is None:
+        return [j for j in jobs if j.key not in done]
+    return [j for j in jobs if j.key._replace(spec=record_spec(j.spec)) not in done]
 
 
 def _check_safety(safety: float) -> None:
@@ -448,7 +454,7 @@ def plan_chunks(
         steps = members[0].steps
         fit = tp.seeds_within(usable, steps)
         members = sorted(members, key=lambda j: j.seed)
-        if fit >= 1:
+        if fit >= min(_unsplit_seeds(tp), len(members)):
             size = min(fit, tp.max_seeds)
             for i in range(0, len(members), size):
                 part = tuple(members[i : i + size])
@@ -462,6 +468,20 @@ def plan_chunks(
                 segments = math.ceil(total / usable)
                 chunks.append(Chunk(part, segments, tp.overhead_s + total / segments, tp))
     return chunks
+
+
+def _unsplit_seeds(tp: Throughput) -> int:
+    """The fewest seeds a chunk is split down to under ``tp``: a proportional estimate
+    (``h = 0``) measured at ``n0`` seeds prices fewer seeds at the total rate of ``n0``, which
+    a smaller program does not reach, so a job that does not fit one command at ``n0`` runs
+    in resumable segments instead of being split below it; 1 for a fitted curve.
+
+    >>> _unsplit_seeds(Throughput(6e5, measured_at=10)), _unsplit_seeds(Throughput(6e5))
+    (10, 1)
+    >>> _unsplit_seeds(Throughput(3e6, half_seeds=26.7, measured_at=10))
+    1
+    """
+    return tp.measured_at if tp.half_seeds == 0 and tp.measured_at else 1
 
 
 #: trainer options that set only a job's first state, which a packed program takes per job:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 import pytest
 
@@ -381,7 +382,12 @@ def test_plan_borrows_the_twin_arenas_throughput(tmp_path, capsys, monkeypatch):
     captured = capsys.readouterr()
     assert f"{PARTIAL} 145,000 (ledger)" in captured.err and f"{PARTIAL} as" not in captured.err
     mine = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
-    assert max(len(c["seeds"]) for c in mine) == 3  # (480 - 90) s hold 3 seeds of 103 s
+    # measured at 25 seeds only, the rate says nothing of a smaller program: no split below
+    # 25 seeds, but resumable segments, 25 x 15 M steps at 145 k/s in (480 - 90) s each
+    assert len(mine) == 4  # one chunk per condition: oracle's 24 pending seeds, the others' 25
+    full = [c for c in mine if len(c["seeds"]) == 25]
+    assert len(full) == 3 and all(c["segments"] > 1 for c in mine)
+    assert {c["segments"] for c in full} == {math.ceil(25 * 15e6 / 1.45e5 / 390)}
 
 
 def test_an_arena_measured_at_one_seed_count_takes_its_twins_curve(tmp_path, capsys):
@@ -706,3 +712,48 @@ def test_a_commands_overhead_is_priced_from_the_latest_programs():
     assert RECENT_PROGRAMS == 3
     assert measured_overhead(old + new) == 18.0 + PROCESS_START_S
     assert measured_overhead(new + old) == 148.0 + PROCESS_START_S
+
+
+def _es_record(job, rate=6e5):
+    from empirics.es.config import es_spec
+
+    return {**_record(job), "spec": es_spec(job.spec), "learner": "es",
+            "es_throughput_steps_per_s": rate, "n_seeds_program": 10}  # fmt: skip
+
+
+def test_plan_for_es_reads_es_records_rates_and_sets_the_learner(tmp_path, capsys):
+    """`sweep plan --learner es` counts a job done only where an ES record (es_<spec>) holds
+    it, prices the rest at the ES records' rate, keeps a 10-seed job whole in segments, and
+    each queue line sets TRAIN_ARGS="--learner es"; the PPO plan of the same ledger still
+    lists the job ES has done."""
+    led = Ledger(tmp_path / "l.jsonl")
+    long_jobs = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL]
+    led.extend([_es_record(j) for j in long_jobs if j.condition == "vq_k4"])
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--commands"]
+    assert main([*argv, "--learner", "es"]) == 0
+    captured = capsys.readouterr()
+    assert f"ES throughput (steps/s of an n-seed program): {PARTIAL} 600,000 (ledger" in (
+        captured.err
+    )
+    assert f"long/{PARTIAL}/vq_k4" not in captured.out
+    assert f"long/{PARTIAL}/silence seeds 0-9 x 60,000,000 steps" in captured.out
+    lines = [line for line in captured.out.splitlines() if "JOBS=" in line]
+    assert lines and all('TRAIN_ARGS="--learner es" ' in line for line in lines)
+    assert main(argv) == 0
+    ppo = capsys.readouterr().out
+    assert f"long/{PARTIAL}/vq_k4" in ppo and "TRAIN_ARGS" not in ppo
+
+
+def test_plan_for_es_refuses_what_es_cannot_train(tmp_path, capsys):
+    """A spec whose jobs need a critic or a warm start is refused in one line that names it,
+    before anything is planned."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()
+    for spec, why in (("mappo", "a critic (mappo)"), ("warmstart", "a warm start")):
+        argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", spec, "--learner", "es"]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0] == (
+            f"ratebound sweep: error: --learner es cannot train these specs' jobs: {spec} "
+            f"({why}); plan them without --learner es"
+        )

@@ -280,3 +280,40 @@ def test_a_chunk_of_several_segments_holds_no_more_seeds_than_its_checkpoint_car
     assert [c.n_seeds for c in fast] == [10] and fast[0].segments == 1
     sizes = {"bimanual": {"vq_k4": {"gzip_bytes_per_seed": 2**20}}}
     assert W.carry_limits(sizes, 4.5 * 2**20) == {"bimanual": 4, PARTIAL: 4}
+
+
+def test_a_rate_measured_at_ten_seeds_is_not_split_below_ten():
+    """A proportional estimate measured at 10 seeds prices fewer seeds at the 10-seed total
+    rate, which a smaller program does not reach: a 10-seed job that does not fit one command
+    runs whole in resumable segments; the same rate without a measured count (a guess) splits
+    the job into chunks that each fit."""
+    jobs = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL and j.condition == "vq_k4"]
+    jobs = jobs[:10]
+    measured = W.Throughput(6e5, overhead_s=60.0, measured_at=10)
+    (chunk,) = W.plan_chunks(jobs, measured)
+    assert chunk.n_seeds == 10 and chunk.segments == 3  # 10 x 60 M at 600 k/s in ~420 s each
+    guessed = W.plan_chunks(jobs, W.Throughput(6e5, overhead_s=60.0))
+    assert len(guessed) > 1 and all(c.segments == 1 for c in guessed)
+    assert sum(c.n_seeds for c in guessed) == 10
+
+
+def test_pending_reads_a_learners_own_records():
+    """With ``record_spec`` a job is pending until a record under the mapped spec exists (ES
+    files ``long`` as ``es_long``); the PPO records of the same key do not count for it."""
+    from empirics.es.config import es_spec
+
+    jobs = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL][:2]
+    ledger_rows = [
+        {"spec": "es_long", "arena": j.arena, "condition": j.condition, "seed": j.seed,
+         "steps": j.steps}
+        for j in jobs[:1]
+    ]  # fmt: skip
+
+    class _Ledger:
+        def keys(self):
+            from empirics.experiments.ledger import record_key
+
+            return {record_key(r) for r in ledger_rows}
+
+    assert W.pending(jobs, _Ledger(), record_spec=es_spec) == jobs[1:]
+    assert W.pending(jobs, _Ledger()) == jobs
