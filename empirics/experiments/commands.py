@@ -187,15 +187,16 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 "differ only in packable arena fields would share one (default: packed where "
                 "it pays)",
             )
-        if name == "plan":
+        if name in ("plan", "status"):
             p.add_argument(
                 "--learner",
                 choices=tuple(RATE_FIELD),
                 default="ppo",
-                help="the learner the plan is for: es plans the specs' jobs as ES runs "
-                "(records under es_<spec>, priced at the ES records' rates, trained one "
-                'program per job; the queue lines set TRAIN_ARGS="--learner es")',
+                help="the learner: es counts the specs' ES records (under es_<spec>) and "
+                "plans the rest as ES runs, priced at the ES records' rates, one program per "
+                'job, the queue lines setting TRAIN_ARGS="--learner es"',
             )
+        if name == "plan":
             p.add_argument(
                 "--commands",
                 action="store_true",
@@ -967,7 +968,8 @@ def run_cli(args) -> int:
         if args.action == "status":
             ledger = Ledger(args.ledger, must_exist=True)
             print(f"ledger {ledger.path}: {len(ledger)} records")
-            for name, arena, cond, got, want in status_rows(ledger, _specs(args.spec)):
+            mapped = es_spec if args.learner == "es" else None
+            for name, arena, cond, got, want in status_rows(ledger, _specs(args.spec), mapped):
                 flag = "done" if got == want else ("-" if got == 0 else "partial")
                 print(f"  {name:<13} {arena:<11} {cond:<13} {got:>3}/{want:<3} {flag}")
             return 0

@@ -625,14 +625,23 @@ def pack_commands(
     return [tuple(c) for c in commands]
 
 
-def status_rows(ledger: Ledger, spec_names: Sequence[str]) -> list[tuple[str, str, str, int, int]]:
-    """``(spec, arena, condition, recorded, planned)`` for every trained condition."""
+def status_rows(
+    ledger: Ledger, spec_names: Sequence[str], record_spec: Callable[[str], str] | None = None
+) -> list[tuple[str, str, str, int, int]]:
+    """``(spec, arena, condition, recorded, planned)`` for every trained condition; with
+    ``record_spec`` (as in :func:`pending`) the records counted are those filed under the
+    mapped spec, which the row names."""
     done = ledger.keys()
     rows = []
     for name in spec_names:
         spec = SPECS[name]
+        shown = name if record_spec is None else record_spec(name)
         for arena in spec.arenas:
             for condition in spec.conditions:
-                keys = [j.key for j in spec.jobs() if j.arena == arena and j.condition == condition]
-                rows.append((name, arena, condition, sum(k in done for k in keys), len(keys)))
+                keys = [
+                    j.key._replace(spec=shown)
+                    for j in spec.jobs()
+                    if j.arena == arena and j.condition == condition
+                ]
+                rows.append((shown, arena, condition, sum(k in done for k in keys), len(keys)))
     return rows

@@ -742,6 +742,15 @@ def test_plan_for_es_reads_es_records_rates_and_sets_the_learner(tmp_path, capsy
     assert main(argv) == 0
     ppo = capsys.readouterr().out
     assert f"long/{PARTIAL}/vq_k4" in ppo and "TRAIN_ARGS" not in ppo
+    status = ["sweep", "status", "--ledger", str(led.path), "--spec", "long"]
+    assert main([*status, "--learner", "es"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert ["es_long", PARTIAL, "vq_k4", "10/10", "done"] in rows
+    assert ["es_long", PARTIAL, "silence", "0/10", "-"] in rows
+    assert main(status) == 0
+    assert ["long", PARTIAL, "vq_k4", "0/10", "-"] in [
+        line.split() for line in capsys.readouterr().out.splitlines()[1:]
+    ]
 
 
 def test_plan_for_es_refuses_what_es_cannot_train(tmp_path, capsys):
