@@ -48,6 +48,7 @@ def test_expected_floor_grows_with_time():
     assert scripted.expected_floor(dataclasses.replace(cfg, ugv_speed=0.4)) == (0.0, 0)
 
 
+@pytest.mark.slow  # ~20 s on the CI's CPU; the default suite keeps to ~10 min
 def test_evaluate_outcomes_depend_on_the_key_alone(uav):
     """`evaluate`'s outcomes are a function of the arena, the policy, the key and the episode
     count alone: not of the chunk (96 episodes in chunks of 40, the last 16 padded, give

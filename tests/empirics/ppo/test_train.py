@@ -179,6 +179,7 @@ def test_checkpoint_resume_equals_uninterrupted(tmp_path):
         assert x["perplexity_curve"] == y["perplexity_curve"]
 
 
+@pytest.mark.slow  # ~20 s on the CI's CPU; the default suite keeps to ~10 min
 def test_checkpoint_resumes_only_under_its_own_layout(tmp_path):
     """A paused run's checkpoint names its program layout; resuming it under another layout
     (whose optimiser state has another tree) is refused with the layout to use, and the
