@@ -1,6 +1,7 @@
 """How training went and what held-out success is made of: training curves read at fixed
-step counts, and held-out success decomposed target by target on the contact-rich arenas
-(``results/held_out_targets.json``, :mod:`empirics.analysis.targets`).
+step counts, the seeds whose training success decayed from its peak before the end
+(:mod:`empirics.analysis.forgetting`), and held-out success decomposed target by target on
+the contact-rich arenas (``results/held_out_targets.json``, :mod:`empirics.analysis.targets`).
 """
 
 from __future__ import annotations
