@@ -31,7 +31,7 @@ says so. The throughput line reads the committed ES-against-PPO benchmarks
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -174,13 +174,19 @@ def _success_cell(values: Mapping[int, float]) -> str:
     return f"{plus_minus(m.mean, m.half_width)} (n={m.n})"
 
 
-def _contrast(row: Row, a: str, b: str) -> stats.PairedContrast | None:
-    seeds = sorted(set(row.success[a]) & set(row.success[b]))
+def _paired(
+    a: Mapping[int, float], b: Mapping[int, float], within: Collection[int] | None = None
+) -> stats.PairedContrast | None:
+    """``a - b`` paired on the seeds both hold (and ``within``, where given); None with
+    fewer than two such seeds."""
+    seeds = sorted(set(a) & set(b) & (set(within) if within is not None else set(a)))
     if len(seeds) < 2:
         return None
-    return stats.paired_contrast(
-        [row.success[a][s] for s in seeds], [row.success[b][s] for s in seeds]
-    )
+    return stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
+
+
+def _contrast(row: Row, a: str, b: str) -> stats.PairedContrast | None:
+    return _paired(row.success[a], row.success[b])
 
 
 #: the end share of a run's budget over which its learning curve's slope is read
@@ -348,8 +354,9 @@ def _reading(rows: Sequence[Row], contrasts: Mapping[tuple[int, str], Any], adj)
 BUDGETS: dict[str, tuple[str, str]] = {"PPO": ("main", "long"), "ES": ("es_main", "es_long")}
 
 
-def _counts(diffs: Sequence[float], tol: float = 1e-12) -> str:
-    """``"3 higher, 2 lower, 5 unchanged"`` for per-seed differences."""
+def _counts(a: Mapping[int, float], b: Mapping[int, float], tol: float = 1e-12) -> str:
+    """``"3 higher, 2 lower, 5 unchanged"``: the seeds both hold, by the sign of ``a - b``."""
+    diffs = [a[k] - b[k] for k in set(a) & set(b)]
     up = sum(d > tol for d in diffs)
     down = sum(d < -tol for d in diffs)
     return f"{up} higher, {down} lower, {len(diffs) - up - down} unchanged"
@@ -379,14 +386,12 @@ def _budget_change(rows: Sequence[Row]) -> list[str]:
                 if cond in lent:
                     continue
                 a, b = longer.success[cond], paper.success[cond]
-                seeds = sorted(set(a) & set(b))
-                if len(seeds) < 2:
+                c = _paired(a, b)
+                if c is None:
                     continue
-                diffs = [a[k] - b[k] for k in seeds]
-                c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
                 cells.append(
                     f"{cond} {interval(c.mean, c.low, c.high, sign=True)} (n={c.n}; "
-                    f"{_counts(diffs)})"
+                    f"{_counts(a, b)})"
                 )
                 if c.low > 0 or c.high < 0:
                     moved.append(cond)
@@ -405,16 +410,11 @@ def _budget_change(rows: Sequence[Row]) -> list[str]:
                 else f"No condition's held-out success moves distinguishably with a "
                 f"{ratio:g} x budget on these seeds."
             )
-            shortfall = []
-            for row in (paper, longer):
-                eng, vq = row.success["engineered"], row.success["vq_k4"]
-                seeds = sorted(set(eng) & set(vq) & set(longer.success["vq_k4"]))
-                if len(seeds) < 2:
-                    break
-                c = stats.paired_contrast([eng[k] for k in seeds], [vq[k] for k in seeds])
-                shortfall.append((row, c))
-            if len(shortfall) == 2:
-                (_, c0), (_, c1) = shortfall
+            c0, c1 = (
+                _paired(row.success["engineered"], row.success["vq_k4"], longer.success["vq_k4"])
+                for row in (paper, longer)
+            )
+            if c0 is not None and c1 is not None:
                 text += (
                     f" Engineered − vq_k4 on the same {c1.n} seeds: "
                     f"{interval(c0.mean, c0.low, c0.high, sign=True)} at "
@@ -450,11 +450,9 @@ def _learners_compared(rows: Sequence[Row]) -> str | None:
     es, ppo = by.get(("ES", "es_main")), by.get(("PPO", "main"))
     if es is None or ppo is None or es.steps != ppo.steps:
         return None
-    a, b = es.success["vq_k4"], ppo.success["vq_k4"]
-    seeds = sorted(set(a) & set(b))
-    if len(seeds) < 2:
+    c = _paired(es.success["vq_k4"], ppo.success["vq_k4"])
+    if c is None:
         return None
-    c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
     text = (
         f"At {es.steps / 1e6:g} M steps on {arena}, ES's vq_k4 minus PPO's, paired by seed: "
         f"{interval(c.mean, c.low, c.high, sign=True)} "
@@ -493,11 +491,9 @@ def _sanity_line(rows: Sequence[Row], records: Sequence[Mapping[str, Any]]) -> s
         return None
     cells, short, above = [], [], []
     for cond in CONDITIONS:
-        a, b = es.success[cond], ppo.success[cond]
-        seeds = sorted(set(a) & set(b))
-        if len(seeds) < 2:
+        c = _paired(es.success[cond], ppo.success[cond])
+        if c is None:
             continue
-        c = stats.paired_contrast([a[k] for k in seeds], [b[k] for k in seeds])
         cells.append(f"{cond} {interval(c.mean, c.low, c.high, sign=True)} (n={c.n})")
         (short if c.high < 0 else above if c.low > 0 else []).append(cond)
     if not cells:

@@ -95,10 +95,14 @@ class GroupForgetting:
     arena: str
     condition: str
     steps: int
-    n: int
     lost: Mapping[int, Trajectory]
     kept: Mapping[int, Trajectory]
     success: Mapping[int, float]
+
+    @property
+    def n(self) -> int:
+        """Seeds in the group (those with a trajectory)."""
+        return len(self.success)
 
     @property
     def shortfall_share(self) -> float | None:
@@ -130,5 +134,5 @@ def by_group(
         lost = {s: t for s, (t, _) in sorted(seeds.items()) if t.lost(margin)}
         kept = {s: t for s, (t, _) in sorted(seeds.items()) if s not in lost}
         success = {s: y for s, (_, y) in sorted(seeds.items())}
-        out.append(GroupForgetting(spec, arena, cond, steps, len(seeds), lost, kept, success))
+        out.append(GroupForgetting(spec, arena, cond, steps, lost, kept, success))
     return out
