@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import argparse
 
-from empirics.es.config import ESConfig, es_spec
+from empirics.es.config import ESConfig, es_spec, ppo_only
 
 LEARNERS: tuple[str, ...] = ("ppo", "es")
 
@@ -53,14 +53,18 @@ def add_es_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def es_problem(args: argparse.Namespace) -> str | None:
-    """Why ``args`` (after the spec is folded in) cannot be an ES run, or None."""
-    if args.warm_start or args.warm_fresh:
-        return "--learner es trains from the cold start; drop --warm-start/--warm-fresh"
-    if args.critic not in (None, "ippo"):
-        return f"--learner es trains no critic; got --critic {args.critic} (or its spec's)"
-    if args.layout is not None:
-        return "--layout sets the PPO program's layout; --learner es has none"
-    return None
+    """Why ``args`` (after the spec is folded in) cannot be an ES run (:func:`ppo_only`),
+    or None."""
+    setting = ppo_only(
+        warm_start=bool(args.warm_start),
+        warm_fresh=bool(args.warm_fresh),
+        critic=args.critic,
+        layout=args.layout,
+    )
+    if setting is None:
+        return None
+    what, flag = setting
+    return f"--learner es cannot take {what} (set by {flag} or its spec); drop it"
 
 
 def es_config_from_args(args: argparse.Namespace) -> ESConfig:

@@ -34,6 +34,30 @@ def es_spec(spec: str) -> str:
     return f"{LEARNER}_{spec}"
 
 
+def ppo_only(
+    *, warm_start: bool, warm_fresh: bool, critic: str | None, layout: str | None
+) -> tuple[str, str] | None:
+    """The PPO-only setting among these that an ES run cannot honour, as ``(what, flag)``
+    (what it is, and the ``ratebound train`` flag that sets it), or None.
+
+    ES starts cold (a warm start loads PPO's finals into a PPO run), trains no critic (so
+    only IPPO's, the default, is no change) and has no program layout. The one rule both the
+    train command (:func:`empirics.es.commands.es_problem`) and the sweep planner apply.
+
+    >>> ppo_only(warm_start=False, warm_fresh=False, critic="ippo", layout=None) is None
+    True
+    >>> ppo_only(warm_start=False, warm_fresh=False, critic="mappo", layout=None)
+    ('a critic (mappo)', '--critic')
+    """
+    if warm_start or warm_fresh:
+        return "a warm start", "--warm-start/--warm-fresh"
+    if critic not in (None, "ippo"):
+        return f"a critic ({critic})", "--critic"
+    if layout is not None:
+        return "a PPO layout", "--layout"
+    return None
+
+
 @functools.lru_cache(maxsize=32)
 def arena_horizon(arena: str, arena_overrides: tuple[tuple[str, Any], ...] = ()) -> int:
     """Control steps of one episode of ``arena`` under ``arena_overrides``."""

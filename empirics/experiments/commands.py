@@ -57,7 +57,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from empirics.es.config import es_spec
+from empirics.es.config import es_spec, ppo_only
 from empirics.experiments.ledger import (
     Ledger,
     code_version,
@@ -619,9 +619,8 @@ def _plan(args, ledger: Ledger) -> list[Chunk]:
 
 
 def es_refusal(job: Job) -> str | None:
-    """Why the ES learner cannot train ``job`` as its spec sets it (a warm start, a critic
-    other than IPPO's, a PPO layout), or None; the plan's form of
-    :func:`empirics.es.commands.es_problem`.
+    """What in ``job``'s trainer settings the ES learner cannot honour
+    (:func:`empirics.es.config.ppo_only`), or None.
 
     >>> es_refusal(SPECS["long"].jobs()[0]) is None
     True
@@ -629,13 +628,13 @@ def es_refusal(job: Job) -> str | None:
     'a critic (mappo)'
     """
     opts = dict(job.trainer)
-    if opts.get("warm_start") or opts.get("warm_fresh"):
-        return "a warm start"
-    if opts.get("critic") not in (None, "ippo"):
-        return f"a critic ({opts['critic']})"
-    if opts.get("layout") is not None:
-        return "a PPO layout"
-    return None
+    setting = ppo_only(
+        warm_start=bool(opts.get("warm_start")),
+        warm_fresh=bool(opts.get("warm_fresh")),
+        critic=opts.get("critic"),
+        layout=opts.get("layout"),
+    )
+    return None if setting is None else setting[0]
 
 
 #: what a paused run's checkpoint may weigh packed where the checkout's travelling tree cannot

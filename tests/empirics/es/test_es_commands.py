@@ -56,9 +56,9 @@ def test_train_es_appends_records_and_skips_recorded_seeds(tmp_path, capsys):
 @pytest.mark.parametrize(
     "extra, words",
     [
-        (["--warm-start", "somewhere"], "cold start"),
-        (["--critic", "mappo"], "no critic"),
-        (["--layout", "1:1"], "--layout"),
+        (["--warm-start", "somewhere"], "cannot take a warm start (set by --warm-start"),
+        (["--critic", "mappo"], "a critic (mappo)"),
+        (["--layout", "1:1"], "a PPO layout (set by --layout"),
         (["--population", "7"], "even"),
         (["--sigma", "0"], "sigma"),
         (["--steps", "79"], "less than one generation"),
