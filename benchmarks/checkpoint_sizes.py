@@ -1,4 +1,4 @@
-r"""Bytes per seed of a paused PPO run's training checkpoint, per arena, raw and packed.
+r"""Bytes per seed of a paused run's training checkpoint, per arena, raw and packed.
 
 A run longer than one accelerator command pauses and its ``state.npz`` travels back
 (``$OUT/ck_<run>.tgz``, at most 16 MiB a file) and into the next command (inside the 64 MiB
@@ -24,12 +24,20 @@ on the CPU in a few minutes::
 
     python benchmarks/checkpoint_sizes.py
 
+With ``--learner es`` the same is measured for the ES learner (:mod:`empirics.es`), into
+``results/benchmarks/checkpoint_sizes_es.json``. An ES seed's state is its search mean, Adam
+moments and best solution beside the parameters, and holds no environments (each generation
+starts fresh episodes), so it is measured once per condition at ``--updates`` generations,
+with a population of 2: the state's shapes do not depend on the population, only the time a
+generation takes does. The planner reads that file for ``sweep plan --learner es``.
+
 An existing output file is never overwritten (``--out`` names another).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import gzip
 import json
@@ -48,7 +56,22 @@ from empirics.atomic import write_text_atomic  # noqa: E402
 from empirics.ppo import checkpoint  # noqa: E402
 from empirics.ppo.train import TrainConfig, Trainer, seed_keys  # noqa: E402
 
-DEFAULT_OUT = REPO / "results" / "benchmarks" / "checkpoint_sizes.json"
+DEFAULT_OUT = {
+    "ppo": REPO / "results" / "benchmarks" / "checkpoint_sizes.json",
+    "es": REPO / "results" / "benchmarks" / "checkpoint_sizes_es.json",
+}
+#: ES: the population the state is measured at (its shapes do not depend on it)
+ES_POPULATION = 2
+
+
+WHAT = {
+    "ppo": "bytes of one seed's paused training checkpoint (state.npz as the session writes "
+    "it), raw and gzip-compressed, at the trainer's default number of environments, on the "
+    "line through two measured counts",
+    "es": "bytes of one seed's paused ES checkpoint (state.npz as the ES session writes it: "
+    "search mean, Adam moments, best solution, parameters, keys), raw and gzip-compressed; "
+    "it holds no environments",
+}
 
 
 def state_bytes(arena: str, condition: str, updates: int, num_envs: int, tmp: Path) -> dict:
@@ -63,6 +86,26 @@ def state_bytes(arena: str, condition: str, updates: int, num_envs: int, tmp: Pa
     checkpoint.save(path, state, {}, keep=trainer.resume_leaves(state))
     raw = path.read_bytes()
     return {"bytes": len(raw), "gzip_bytes": len(gzip.compress(raw, compresslevel=6))}
+
+
+def es_state_bytes(arena: str, condition: str, generations: int, tmp: Path) -> dict:
+    """One ES seed's stored checkpoint bytes, raw and gzip-compressed, after ``generations``
+    (the state the ES session writes after a chunk, every leaf kept)."""
+    from empirics.es.config import ESConfig
+    from empirics.es.train import ESTrainer
+
+    probe = ESConfig(arena=arena, condition=condition, population=ES_POPULATION, episodes=1)
+    cfg = dataclasses.replace(probe, total_steps=probe.steps_per_generation * max(1, generations))
+    trainer = ESTrainer.for_config(cfg)
+    state = trainer.init(seed_keys([0]))
+    if generations:
+        state, _ = trainer.run(state, generations)
+    jax.block_until_ready(state)
+    path = tmp / f"es_{arena}_{condition}.npz"
+    checkpoint.save(path, state, {})
+    raw = path.read_bytes()
+    gz = len(gzip.compress(raw, compresslevel=6))
+    return {"bytes_per_seed": len(raw), "gzip_bytes_per_seed": gz}
 
 
 def at_default(points: dict[int, dict], n: int) -> dict:
@@ -81,13 +124,18 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--arenas", default=",".join(arenas.names()), help="comma-separated")
     p.add_argument("--conditions", default="vq_k4,silence", help="comma-separated")
-    p.add_argument("--updates", type=int, default=1, help="updates before the state is saved")
+    p.add_argument(
+        "--learner", choices=tuple(DEFAULT_OUT), default="ppo", help="whose checkpoint (ppo)"
+    )
+    p.add_argument(
+        "--updates", type=int, default=1, help="updates (ES: generations) before the save"
+    )
     p.add_argument(
         "--measure-envs",
         default="32,64",
         help="the two environment counts measured (comma-separated)",
     )
-    p.add_argument("--out", default=str(DEFAULT_OUT))
+    p.add_argument("--out", default=None, help="default: the learner's file in results/benchmarks")
     args = p.parse_args(argv)
     names = [a for a in args.arenas.split(",") if a]
     unknown = sorted(set(names) - set(arenas.names()) - {"toy"})
@@ -102,7 +150,7 @@ def main(argv=None) -> int:
     if len(counts) != 2 or counts[0] < 1:
         p.error(f"--measure-envs takes two distinct counts >= 1, got {args.measure_envs!r}")
     default_envs = TrainConfig(arena="toy").num_envs
-    out = Path(args.out)
+    out = Path(args.out) if args.out else DEFAULT_OUT[args.learner]
     if out.exists():
         p.error(f"{out} exists: it is never overwritten; pass --out to write another file")
     t0 = time.perf_counter()
@@ -110,8 +158,14 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for arena in names:
             for cond in (c for c in args.conditions.split(",") if c):
-                points = {n: state_bytes(arena, cond, args.updates, n, Path(tmp)) for n in counts}
-                row = at_default(points, default_envs)
+                if args.learner == "es":
+                    row = es_state_bytes(arena, cond, args.updates, Path(tmp))
+                    row["population_measured"] = ES_POPULATION
+                else:
+                    points = {
+                        n: state_bytes(arena, cond, args.updates, n, Path(tmp)) for n in counts
+                    }
+                    row = at_default(points, default_envs)
                 rows.setdefault(arena, {})[cond] = row
                 print(
                     f"[{time.perf_counter() - t0:6.1f} s] {arena}/{cond}: "
@@ -121,9 +175,8 @@ def main(argv=None) -> int:
                 )
     doc = {
         "bench": "checkpoint_sizes",
-        "what": "bytes of one seed's paused training checkpoint (state.npz as the session "
-        "writes it), raw and gzip-compressed, at the trainer's default number of "
-        "environments, on the line through two measured counts",
+        "what": WHAT[args.learner],
+        "learner": args.learner,
         "updates_before_save": args.updates,
         "arenas": rows,
         "command": " ".join(["python", "benchmarks/checkpoint_sizes.py", *(argv or sys.argv[1:])]),

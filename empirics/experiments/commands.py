@@ -643,6 +643,8 @@ CARRY_MIB = 12.0
 #: the most one file returned from a device command may weigh, MiB
 RETURN_FILE_MIB = 16.0
 CHECKPOINT_SIZES = "checkpoint_sizes.json"
+#: the ES learner's (``benchmarks/checkpoint_sizes.py --learner es``)
+ES_CHECKPOINT_SIZES = "checkpoint_sizes_es.json"
 
 
 def _project_root() -> Path:
@@ -672,40 +674,57 @@ def _results_dirs(ledger: Ledger) -> tuple[Path, ...]:
     return tuple(dict.fromkeys(p.resolve() for p in places))
 
 
+def _sizes_files(learner: str) -> tuple[str, ...]:
+    """The committed checkpoint sizes a plan of ``learner`` reads, in order: an ES plan its
+    own, then PPO's (an ES seed's state is the smaller: it holds no environments)."""
+    return (ES_CHECKPOINT_SIZES, CHECKPOINT_SIZES) if learner == "es" else (CHECKPOINT_SIZES,)
+
+
 def _carry_seeds(ledger: Ledger, args) -> dict[str, int]:
     """Per arena, the most seeds of a chunk of several segments (``sweep.carry_limits`` over
-    the committed ``benchmarks/checkpoint_sizes.json`` beside the ledger, else the project's,
-    at ``--carry-mib``); said on stderr. Empty, with a note, where no sizes were measured."""
+    the committed ``benchmarks/checkpoint_sizes.json`` beside the ledger, else the project's;
+    for ``--learner es`` ``checkpoint_sizes_es.json`` first; at ``--carry-mib``); said on
+    stderr. Empty, with a note, where no sizes were measured."""
     mib, source = getattr(args, "carry_mib", None), "--carry-mib"
     if mib is None:
         mib, source = carry_mib()
+    learner = getattr(args, "learner", "ppo")
     for parent in _results_dirs(ledger):
-        path = parent / "benchmarks" / CHECKPOINT_SIZES
-        if path.is_file():
-            sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
-            limits = carry_limits(sizes, mib * 2**20)
-            short = sorted(a for a, b in seed_bytes(sizes).items() if b > mib * 2**20)
-            if short:
-                print(
-                    f"note: {mib:.1f} MiB of room holds not one seed's checkpoint of "
-                    f"{', '.join(short)}: such a run cannot resume in a later command until the "
-                    "travelling tree is smaller",
-                    file=sys.stderr,
-                )
-            print(
-                f"a chunk of several segments carries at most {mib:.1f} MiB of checkpoint "
-                f"({source}): "
-                + ", ".join(f"{a} {n} seeds" for a, n in sorted(limits.items()))
-                + f" ({path.name})",
-                file=sys.stderr,
-            )
-            return limits
+        for name in _sizes_files(learner):
+            path = parent / "benchmarks" / name
+            if path.is_file():
+                return _limits_from(path, mib, source, learner)
     print(
-        f"note: no {CHECKPOINT_SIZES}: chunks of several segments are not sized to carry "
-        "their checkpoints (python benchmarks/checkpoint_sizes.py)",
+        f"note: no {' or '.join(_sizes_files(learner))}: chunks of several segments are not "
+        "sized to carry their checkpoints (python benchmarks/checkpoint_sizes.py"
+        + (" --learner es)" if learner == "es" else ")"),
         file=sys.stderr,
     )
     return {}
+
+
+def _limits_from(path: Path, mib: float, source: str, learner: str) -> dict[str, int]:
+    """:func:`_carry_seeds`' limits from one committed sizes file, said on stderr."""
+    sizes = json.loads(path.read_text(encoding="utf-8"))["arenas"]
+    limits = carry_limits(sizes, mib * 2**20)
+    short = sorted(a for a, b in seed_bytes(sizes).items() if b > mib * 2**20)
+    if short:
+        print(
+            f"note: {mib:.1f} MiB of room holds not one seed's checkpoint of "
+            f"{', '.join(short)}: such a run cannot resume in a later command until the "
+            "travelling tree is smaller",
+            file=sys.stderr,
+        )
+    borrowed = learner == "es" and path.name != ES_CHECKPOINT_SIZES
+    print(
+        f"a chunk of several segments carries at most {mib:.1f} MiB of checkpoint "
+        f"({source}): "
+        + ", ".join(f"{a} {n} seeds" for a, n in sorted(limits.items()))
+        + f" ({path.name}"
+        + (", PPO's sizes: no ES sizes measured)" if borrowed else ")"),
+        file=sys.stderr,
+    )
+    return limits
 
 
 def recorded_throughput(

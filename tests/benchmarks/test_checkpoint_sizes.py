@@ -36,3 +36,15 @@ def test_toy_sizes_are_written_once(tmp_path, capsys, bench):
     with pytest.raises(SystemExit):
         bench.main(argv)
     assert out.read_bytes() == before and "never overwritten" in capsys.readouterr().err
+
+
+def test_es_sizes_hold_no_environments(tmp_path, bench):
+    """With --learner es one row per condition gives a seed's ES state, raw and packed, the
+    packed smaller, with no environment count; it is written to the file named."""
+    out = tmp_path / "es.json"
+    argv = ["--learner", "es", "--arenas", "toy", "--conditions", "silence", "--out", str(out)]
+    assert bench.main([*argv, "--updates", "0"]) == 0
+    doc = json.loads(out.read_text())
+    row = doc["arenas"]["toy"]["silence"]
+    assert doc["learner"] == "es" and "num_envs" not in row
+    assert 0 < row["gzip_bytes_per_seed"] < row["bytes_per_seed"]

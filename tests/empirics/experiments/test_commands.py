@@ -655,6 +655,27 @@ def test_plan_commands_name_the_replica_a_warm_start_waits_for(tmp_path, capsys)
     assert "cannot start yet" not in capsys.readouterr().out
 
 
+def test_es_plan_sizes_its_chunks_from_the_es_checkpoint_sizes(tmp_path, capsys):
+    """`sweep plan --learner es` reads checkpoint_sizes_es.json where it is committed (a
+    2 MiB ES seed: 6 seeds in 12 MiB, against PPO's 3 MiB: 4) and says so; without it, it
+    borrows PPO's file and says that it did."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()
+    (tmp_path / "benchmarks").mkdir()
+    for name, mib in (("checkpoint_sizes.json", 3), ("checkpoint_sizes_es.json", 2)):
+        sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": mib * 2**20}}}}
+        (tmp_path / "benchmarks" / name).write_text(json.dumps(sizes))
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--learner", "es"]
+    argv += ["--json", "--steps-per-s", "1e5", "--carry-mib", "12"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert f"{PARTIAL} 6 seeds" in err and "(checkpoint_sizes_es.json)" in err
+    (tmp_path / "benchmarks" / "checkpoint_sizes_es.json").unlink()
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert f"{PARTIAL} 4 seeds" in err and "PPO's sizes: no ES sizes measured" in err
+
+
 def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, capsys):
     """With checkpoint_sizes.json beside the ledger putting a seed of the partial arena at
     3 MiB packed, a 12 MiB carry holds 4 seeds: the long spec's 10 seeds there come in
