@@ -71,6 +71,7 @@ __all__ = [
     "Chunk",
     "pending",
     "status_rows",
+    "CHECKPOINT_GROWTH",
     "carry_limits",
     "seed_bytes",
     "plan_chunks",
@@ -371,15 +372,29 @@ def _check_safety(safety: float) -> None:
         raise ValueError(f"safety must be in (0, 1], got {safety}")
 
 
-def seed_bytes(sizes: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> dict[str, float]:
-    """Per arena of ``sizes`` (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``),
-    the packed bytes of one seed's paused checkpoint under its largest condition.
+#: how much larger a paused checkpoint comes back than ``benchmarks/checkpoint_sizes.py``
+#: measures it (after one update; a trained state packs worse, and the archive holds the run's
+#: metadata and history too), a bound on what was seen at 10 seeds on the GPU: 1.02 and 1.04
+#: (``bimanual_pc`` ``vq_k4`` and silence, ``results/logs/gpu_20261225_session3``), 1.05
+#: (``bihumanoid`` ``vq_k4``, ``results/logs/gpu_20261225_session4``)
+CHECKPOINT_GROWTH = 1.1
 
-    >>> seed_bytes({"a": {"x": {"gzip_bytes_per_seed": 3e6}, "y": {"gzip_bytes_per_seed": 4e6}}})
+
+def seed_bytes(
+    sizes: Mapping[str, Mapping[str, Mapping[str, Any]]], growth: float = CHECKPOINT_GROWTH
+) -> dict[str, float]:
+    """Per arena of ``sizes`` (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``),
+    the packed bytes a plan reserves for one seed's paused checkpoint: its largest
+    condition's measured size times ``growth`` (:data:`CHECKPOINT_GROWTH`).
+
+    >>> sizes = {"a": {"x": {"gzip_bytes_per_seed": 3e6}, "y": {"gzip_bytes_per_seed": 4e6}}}
+    >>> seed_bytes(sizes, growth=1.0)
     {'a': 4000000.0}
+    >>> round(seed_bytes(sizes)["a"])
+    4400000
     """
     return {
-        arena: max(float(c["gzip_bytes_per_seed"]) for c in conds.values())
+        arena: growth * max(float(c["gzip_bytes_per_seed"]) for c in conds.values())
         for arena, conds in sizes.items()
     }
 
@@ -390,12 +405,12 @@ def carry_limits(
     twins: Mapping[str, str] = THROUGHPUT_TWIN,
 ) -> dict[str, int]:
     """Per arena, the most seeds whose paused checkpoint fits ``carry_bytes`` packed: the
-    floor of ``carry_bytes`` over the largest ``gzip_bytes_per_seed`` of any condition in
-    ``sizes`` (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``); an arena not
-    measured takes its physics twin's limit; at least 1.
+    floor of ``carry_bytes`` over :func:`seed_bytes` of ``sizes``
+    (``results/benchmarks/checkpoint_sizes.json``'s ``arenas``); an arena not measured takes
+    its physics twin's limit; at least 1.
 
     >>> carry_limits({"a": {"x": {"gzip_bytes_per_seed": 3e6}, "y": {"gzip_bytes_per_seed": 4e6}}},
-    ...              12e6, {"b": "a"})
+    ...              13.2e6, {"b": "a"})
     {'a': 3, 'b': 3}
     """
     out = {a: max(1, math.floor(carry_bytes / worst)) for a, worst in seed_bytes(sizes).items()}

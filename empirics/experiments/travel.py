@@ -8,8 +8,19 @@ command resumes from its paused checkpoint, which must travel too, so the room l
     room = TREE_LIMIT_BYTES - (tracked + untracked-not-ignored + carried bytes),
 
 and a paused checkpoint committed under :data:`RESUME_DIR` is already inside the tracked
-term. The planner (``ratebound sweep plan``) sizes a chunk of several segments to that room,
-so a run is never started whose checkpoint could not travel back to its next segment.
+term. Each file is charged as an archive holds it, not by its size alone: a
+:data:`BLOCK`-byte header and its data padded to whole blocks, and each folder one header,
+
+    footprint(file of s bytes) = BLOCK + BLOCK * ceil(s / BLOCK),
+
+about 0.9 MiB over the raw sizes of this checkout's ~1,100 files. The device's own count is
+not published; raw sizes under-priced it: a command whose files summed to
+63.8 MiB was refused as over 64 MiB while one of 62.8 MiB had passed
+(``results/logs/gpu_20261225_session4``); the footprints, 64.7 and 63.7 MiB, fall on the side
+of the limit that the device chose in both.
+
+The planner (``ratebound sweep plan``) sizes a chunk of several segments to that room, so a
+run is never started whose checkpoint could not travel back to its next segment.
 
 The code snapshot is ``git archive`` of :data:`SNAPSHOT_PATHS` at the commit that runs, with
 ``results`` linked to the checkout's (a link travels as a link): it freezes the code a call
@@ -28,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = [
+    "BLOCK",
     "CARRIED",
     "finished_resume_files",
     "make_snapshot",
@@ -37,6 +49,8 @@ __all__ = [
     "SNAPSHOT_PATHS",
     "TREE_LIMIT_BYTES",
     "Travel",
+    "footprint",
+    "files_bytes",
     "path_bytes",
     "snapshot_bytes",
     "travel",
@@ -46,6 +60,8 @@ __all__ = [
 #: the most bytes a device command's working tree may hold (tracked, untracked-not-ignored,
 #: carried), 64 MiB
 TREE_LIMIT_BYTES = 64 * 2**20
+#: the archive block: a file's or folder's header, and the unit its data is padded to, bytes
+BLOCK = 512
 #: the folder, relative to the checkout, that the device recipe snapshots the code into
 SNAPSHOT_DIR = ".gpu_tree"
 #: what the snapshot holds: the code the queue imports and runs (``results`` is linked)
@@ -81,23 +97,42 @@ def travelling_files(root: Path) -> list[Path]:
     return [root / n for n in names if (root / n).is_file() or (root / n).is_symlink()]
 
 
+def footprint(size: int) -> int:
+    """What a file of ``size`` bytes weighs travelling: a :data:`BLOCK`-byte header and its
+    data padded to whole blocks (module docstring).
+
+    >>> footprint(0), footprint(1), footprint(512), footprint(513)
+    (512, 1024, 1024, 1536)
+    """
+    return BLOCK + BLOCK * -(-int(size) // BLOCK)
+
+
 def path_bytes(path: Path) -> int:
-    """Bytes of the file or folder ``path`` as it would travel: a file's size, a folder's
-    files summed, a symbolic link its own few bytes (what it points to stays behind); 0 for
-    a path that does not exist."""
+    """Bytes of the file or folder ``path`` as it would travel (:func:`footprint`): a file's
+    footprint, a folder's header and its entries', a symbolic link a header alone (what it
+    points to stays behind); 0 for a path that does not exist."""
     if path.is_symlink():
-        return len(str(path.readlink()))
+        return BLOCK
     if path.is_file():
-        return path.stat().st_size
+        return footprint(path.stat().st_size)
     if path.is_dir():
-        return sum(path_bytes(p) for p in path.iterdir())
+        return BLOCK + sum(path_bytes(p) for p in path.iterdir())
     return 0
 
 
+def files_bytes(root: Path, files: Iterable[Path]) -> int:
+    """The travelling bytes of ``files`` under ``root``: their footprints and one header
+    for each folder that holds them (``root`` itself not counted)."""
+    files = list(files)
+    folders = {q for f in files for q in Path(f).relative_to(root).parents if q != Path(".")}
+    return sum(path_bytes(f) for f in files) + BLOCK * len(folders)
+
+
 def snapshot_bytes(root: Path, paths: Iterable[str] = SNAPSHOT_PATHS) -> int:
-    """The bytes of a code snapshot not made yet: the tracked files under ``paths``."""
+    """The bytes of a code snapshot not made yet: the tracked files under ``paths``, as
+    they would travel, in the snapshot's own folder."""
     out = _git(root, "ls-files", "-z", "--", *paths)
-    return sum(path_bytes(root / n) for n in out.decode().split("\0") if n)
+    return BLOCK + files_bytes(root, [root / n for n in out.decode().split("\0") if n])
 
 
 def make_snapshot(root: Path, rev: str = "HEAD") -> Path:
@@ -172,7 +207,7 @@ def travel(root: Path, carry: Sequence[str] = CARRIED) -> Travel:
     travelling files, plus each carried path as it is, except the snapshot folder, which is
     priced by :func:`snapshot_bytes` where it does not exist yet (every call carries one)."""
     root = Path(root)
-    tree = sum(path_bytes(p) for p in travelling_files(root))
+    tree = files_bytes(root, travelling_files(root))
     carried = {}
     for c in carry:
         p = root / c

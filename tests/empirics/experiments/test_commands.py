@@ -513,7 +513,8 @@ def test_plan_commands_of_a_longer_budget_say_steps_need_and_segments(tmp_path, 
     led = Ledger(tmp_path / "l.jsonl")
     led.path.touch()
     argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--commands"]
-    assert main([*argv, "--steps-per-s", "1e5"]) == 0
+    # a carry that holds 10 seeds of every arena, whatever room this checkout leaves
+    assert main([*argv, "--steps-per-s", "1e5", "--carry-mib", "16"]) == 0
     out = capsys.readouterr().out
     lines = [x for x in out.splitlines() if "JOBS=" in x]
     assert len(lines) == 4 and all("SEEDS=10 STEPS=60000000 NEED=" in x for x in lines)
@@ -657,19 +658,19 @@ def test_plan_commands_name_the_replica_a_warm_start_waits_for(tmp_path, capsys)
 
 def test_es_plan_sizes_its_chunks_from_the_es_checkpoint_sizes(tmp_path, capsys):
     """`sweep plan --learner es` reads checkpoint_sizes_es.json where it is committed (a
-    2 MiB ES seed: 6 seeds in 12 MiB, against PPO's 3 MiB: 4) and says so; without it, it
-    borrows PPO's file and says that it did."""
+    2 MiB ES seed, 2.2 MiB reserved: 5 seeds in 12 MiB, against PPO's 2.5 MiB: 4) and says
+    so; without it, it borrows PPO's file and says that it did."""
     led = Ledger(tmp_path / "l.jsonl")
     led.path.touch()
     (tmp_path / "benchmarks").mkdir()
-    for name, mib in (("checkpoint_sizes.json", 3), ("checkpoint_sizes_es.json", 2)):
+    for name, mib in (("checkpoint_sizes.json", 2.5), ("checkpoint_sizes_es.json", 2)):
         sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": mib * 2**20}}}}
         (tmp_path / "benchmarks" / name).write_text(json.dumps(sizes))
     argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--learner", "es"]
     argv += ["--json", "--steps-per-s", "1e5", "--carry-mib", "12"]
     assert main(argv) == 0
     err = capsys.readouterr().err
-    assert f"{PARTIAL} 6 seeds" in err and "(checkpoint_sizes_es.json)" in err
+    assert f"{PARTIAL} 5 seeds" in err and "(checkpoint_sizes_es.json)" in err
     (tmp_path / "benchmarks" / "checkpoint_sizes_es.json").unlink()
     assert main(argv) == 0
     err = capsys.readouterr().err
@@ -678,12 +679,13 @@ def test_es_plan_sizes_its_chunks_from_the_es_checkpoint_sizes(tmp_path, capsys)
 
 def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, capsys):
     """With checkpoint_sizes.json beside the ledger putting a seed of the partial arena at
-    3 MiB packed, a 12 MiB carry holds 4 seeds: the long spec's 10 seeds there come in
-    chunks of at most 4, and stderr names the limit and its file."""
+    2.5 MiB packed (2.75 MiB reserved, the growth of a trained state), a 12 MiB carry holds 4
+    seeds: the long spec's 10 seeds there come in chunks of at most 4, and stderr names the
+    limit and its file."""
     led = Ledger(tmp_path / "l.jsonl")
     led.path.touch()
     (tmp_path / "benchmarks").mkdir()
-    sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": 3 * 2**20}}}}
+    sizes = {"arenas": {LEGACY_PARTIAL: {"vq_k4": {"gzip_bytes_per_seed": 2.5 * 2**20}}}}
     (tmp_path / "benchmarks" / "checkpoint_sizes.json").write_text(json.dumps(sizes))
     argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--json"]
     assert main([*argv, "--steps-per-s", "1e5", "--carry-mib", "12"]) == 0
@@ -691,7 +693,7 @@ def test_plan_sizes_long_chunks_from_the_committed_checkpoint_sizes(tmp_path, ca
     assert f"{PARTIAL} 4 seeds" in captured.err and "checkpoint_sizes.json" in captured.err
     partial = [c for c in json.loads(captured.out) if c["arena"] == PARTIAL]
     assert max(len(c["seeds"]) for c in partial) == 4
-    # 2 MiB of room holds no 3 MiB seed: the plan still cuts chunks of one, and says so
+    # 2 MiB of room holds no seed: the plan still cuts chunks of one, and says so
     assert main([*argv, "--steps-per-s", "1e5", "--carry-mib", "2"]) == 0
     captured = capsys.readouterr()
     assert "holds not one seed's checkpoint of " + LEGACY_PARTIAL in captured.err
@@ -712,7 +714,9 @@ def test_the_default_carry_is_the_room_the_travelling_tree_leaves(tmp_path):
     assert carry_mib(tmp_path)[0] == RETURN_FILE_MIB  # 24 MiB of room, one file's worth
     (tmp_path / "b.bin").write_bytes(bytes(13 * 2**20))
     mib, line = carry_mib(tmp_path)
-    assert mib == 11.0 and "11.0 MiB left" in line
+    # 11 MiB less three 512-byte headers: the two files' and the snapshot folder's, priced
+    # before it is made (it would hold no tracked code here; no .whl)
+    assert mib == 11.0 - 3 * 512 / 2**20 and "11.0 MiB left" in line
     mib, line = carry_mib(tmp_path / "nowhere")
     assert mib == CARRY_MIB and "assumed" in line
 

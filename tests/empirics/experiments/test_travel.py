@@ -3,8 +3,10 @@
 import subprocess
 
 from empirics.experiments.travel import (
+    BLOCK,
     SNAPSHOT_DIR,
     TREE_LIMIT_BYTES,
+    footprint,
     path_bytes,
     snapshot_bytes,
     travel,
@@ -35,31 +37,33 @@ def _checkout(tmp_path):
 
 def test_the_tree_is_tracked_files_that_exist_and_untracked_ones_not_ignored(tmp_path):
     """Tracked files travel, a deleted tracked file does not, an untracked file does, an
-    ignored one does not."""
+    ignored one does not; each is charged its archive footprint, and the folder that holds
+    code.py one header."""
     root = _checkout(tmp_path)
     names = sorted(p.name for p in travelling_files(root))
     assert names == [".gitignore", "code.py", "new.bin"]
-    assert travel(root, carry=()).tree == (root / ".gitignore").stat().st_size + 1300
+    gitignore = footprint((root / ".gitignore").stat().st_size)
+    assert travel(root, carry=()).tree == gitignore + footprint(1000) + footprint(300) + BLOCK
 
 
 def test_carried_paths_count_as_they_are_and_a_missing_snapshot_at_its_code(tmp_path):
-    """A carried folder counts its files; the snapshot, not made yet, counts the tracked
-    bytes of the code it would hold; once made, its own files, and a link in it only the
-    link's few bytes (what it points to stays behind)."""
+    """A carried folder counts its header and its files; the snapshot, not made yet, counts
+    the tracked code it would hold, as it would travel; once made, its own files and folders,
+    and a link in it a header alone (what it points to stays behind), so that the snapshot
+    made weighs what it was priced at plus the link."""
     root = _checkout(tmp_path)
     (root / ".whl").mkdir()
     (root / ".whl" / "w.whl").write_bytes(bytes(2000))
     t = travel(root)
-    assert (
-        t.carried
-        == {".whl": 2000, SNAPSHOT_DIR: 1000}
-        == {".whl": 2000, SNAPSHOT_DIR: snapshot_bytes(root)}
-    )
+    whl = BLOCK + footprint(2000)
+    priced = BLOCK + BLOCK + footprint(1000)  # .gpu_tree/, empirics/, code.py
+    assert t.carried == {".whl": whl, SNAPSHOT_DIR: priced}
+    assert priced == snapshot_bytes(root)
     snap = root / SNAPSHOT_DIR
     (snap / "empirics").mkdir(parents=True)
     (snap / "empirics" / "code.py").write_bytes(bytes(1000))
     (snap / "results").symlink_to("../empirics")
-    assert travel(root).carried[SNAPSHOT_DIR] == 1000 + len("../empirics")
+    assert travel(root).carried[SNAPSHOT_DIR] == priced + BLOCK
     assert travel(root).room == TREE_LIMIT_BYTES - travel(root).total
 
 
@@ -139,7 +143,8 @@ def test_the_snapshot_holds_the_commits_code_and_links_results(tmp_path):
     assert sorted(p.name for p in snap.iterdir()) == ["empirics", "results"]
     assert (snap / "empirics" / "code.py").stat().st_size == 1000
     assert (snap / "results").is_symlink() and (snap / "results" / "ledger.jsonl").is_file()
-    assert travel(root).carried[SNAPSHOT_DIR] == 1000 + len("../results")
+    # .gpu_tree/, empirics/, code.py, the results link
+    assert travel(root).carried[SNAPSHOT_DIR] == BLOCK + BLOCK + footprint(1000) + BLOCK
 
 
 def test_a_snapshot_of_no_commit_is_refused_in_one_line(capsys):
