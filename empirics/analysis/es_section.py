@@ -432,13 +432,36 @@ def _budget_change(rows: Sequence[Row]) -> list[str]:
                 elif same_verdict:
                     text += "; both budgets read alike."
                 else:
-                    text += (
-                        "; on these seeds the shortfall "
-                        + ("closes" if c0.low > 0 else "opens")
-                        + " with the longer budget."
-                    )
+                    text += "; " + _verdict_change(paper, longer, c0.low > 0)
             out.append(text)
     return out
+
+
+def _verdict_change(paper: Row, longer: Row, closing: bool) -> str:
+    """The clause for a shortfall distinguishable from 0 at one budget and not at the other
+    (``closing``: at the paper budget only): whether that is a change, read as the paired
+    change of the contrast itself, ``(e - v)_long - (e - v)_paper`` per seed, since a
+    difference between a significant and a non-significant reading need not be one."""
+    gaps = [
+        {
+            s: row.success["engineered"][s] - row.success["vq_k4"][s]
+            for s in set(row.success["engineered"]) & set(row.success["vq_k4"])
+        }
+        for row in (longer, paper)
+    ]
+    change = _paired(*gaps, within=longer.success["vq_k4"])
+    verb, act = ("closes", "closing") if closing else ("opens", "opening")
+    at = "the paper" if closing else "the longer"
+    if change is None:
+        return f"the shortfall is distinguishable from 0 at {at} budget only."
+    text = interval(change.mean, change.low, change.high, sign=True)
+    if (change.high < 0) if closing else (change.low > 0):
+        return f"on these seeds the shortfall {verb} with the longer budget (its change {text})."
+    return (
+        f"the shortfall is distinguishable from 0 at {at} budget only, but its change itself, "
+        f"{text} (n={change.n}), is not distinguishable from 0: these seeds do not show the "
+        f"longer budget {act} it."
+    )
 
 
 def _learners_compared(rows: Sequence[Row]) -> str | None:
@@ -611,11 +634,13 @@ def es_section(
         table.append(entry)
     lines += markdown_table(header, cell_rows)
     learner_of = dict((spec, learner) for learner, spec in ROWS)
-    missing = [
-        f"{arena} {learner_of[spec]} (spec `{spec}`)"
-        for arena, spec in PLANNED
-        if not any(r.arena == arena and r.spec == spec for r in rows)
-    ]
+    missing = []
+    for arena, spec in PLANNED:
+        row = next((r for r in rows if r.arena == arena and r.spec == spec), None)
+        gaps = [] if row is None else [c for c in CONDITIONS if not row.success.get(c)]
+        if row is None or gaps:
+            what = "".join(f" {c}" for c in gaps)
+            missing.append(f"{arena} {learner_of[spec]}{what} (spec `{spec}`)")
     if missing:
         lines += ["Not run yet: " + "; ".join(missing) + ".", ""]
     reading = _reading(rows, contrasts, adj)

@@ -270,7 +270,28 @@ def test_a_longer_budget_that_lifts_every_seed_closes_the_shortfall(tmp_path):
     text = _budget_paragraph(es_section(recs, tmp_path)[0])
     assert f"vq_k4 {1 - np.mean(vq):+.3f}" in text and "10 higher, 0 lower, 0 unchanged" in text
     assert "At vq_k4 the 4 x budget moves held-out success distinguishably" in text
-    assert "the shortfall closes with the longer budget" in text
+    assert "the shortfall closes with the longer budget (its change " in text
+
+
+def test_a_shortfall_significant_at_one_budget_only_is_not_called_closed(tmp_path):
+    """Where the shortfall is distinguishable from 0 at the paper budget and not at the
+    longer one, but the seeds' change of it is noise around a small mean, the section says
+    the change is not distinguishable from 0 rather than that the shortfall closes."""
+    vq0 = [0.5, 1.0, 1.0, 0.8, 0.6, 1.0, 1.0, 0.7, 1.0, 0.8]
+    vq1 = [0.9, 1.0, 1.0, 0.5, 0.9, 1.0, 1.0, 0.8, 1.0, 1.0]
+    recs = (
+        _records("main", "bimanual_pc", "engineered", ENG)
+        + _records("main", "bimanual_pc", "vq_k4", vq0)
+        + _records("long", "bimanual_pc", "vq_k4", vq1, steps=60_000_000)
+    )
+    gap0 = stats.paired_contrast(ENG[:10], vq0)
+    gap1 = stats.paired_contrast(ENG[:10], vq1)
+    assert gap0.low > 0 and gap1.low <= 0  # the premise: the verdicts differ
+    text = _budget_paragraph(es_section(recs, tmp_path)[0])
+    assert "closes with the longer budget" not in text
+    assert (
+        "is not distinguishable from 0: these seeds do not show the longer budget closing" in text
+    )
 
 
 def test_no_budget_paragraph_without_both_budgets(tmp_path):
@@ -280,3 +301,19 @@ def test_no_budget_paragraph_without_both_budgets(tmp_path):
     )
     lines, _ = es_section(recs, tmp_path)
     assert not any(line.startswith("What the longer budget changes") for line in lines)
+
+
+def test_not_run_yet_names_missing_rows_and_missing_conditions_of_present_rows(tmp_path):
+    """A planned row with no records is named whole; a planned row that holds some of its
+    conditions names those it lacks, and a condition borrowed from the paper budget is not
+    called missing."""
+    recs = (
+        _records("main", "bimanual_pc", "engineered", ENG)
+        + _records("main", "bimanual_pc", "vq_k4", VQ)
+        + _records("long", "bimanual_pc", "vq_k4", VQ, steps=60_000_000)
+    )
+    lines, _ = es_section(recs, tmp_path)
+    line = next(x for x in lines if x.startswith("Not run yet: "))
+    assert "bimanual_pc PPO silence (spec `long`)" in line
+    assert "bihumanoid PPO (spec `long`)" in line
+    assert "PPO engineered" not in line
