@@ -140,6 +140,12 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         p.add_argument(
             "--spec", action="append", default=None, help="restrict to a spec (repeatable)"
         )
+        p.add_argument(
+            "--arena",
+            action="append",
+            default=None,
+            help="restrict to an arena of the specs (repeatable)",
+        )
         if name in ("plan", "run"):
             p.add_argument(
                 "--steps-per-s",
@@ -257,6 +263,21 @@ def _specs(names: Sequence[str] | None) -> list[str]:
         if n not in SWEEPS:
             get_spec(n)
     return list(dict.fromkeys(s for n in names for s in SWEEPS.get(n, (n,))))
+
+
+def _arenas(names: Sequence[str] | None) -> tuple[str, ...]:
+    """The arenas ``--arena`` names (every registered one without it); ValueError naming an
+    unknown one.
+
+    >>> _arenas(["bihumanoid"])
+    ('bihumanoid',)
+    """
+    if not names:
+        return ARENAS
+    unknown = [n for n in names if n not in ARENAS]
+    if unknown:
+        raise ValueError(f"--arena: unknown arena {unknown[0]!r}; known: {', '.join(ARENAS)}")
+    return tuple(dict.fromkeys(names))
 
 
 def parse_throughput(values: Sequence[str] | None, overhead_s: float, max_seeds: int):
@@ -591,8 +612,9 @@ def benchmarked_throughput(directory: Path) -> dict[str, float]:
 
 def _plan(args, ledger: Ledger) -> list[Chunk]:
     everything: list[Job] = []
+    arenas = _arenas(getattr(args, "arena", None))
     for name in _specs(args.spec):
-        everything.extend(SPECS[name].jobs())
+        everything.extend(j for j in SPECS[name].jobs() if j.arena in arenas)
     if getattr(args, "shard", None):  # of every job, so that all tasks cut alike
         from empirics.experiments.workers import parse_shard, shard_jobs
 
@@ -984,13 +1006,17 @@ def run_cli(args) -> int:
             print(f"{rep.summary()}; kept as {Path(args.finals_dir) / rep.name}")
             return 0
         if args.action == "status":
+            arenas = _arenas(args.arena)
             ledger = Ledger(args.ledger, must_exist=True)
             print(f"ledger {ledger.path}: {len(ledger)} records")
             mapped = es_spec if args.learner == "es" else None
             for name, arena, cond, got, want in status_rows(ledger, _specs(args.spec), mapped):
+                if arena not in arenas:
+                    continue
                 flag = "done" if got == want else ("-" if got == 0 else "partial")
                 print(f"  {name:<13} {arena:<11} {cond:<13} {got:>3}/{want:<3} {flag}")
             return 0
+        _specs(args.spec), _arenas(args.arena)  # a bad name stops before a ledger is made
         if args.action == "run":
             ledger = Ledger(ledger_for_writing(args.ledger))
         else:

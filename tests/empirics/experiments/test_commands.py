@@ -791,3 +791,23 @@ def test_plan_for_es_refuses_what_es_cannot_train(tmp_path, capsys):
             f"ratebound sweep: error: --learner es cannot train these specs' jobs: {spec} "
             f"({why}); plan them without --learner es"
         )
+
+
+def test_arena_restricts_plan_and_status_and_an_unknown_one_is_refused_first(tmp_path, capsys):
+    """`--arena` keeps only that arena's jobs in a plan and its rows in the status; an
+    unknown arena is refused in one stderr line naming it, exit 2, before a ledger that
+    `sweep run` would create exists."""
+    led = Ledger(tmp_path / "l.jsonl")
+    led.path.touch()
+    argv = ["sweep", "plan", "--ledger", str(led.path), "--spec", "long", "--json"]
+    assert main([*argv, "--steps-per-s", "1e5", "--arena", "bihumanoid"]) == 0
+    chunks = json.loads(capsys.readouterr().out)
+    assert chunks and {c["arena"] for c in chunks} == {"bihumanoid"}
+    status = ["sweep", "status", "--ledger", str(led.path), "--spec", "long"]
+    assert main([*status, "--arena", PARTIAL]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert rows and {r[1] for r in rows} == {PARTIAL}
+    fresh = tmp_path / "new.jsonl"
+    assert main(["sweep", "run", "--ledger", str(fresh), "--arena", "nowhere"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown arena 'nowhere'" in err[0] and not fresh.exists()
