@@ -110,6 +110,11 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
         help="write the code snapshot a device command runs (.gpu_tree) and say what travels",
     )
     snap.add_argument("--rev", default="HEAD", help="the commit to snapshot (default HEAD)")
+    sub.add_parser(
+        "travel",
+        help="what a device command from this checkout would carry; exit 1 where it is over "
+        "the limit",
+    )
     c = sub.add_parser("compact", help="drop the critics from a run folder's final parameters")
     c.add_argument("run_dir", help="folder with final_seed<s>.npz files")
     r = sub.add_parser(
@@ -263,6 +268,22 @@ def _specs(names: Sequence[str] | None) -> list[str]:
         if n not in SWEEPS:
             get_spec(n)
     return list(dict.fromkeys(s for n in names for s in SWEEPS.get(n, (n,))))
+
+
+def _travel_check(root: Path) -> int:
+    """``sweep travel``: the travelling tree's line on stdout, 0 where it fits; 1 and one
+    stderr line by how much it does not (a device command would be refused before it ran)."""
+    t = travel(root)
+    print(t.describe())
+    if t.room >= 0:
+        return 0
+    print(
+        f"ratebound sweep travel: error: the travelling tree is {-t.room / 2**20:.1f} MiB over "
+        f"{t.limit / 2**20:g} MiB: a device command would be refused; remove or ignore files "
+        "it does not need",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def _arenas(names: Sequence[str] | None) -> tuple[str, ...]:
@@ -988,6 +1009,8 @@ def run_cli(args) -> int:
                 return 2
             print(f"snapshot of {args.rev} in {dest}; {travel(root).describe()}")
             return 0
+        if args.action == "travel":
+            return _travel_check(_project_root())
         if args.action == "compact":
             from empirics.experiments.finals import compact_run
 

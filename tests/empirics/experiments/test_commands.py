@@ -811,3 +811,20 @@ def test_arena_restricts_plan_and_status_and_an_unknown_one_is_refused_first(tmp
     assert main(["sweep", "run", "--ledger", str(fresh), "--arena", "nowhere"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown arena 'nowhere'" in err[0] and not fresh.exists()
+
+
+def test_travel_check_passes_a_tree_that_fits_and_fails_one_over_the_limit(tmp_path, capsys):
+    """`sweep travel` prints the tree's line and exits 0 where it fits; over 64 MiB it exits
+    1 with one stderr line saying by how much."""
+    import subprocess
+
+    from empirics.experiments.commands import _travel_check
+
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    (tmp_path / "a.bin").write_bytes(bytes(40 * 2**20))
+    assert _travel_check(tmp_path) == 0
+    assert "of 64 MiB" in capsys.readouterr().out
+    (tmp_path / "b.bin").write_bytes(bytes(25 * 2**20))
+    assert _travel_check(tmp_path) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "1.0 MiB over 64 MiB" in err[0]
