@@ -74,6 +74,13 @@ WHAT = {
 }
 
 
+def stored_bytes(path: Path) -> tuple[int, int]:
+    """The bytes of the checkpoint file ``path``, raw and gzip-compressed as the queue packs
+    it (level 6)."""
+    raw = path.read_bytes()
+    return len(raw), len(gzip.compress(raw, compresslevel=6))
+
+
 def state_bytes(arena: str, condition: str, updates: int, num_envs: int, tmp: Path) -> dict:
     """One seed's stored checkpoint bytes, raw and gzip-compressed, after ``updates``."""
     cfg = TrainConfig(arena=arena, condition=condition, num_envs=num_envs)
@@ -84,8 +91,8 @@ def state_bytes(arena: str, condition: str, updates: int, num_envs: int, tmp: Pa
     jax.block_until_ready(state)
     path = tmp / f"{arena}_{condition}_{num_envs}.npz"
     checkpoint.save(path, state, {}, keep=trainer.resume_leaves(state))
-    raw = path.read_bytes()
-    return {"bytes": len(raw), "gzip_bytes": len(gzip.compress(raw, compresslevel=6))}
+    raw, packed = stored_bytes(path)
+    return {"bytes": raw, "gzip_bytes": packed}
 
 
 def es_state_bytes(arena: str, condition: str, generations: int, tmp: Path) -> dict:
@@ -103,9 +110,8 @@ def es_state_bytes(arena: str, condition: str, generations: int, tmp: Path) -> d
     jax.block_until_ready(state)
     path = tmp / f"es_{arena}_{condition}.npz"
     checkpoint.save(path, state, {})
-    raw = path.read_bytes()
-    gz = len(gzip.compress(raw, compresslevel=6))
-    return {"bytes_per_seed": len(raw), "gzip_bytes_per_seed": gz}
+    raw, packed = stored_bytes(path)
+    return {"bytes_per_seed": raw, "gzip_bytes_per_seed": packed}
 
 
 def at_default(points: dict[int, dict], n: int) -> dict:

@@ -449,7 +449,7 @@ def _verdict_change(paper: Row, longer: Row, closing: bool) -> str:
         }
         for row in (longer, paper)
     ]
-    change = _paired(*gaps, within=longer.success["vq_k4"])
+    change = _paired(*gaps)
     verb, act = ("closes", "closing") if closing else ("opens", "opening")
     at = "the paper" if closing else "the longer"
     if change is None:

@@ -1039,7 +1039,9 @@ def run_cli(args) -> int:
                 flag = "done" if got == want else ("-" if got == 0 else "partial")
                 print(f"  {name:<13} {arena:<11} {cond:<13} {got:>3}/{want:<3} {flag}")
             return 0
-        _specs(args.spec), _arenas(args.arena)  # a bad name stops before a ledger is made
+        # a bad spec or arena name stops here, before a ledger is made
+        _specs(args.spec)
+        _arenas(args.arena)
         if args.action == "run":
             ledger = Ledger(ledger_for_writing(args.ledger))
         else:
