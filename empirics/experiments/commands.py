@@ -205,7 +205,7 @@ def configure_cli(parser: argparse.ArgumentParser) -> None:
                 default="ppo",
                 help="the learner: es counts the specs' ES records (under es_<spec>) and "
                 "plans the rest as ES runs, priced at the ES records' rates, one program per "
-                'job, the queue lines setting TRAIN_ARGS="--learner es"',
+                "job, the queue lines naming each job's spec as es_<spec>",
             )
         if name == "plan":
             p.add_argument(
@@ -346,20 +346,28 @@ def _chunk_json(c: Chunk) -> dict:
     return out
 
 
-def queue_jobs(command: Sequence[Chunk]) -> str | None:
+def queue_jobs(command: Sequence[Chunk], learner: str = "ppo") -> str | None:
     """The ``JOBS`` value that runs ``command`` through ``gpu_queue.sh``, or None where the
     queue cannot take it in one line: chunks of different step budgets (the queue's ``STEPS``
     is one for the call). A chunk of several segments is one line run once per segment (the
-    queue carries a paused run's checkpoint to the next call).
+    queue carries a paused run's checkpoint to the next call). An ES job names its spec as
+    ``es_<spec>``, its ledger spec, which the queue trains with ``--learner es``, so that ES
+    and PPO lines can be joined into one call.
 
     >>> from empirics.experiments.specs import SPECS
     >>> tp = Throughput(steps_per_s=4e6, overhead_s=90.0)
     >>> queue_jobs(plan_chunks(SPECS["baselines"].jobs()[:25], tp))
     'uav_ugv:rial:baselines'
+    >>> queue_jobs(plan_chunks(SPECS["baselines"].jobs()[:25], tp), "es")
+    'uav_ugv:rial:es_baselines'
     """
     if len({c.head.steps for c in command}) != 1:
         return None
-    words = [f"{c.head.arena}:{c.head.condition}:{'+'.join(c.specs)}" for c in command]
+    prefix = "" if learner == "ppo" else f"{learner}_"
+    words = [
+        f"{c.head.arena}:{c.head.condition}:{'+'.join(prefix + s for s in c.specs)}"
+        for c in command
+    ]
     return " ".join(words)  # + : one program
 
 
@@ -417,7 +425,6 @@ def warm_start_notes(chunks: Sequence[Chunk], ledger: Ledger) -> list[str]:
 def _print_commands(
     chunks: list[Chunk], budget_s: float, ledger: Ledger, learner: str = "ppo"
 ) -> None:
-    train_args = "" if learner == "ppo" else f'TRAIN_ARGS="--learner {learner}" '
     for line in warm_start_notes(chunks, ledger):
         print(line)
     commands = pack_commands(chunks, budget_s=budget_s)
@@ -431,14 +438,14 @@ def _print_commands(
             "(gpu_queue.sh refuses it unless ALLOW_DIRTY=1)"
         )
     for i, cmd in enumerate(commands):
-        jobs, seeds = queue_jobs(cmd), queue_seed_range(cmd)
+        jobs, seeds = queue_jobs(cmd, learner), queue_seed_range(cmd)
         seg = f" x {cmd[0].segments} segments" if cmd[0].segments > 1 else ""
         print(f"  [{i}] ~{command_seconds(cmd):.0f} s{seg}")
         for c in cmd:
             print(f"      {c.describe()}")
         if jobs and seeds:
             settings = queue_settings(cmd, seeds)
-            print(f'      RATEBOUND_CODE_VERSION={version} {train_args}{settings}JOBS="{jobs}"')
+            print(f'      RATEBOUND_CODE_VERSION={version} {settings}JOBS="{jobs}"')
             if cmd[0].segments > 1:
                 print(
                     f"      (run this line {cmd[0].segments} times, one command each: each "

@@ -13,7 +13,8 @@
 # arena overrides differ only in packable fields, such as the coupling knob's values, or
 # warm starts from one source that differ in their first state, such as the warm-start
 # controls (SPEC1's source is every job's); each spec's records are its own, as if run alone. `ratebound sweep plan --commands` writes these
-# where packing pays.) Carry
+# where packing pays. SPEC es_NAME trains that job by evolution strategies under spec NAME
+# (`--learner es`, recorded as es_NAME), so PPO and ES jobs can share one call.) Carry
 # `.whl` (the MuJoCo wheels for CPython 3.12, slimmed by `python3 -m
 # empirics.experiments.slim_wheels .whl`; see ../shared/device.md). Jobs run one process at a
 # time: two processes on one GPU time-slice it and are slower together (13% on an H100). A job
@@ -136,7 +137,7 @@ a, n, steps, k, learner = sys.argv[1], *map(int, sys.argv[2:5]), sys.argv[5]
 t = job_seconds(Ledger("results/ledger.jsonl"), a, k * n, steps, learner)
 print("" if t is None else round(t))' "$@"
 }
-LEARNER=ppo  # the learner TRAIN_ARGS names (`--learner es`), whose records price a job
+LEARNER=ppo  # the learner TRAIN_ARGS names (`--learner es`), a job's unless its SPEC is es_NAME
 for i in "${!TRAIN_ARGS[@]}"; do
   [ "${TRAIN_ARGS[$i]}" = --learner ] && LEARNER=${TRAIN_ARGS[$((i + 1))]:-ppo}
   case "${TRAIN_ARGS[$i]}" in --learner=*) LEARNER=${TRAIN_ARGS[$i]#--learner=} ;; esac
@@ -178,6 +179,10 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   if [ "$flag" = replica ]; then ledger="$R/replica_${a}_${c}_${s}.jsonl" ck="$CK/replica"
     : > "$ledger"
   elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; failed=1; continue; fi
+  # SPEC es_NAME: the ES learner under spec NAME (its ledger spec), whatever TRAIN_ARGS
+  # says, so that one call can hold PPO and ES jobs
+  learner=$LEARNER learner_args=()
+  if [ "${s#es_}" != "$s" ]; then learner=es learner_args=(--learner es) s=${s#es_} s=${s//+es_/+}; fi
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # the seconds the job needs: as `ratebound sweep plan` prices it from the records of its
@@ -186,7 +191,7 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   # assumed by the physics the arena runs (one H100: uncoupled 137 s, contact-rich <= 352 s),
   # k packed jobs then paying the 90 s overhead once and the rest as a program of k x 25
   # seeds under r(n) = R n / (n + h), h ~ 27: (25 k + 27) / (25 + 27) of it
-  k=${#specs[@]}; need=$(py_need "$a" "$SEEDS" "$STEPS" "$k" "$LEARNER")
+  k=${#specs[@]}; need=$(py_need "$a" "$SEEDS" "$STEPS" "$k" "$learner")
   if [ -z "$need" ]; then
     need=380; [ "$(py_physics_twin "$a")" = uav_ugv ] && need=150
     need=$(( 90 + (need - 90) * (25 * k + 27) / 52 ))
@@ -200,13 +205,13 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
   for p in "${specs[@]:1}"; do extra+=(--pack "$p"); done
   train=(--arena "$a" --condition "$c" --seeds "$SEEDS" --seed-offset "$SEED_OFFSET"
          --steps "$STEPS" --spec "$s" --checkpoint-dir "$ck" --ledger "$ledger"
-         --save-every-s "$SAVE_EVERY_S" "${extra[@]}")
+         --save-every-s "$SAVE_EVERY_S" "${extra[@]}" "${learner_args[@]}")
   if [ "$CHECK" = 1 ]; then  # every check of the job, nothing compiled
     if ! rb train "${train[@]}" "${TRAIN_ARGS[@]}" --check 2>&1; then echo "  ^ $job"; failed=1; fi
     continue
   fi
   if [ "$left" -lt "$need" ]; then echo "skip $job: $left s left, needs ~$need"; continue; fi
-  log="$R/logs/train_${a}_${c}_${s}$( [ "$k" -gt 1 ] && echo "_pack$k").log"
+  log="$R/logs/train_${a}_${c}_${learner_args:+es_}${s}$( [ "$k" -gt 1 ] && echo "_pack$k").log"
   echo "== $job ($left s left) ${extra[*]:-}"
   # TRAIN_ARGS last: a --max-wall-s there wins over the deadline's (tests pause runs so)
   rb train "${train[@]}" --max-wall-s "$left" "${TRAIN_ARGS[@]}" > "$log" 2>&1

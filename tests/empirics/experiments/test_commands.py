@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 
 import pytest
 
@@ -749,8 +750,8 @@ def _es_record(job, rate=6e5):
 def test_plan_for_es_reads_es_records_rates_and_sets_the_learner(tmp_path, capsys):
     """`sweep plan --learner es` counts a job done only where an ES record (es_<spec>) holds
     it, prices the rest at the ES records' rate, keeps a 10-seed job whole in segments, and
-    each queue line sets TRAIN_ARGS="--learner es"; the PPO plan of the same ledger still
-    lists the job ES has done."""
+    each queue line names its jobs' spec as es_<spec> (the queue's ES jobs); the PPO plan of
+    the same ledger still lists the job ES has done, under its own spec."""
     led = Ledger(tmp_path / "l.jsonl")
     long_jobs = [j for j in SPECS["long"].jobs() if j.arena == PARTIAL]
     led.extend([_es_record(j) for j in long_jobs if j.condition == "vq_k4"])
@@ -763,7 +764,9 @@ def test_plan_for_es_reads_es_records_rates_and_sets_the_learner(tmp_path, capsy
     assert f"long/{PARTIAL}/vq_k4" not in captured.out
     assert f"long/{PARTIAL}/silence seeds 0-9 x 60,000,000 steps" in captured.out
     lines = [line for line in captured.out.splitlines() if "JOBS=" in line]
-    assert lines and all('TRAIN_ARGS="--learner es" ' in line for line in lines)
+    assert lines and all(re.search(r'JOBS="\w+:\w+:es_long"$', line) for line in lines)
+    assert any(f'JOBS="{PARTIAL}:silence:es_long"' in line for line in lines)
+    assert not [line for line in lines if "TRAIN_ARGS" in line]
     assert main(argv) == 0
     ppo = capsys.readouterr().out
     assert f"long/{PARTIAL}/vq_k4" in ppo and "TRAIN_ARGS" not in ppo

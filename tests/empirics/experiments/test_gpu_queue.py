@@ -299,6 +299,43 @@ def test_an_es_job_is_priced_from_the_es_records(tmp_path):
     assert skipped["bihumanoid:vq_k4"] == "380"
 
 
+def test_an_es_spec_in_jobs_makes_that_job_es_and_the_others_ppo(tmp_path):
+    """SPEC es_NAME names the ES learner under spec NAME for that job alone: one JOBS line
+    then holds a PPO job priced from PPO's records and an ES job priced from ES's, and
+    CHECK=1 checks the ES job as `ratebound train --learner es --spec NAME` (its ledger spec
+    es_NAME) while the PPO job stays PPO."""
+    from empirics.experiments.commands import job_seconds
+    from empirics.experiments.ledger import Ledger
+
+    jobs = "bimanual_pc:vq_k4:main bimanual_pc:vq_k4:es_main"
+    proc = _run_queue(tmp_path, jobs, 100, SEEDS="10", STEPS="15000000", TRAIN_ARGS="")
+    assert proc.returncode == 0, proc.stderr
+    skipped = dict(re.findall(r"^skip (\S+): \d+ s left, needs ~(\d+)$", proc.stdout, re.M))
+    ledger = Ledger(ROOT / "results" / "ledger.jsonl")
+    ppo = job_seconds(ledger, "bimanual_pc", 10, 15_000_000)
+    es = job_seconds(ledger, "bimanual_pc", 10, 15_000_000, "es")
+    assert round(ppo) != round(es)
+    assert skipped == {"bimanual_pc:vq_k4:main": str(round(ppo)),
+                       "bimanual_pc:vq_k4:es_main": str(round(es))}  # fmt: skip
+
+    checked = tmp_path / "check"
+    checked.mkdir()
+    proc = _run_queue(
+        checked,
+        jobs,
+        2000,
+        CHECK="1",
+        SEEDS="10",
+        STEPS="15000000",
+        SEED_OFFSET="500",
+        TRAIN_ARGS="",
+    )  # unrecorded seeds: checked in full
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    passed = re.findall(r"^check passed: bimanual_pc/vq_k4 x 15,000,000 steps: (\S+)",
+                        proc.stdout, re.M)  # fmt: skip
+    assert passed == ["main", "es_main"]
+
+
 def test_a_packed_job_is_assumed_the_time_of_its_larger_program(tmp_path):
     """SPEC1+SPEC2 is one program of 2 x 25 seeds: of an arena with no records (assumed a
     contact-rich job's 380 s alone) it is assumed 90 + 290 x (50 + 27) / 52 = 519 s."""
