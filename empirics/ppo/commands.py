@@ -256,10 +256,18 @@ def apply_spec(args: argparse.Namespace) -> str | None:
     critic, and a warm start
     exactly where the spec has one. Settings the command line leaves out are taken from the
     spec; one that contradicts it is refused. Returns the error message, or None. Other spec
-    names (a CPU check, a test) are free-form and left alone.
+    names (a CPU check, a test) are free-form and left alone, except those beginning
+    ``es_``: they are the ledger specs of ES runs (:func:`empirics.es.config.es_spec`), and a
+    run named so by hand would share their ledger keys.
     """
+    from empirics.es.config import es_spec
     from empirics.experiments.specs import SPECS
 
+    if args.spec.startswith(es_spec("")):
+        return (
+            f"spec {args.spec!r}: names beginning {es_spec('')} are the ledger specs of ES "
+            f"runs; train spec {args.spec.removeprefix(es_spec(''))!r} with --learner es"
+        )
     spec = SPECS.get(args.spec)
     if spec is None:
         if args.critic is None:

@@ -74,6 +74,9 @@ def test_spec_channel_overrides_reach_the_config():
              "--warm-start", "d", "--warm-fresh", "log_std"),
             "takes [] fresh in its warm start; got --warm-fresh log_std",
         ),
+        # es_<spec> is where ES runs are recorded: a PPO run named so would share their keys
+        (("--arena", PARTIAL, "--condition", "vq_k4", "--spec", "es_main"),
+         "train spec 'main' with --learner es"),
     ],
 )  # fmt: skip
 def test_runs_that_contradict_their_spec_are_refused(argv, message, capsys):
@@ -82,6 +85,16 @@ def test_runs_that_contradict_their_spec_are_refused(argv, message, capsys):
     assert message in commands.apply_spec(args)
     assert commands.run_cli(args) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_packed_job_named_like_an_es_spec_is_refused(capsys):
+    """--pack es_<name> is refused like --spec es_<name>, naming the packed job, before any
+    compile."""
+    args = _args("--arena", "toy", "--condition", "vq_k4", "--spec", "probe",
+                 "--pack", "es_probe")  # fmt: skip
+    assert commands.run_cli(args) == 2
+    err = capsys.readouterr().err
+    assert "--pack es_probe: spec 'es_probe': names beginning es_ are the ledger specs" in err
 
 
 def test_free_form_specs_are_left_alone():
