@@ -117,9 +117,10 @@ def spec_borrows(spec: str) -> dict[str, tuple[str, int]]:
     >>> spec_borrows("long"), spec_borrows("es_long"), spec_borrows("main")
     ({'engineered': ('main', 15000000)}, {'engineered': ('es_main', 15000000)}, {})
     """
+    from empirics.es.config import SPEC_PREFIX
     from empirics.experiments.specs import SPECS
 
-    name = spec.removeprefix("es_")
+    name = spec.removeprefix(SPEC_PREFIX)
     if name not in SPECS:
         return {}
     prefix = spec[: len(spec) - len(name)]

@@ -21,6 +21,8 @@ from typing import Any
 
 #: the learner name the ledger records carry
 LEARNER = "es"
+#: what every ES ledger spec begins with (:func:`es_spec`); no PPO spec may
+SPEC_PREFIX = f"{LEARNER}_"
 
 
 def es_spec(spec: str) -> str:
@@ -31,7 +33,7 @@ def es_spec(spec: str) -> str:
     >>> es_spec("main")
     'es_main'
     """
-    return f"{LEARNER}_{spec}"
+    return SPEC_PREFIX + spec
 
 
 def ppo_only(

@@ -363,11 +363,8 @@ def queue_jobs(command: Sequence[Chunk], learner: str = "ppo") -> str | None:
     """
     if len({c.head.steps for c in command}) != 1:
         return None
-    prefix = "" if learner == "ppo" else f"{learner}_"
-    words = [
-        f"{c.head.arena}:{c.head.condition}:{'+'.join(prefix + s for s in c.specs)}"
-        for c in command
-    ]
+    name = es_spec if learner == "es" else str
+    words = [f"{c.head.arena}:{c.head.condition}:{'+'.join(map(name, c.specs))}" for c in command]
     return " ".join(words)  # + : one program
 
 

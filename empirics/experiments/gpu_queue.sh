@@ -180,9 +180,9 @@ for job in ${JOBS:?name the jobs: JOBS=\"ARENA:CONDITION[:SPEC[+SPEC...]] ...\"}
     : > "$ledger"
   elif [ -n "$flag" ]; then echo "skip $job: unknown flag $flag (only replica)"; failed=1; continue; fi
   # SPEC es_NAME: the ES learner under spec NAME (its ledger spec), whatever TRAIN_ARGS
-  # says, so that one call can hold PPO and ES jobs
+  # says, so that one call can hold PPO and ES jobs (ES packs nothing: train refuses --pack)
   learner=$LEARNER learner_args=()
-  if [ "${s#es_}" != "$s" ]; then learner=es learner_args=(--learner es) s=${s#es_} s=${s//+es_/+}; fi
+  if [ "${s#es_}" != "$s" ]; then learner=es learner_args=(--learner es) s=${s#es_}; fi
   IFS=+ read -r -a specs <<< "$s"; s=${specs[0]}  # several specs: one packed program
   left=$(( DEADLINE - ($(date +%s) - T0) - 30 ))
   # the seconds the job needs: as `ratebound sweep plan` prices it from the records of its

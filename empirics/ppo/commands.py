@@ -260,13 +260,13 @@ def apply_spec(args: argparse.Namespace) -> str | None:
     ``es_``: they are the ledger specs of ES runs (:func:`empirics.es.config.es_spec`), and a
     run named so by hand would share their ledger keys.
     """
-    from empirics.es.config import es_spec
+    from empirics.es.config import SPEC_PREFIX
     from empirics.experiments.specs import SPECS
 
-    if args.spec.startswith(es_spec("")):
+    if args.spec.startswith(SPEC_PREFIX):
         return (
-            f"spec {args.spec!r}: names beginning {es_spec('')} are the ledger specs of ES "
-            f"runs; train spec {args.spec.removeprefix(es_spec(''))!r} with --learner es"
+            f"spec {args.spec!r}: names beginning {SPEC_PREFIX} are the ledger specs of ES "
+            f"runs; train spec {args.spec.removeprefix(SPEC_PREFIX)!r} with --learner es"
         )
     spec = SPECS.get(args.spec)
     if spec is None:
@@ -730,10 +730,11 @@ def check_line(args: argparse.Namespace, todo: Sequence[tuple[str, Sequence[int]
         text = f"{s[0]}-{s[-1]}" if run and len(s) > 1 else ",".join(map(str, s))
         return f"seed{'s' if len(s) > 1 else ''} {text}"
 
+    from empirics.es.config import SPEC_PREFIX
     from empirics.experiments.specs import SPECS
 
     def name(spec: str) -> str:
-        known = spec in SPECS or spec.removeprefix("es_") in SPECS
+        known = spec in SPECS or spec.removeprefix(SPEC_PREFIX) in SPECS
         return spec if known else f"{spec} (free-form spec)"
 
     jobs = ", ".join(f"{name(spec)} {seeds(s)}" for spec, s in todo)
